@@ -1,0 +1,3 @@
+# Plain IDTMP: the motion planner (IK + OMPL) is the only feasibility checker.
+name: motion
+pipeline: [motion]

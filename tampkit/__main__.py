@@ -1,0 +1,3 @@
+from tampkit.cli import main
+
+raise SystemExit(main())

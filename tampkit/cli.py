@@ -1,0 +1,340 @@
+"""The `tampkit` command: run, solve, plugins, check, replay, report.
+
+Exit status: 0 solved (or done), 1 no plan within the limits, 2 bad input (a message naming the
+file, line or key; no traceback).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+from tampkit.errors import InputError, NoPlan
+
+USAGE = """usage: tampkit COMMAND [ARGS...]
+
+commands:
+  run [OVERRIDES...]                  compose conf/config.yaml with Hydra overrides and run it;
+                                      +experiment=NAME runs an experiment (unpack_sweep, ...); -m multiruns
+  solve DOMAIN [PROBLEM] [--scene SCENE] [--json OUT] [OVERRIDES...]
+                                      solve one problem; DOMAIN is a registered name or a domain file
+  check DOMAIN "(action args)" [--json] [OVERRIDES...]
+                                      one feasibility query in the initial state
+  replay PLAN.json [--gif OUT.gif] [--gui] [--check]
+                                      re-check and render a plan document
+  report RUN_DIR                      rebuild summary.md and figures from RUN_DIR/results.csv
+  plugins                             list registered strategies, checkers, domains, experiments
+
+overrides: key=value, e.g. resolution=0.02 seed=3 feasibility=motion generalisation=state time_limit=60
+"""
+
+
+def _err(msg: str) -> None:
+    print(f"tampkit: error: {msg}", file=sys.stderr)
+
+
+def _split(argv: list[str], options: dict[str, bool]) -> tuple[list[str], dict[str, str | bool], list[str]]:
+    """Positional arguments, options (name -> takes a value) and overrides, in any order."""
+    positional, opts, overrides = [], {}, []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a.startswith("--"):
+            name, eq, val = a[2:].partition("=")
+            if name not in options:
+                raise InputError(f"unknown option --{name} (options: "
+                                 f"{', '.join('--' + o for o in options) or 'none'})", source="command line")
+            if options[name]:
+                if not eq:
+                    i += 1
+                    if i >= len(argv):
+                        raise InputError(f"--{name} needs a value", source="command line")
+                    val = argv[i]
+                opts[name] = val
+            else:
+                opts[name] = True
+        elif "=" in a and not Path(a).exists():
+            overrides.append(a)
+        else:
+            positional.append(a)
+        i += 1
+    return positional, opts, overrides
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def _problem_overrides(domain: str, problem: str | None, scene: str | None):
+    """How DOMAIN/PROBLEM/--scene set the domain settings (applied after composition)."""
+    from tampkit.plugins.manager import registry
+
+    reg = registry()
+    values: dict[str, str | None] = {}
+    overrides: list[str] = []
+    if domain in reg.domains:
+        overrides.append(f"domain={domain}")
+    else:
+        p = Path(domain)
+        if not p.exists():
+            raise InputError(f"no registered domain and no file called {domain!r} "
+                             f"(domains: {', '.join(sorted(reg.domains))})", source="DOMAIN")
+        if p.is_dir():
+            p = p / "domain.pddl"
+            if not p.is_file():
+                raise InputError("folder has no domain.pddl", source=str(domain))
+        values["file"] = str(p.resolve())
+        values["name"] = p.parent.name if p.name == "domain.pddl" else p.stem
+        if problem is None:
+            raise InputError("a domain file needs a PROBLEM file", source="PROBLEM")
+        scene_beside = p.parent / "scene.yaml"
+        if scene is None and scene_beside.is_file():
+            values["scene"] = str(scene_beside)
+    if problem is not None:
+        values["problem"] = problem
+    if scene is not None:
+        values["scene"] = scene
+    return overrides, values
+
+
+def _compose_for(domain: str, problem: str | None, scene: str | None, overrides: list[str]):
+    from omegaconf import open_dict
+
+    from tampkit.config import compose, validate
+
+    extra, values = _problem_overrides(domain, problem, scene)
+    cfg = compose(extra + overrides)
+    if values:
+        with open_dict(cfg):
+            for k, v in values.items():
+                cfg.domain[k] = v
+        validate(cfg)
+    return cfg
+
+
+def _print_result(result, out=sys.stdout) -> None:
+    p = result.problem
+    head = f"{p['domain']}"
+    if p.get("resolution"):
+        head += f" (resolution {p['resolution']} m, seed {p['seed']}, {p['strategy']} + {'/'.join(p['pipeline'])}"
+        head += f", {p.get('generalisation')} generalisation)"
+    else:
+        head += f" (seed {p['seed']}, {p['strategy']}, symbolic)"
+    s = result.stats
+    for n in result.notes:
+        print(f"note: {n}", file=out)
+    if result.solved:
+        print(f"solved {head} in {s.total_time:.2f} s", file=out)
+        print(f"plan ({len(result.steps)} actions):", file=out)
+        for i, st in enumerate(result.steps, 1):
+            extra = ""
+            if st.kind != "other":
+                extra = f"   [{st.kind} {st.body} {st.direction}, {len(st.trajectory)} waypoints]"
+            print(f"  {i:3d}. {st.text}{extra}", file=out)
+    else:
+        print(f"no plan for {head}: {result.reason}", file=out)
+    print("statistics:", file=out)
+    rows = [("total_time", f"{s.total_time:.3f} s"), ("task_time", f"{s.task_time:.3f} s"),
+            ("motion_time", f"{s.motion_time:.3f} s"), ("feasibility_time", f"{s.feasibility_time:.3f} s"),
+            ("solver_calls", s.solver_calls), ("motion_calls", s.motion_calls),
+            ("classifier_calls", s.classifier_calls), ("plans_tried", s.plans_tried),
+            ("plans_refined", s.plans_refined), ("horizon", s.horizon),
+            ("parse+ground", f"{s.parse_time:.3f} + {s.ground_time:.3f} s"),
+            ("atoms / ground actions", f"{s.atoms} / {s.ground_actions}")]
+    if s.locations:
+        rows.append(("locations", s.locations))
+    for k, v in rows:
+        print(f"  {k:24s} {v}", file=out)
+
+
+def cmd_solve(argv: list[str]) -> int:
+    """tampkit solve DOMAIN [PROBLEM] [--scene S] [--json OUT] [OVERRIDES]."""
+    from tampkit.io import write_json
+    from tampkit.tamp.solve import solve
+
+    pos, opts, overrides = _split(argv, {"json": True, "scene": True, "quiet": False})
+    if not pos:
+        raise InputError("missing DOMAIN (a registered name or a domain file)", source="command line")
+    if len(pos) > 2:
+        raise InputError(f"unexpected arguments {pos[2:]}", source="command line")
+    cfg = _compose_for(pos[0], pos[1] if len(pos) > 1 else None, opts.get("scene"), overrides)  # type: ignore[arg-type]
+
+    def progress(ev: dict) -> None:
+        if cfg.verbose:
+            print(f"  plan {ev['plans_tried']:4d} (horizon {ev['horizon']}): {ev['failed']} infeasible: "
+                  f"{ev['reason']}", file=sys.stderr)
+
+    result = solve(cfg, progress)
+    if not opts.get("quiet"):
+        _print_result(result)
+    if "json" in opts:
+        path = write_json(str(opts["json"]), result.document())
+        print(f"plan document: {path}")
+    return 0 if result.solved else 1
+
+
+def cmd_check(argv: list[str]) -> int:
+    """tampkit check DOMAIN "(action args)" [--json] [OVERRIDES]: one query in the initial state."""
+    import json
+
+    from tampkit.plugins.manager import registry
+    from tampkit.tamp.pipeline import build_pipeline
+    from tampkit.tamp.solve import load
+    from tampkit.config import plain
+
+    pos, opts, overrides = _split(argv, {"json": False, "scene": True, "problem": True})
+    if len(pos) != 2:
+        raise InputError('usage: tampkit check DOMAIN "(action arg ...)"', source="command line")
+    cfg = _compose_for(pos[0], opts.get("problem"), opts.get("scene"), overrides)  # type: ignore[arg-type]
+    problem = load(cfg)
+    if problem.interface is None:
+        raise InputError(f"domain {problem.name!r} has no scene: nothing geometric to check", source="DOMAIN")
+    try:
+        action = problem.task.action(pos[1])
+    except KeyError:
+        raise InputError(f"no ground action {pos[1]} (pruned as unreachable, or misspelt; "
+                         f"e.g. {problem.task.actions[0] if problem.task.actions else 'none'})",
+                         source="ACTION") from None
+    iface = problem.interface
+    state = iface.initial_state()
+    if not problem.task.applicable(action, problem.task.init):
+        raise InputError(f"{action} is not applicable in the initial state", source="ACTION")
+    query = iface.query(action, state)
+    if query is None:
+        print(f"{action}: no geometry (kind 'other'): feasible")
+        return 0
+    pipeline, _ = build_pipeline(list(plain(cfg.feasibility.pipeline)), registry(), problem.scene,
+                                 plain(cfg.checkers) or {}, int(cfg.seed))
+    try:
+        answers = []
+        rejected = None
+        for c in pipeline.screens:
+            r = c.check(query)
+            answers.append(r)
+            if not r.feasible:
+                rejected = r
+                break
+        if rejected is None:
+            answers.append(pipeline.refine(query))
+    finally:
+        pipeline.close()
+    final = answers[-1]
+    if opts.get("json"):
+        print(json.dumps({"action": str(action), "kind": query.kind, "body": query.body,
+                          "direction": query.direction, "feasible": final.feasible,
+                          "answers": [{"checker": r.checker, "feasible": r.feasible, "probability": r.probability,
+                                       "culprits": list(r.culprits), "reason": r.reason, "time": r.time,
+                                       "waypoints": len(r.trajectory or [])} for r in answers]}, indent=2))
+    else:
+        for r in answers:
+            verdict = "feasible" if r.feasible else "infeasible"
+            extra = f", culprits: {', '.join(r.culprits)}" if r.culprits else ""
+            prob = f", p={r.probability:.3f}" if r.probability is not None else ""
+            wp = f", {len(r.trajectory)} waypoints" if r.trajectory else ""
+            print(f"{action} [{query.kind} {query.body} {query.direction}] {r.checker}: {verdict}"
+                  f"{prob}{extra}{wp} ({r.time * 1000:.0f} ms){' - ' + r.reason if r.reason else ''}")
+    return 0 if final.feasible else 1
+
+
+def cmd_replay(argv: list[str]) -> int:
+    """tampkit replay PLAN.json [--gif OUT] [--gui] [--check]."""
+    from tampkit.world.replay import check_plan_document, load_plan_document, render_gif, show_gui
+
+    pos, opts, _ = _split(argv, {"gif": True, "gui": False, "check": False, "size": True, "fps": True})
+    if len(pos) != 1:
+        raise InputError("usage: tampkit replay PLAN.json [--gif OUT.gif] [--gui]", source="command line")
+    doc = load_plan_document(pos[0])
+    problems = check_plan_document(doc)
+    if problems:
+        print(f"{pos[0]}: the dense replay found {len(problems)} problem(s):")
+        for p in problems[:20]:
+            print(f"  - {p}")
+    else:
+        print(f"{pos[0]}: {len(doc.get('plan', []))} steps replay collision-free")
+    if "gif" in opts:
+        kwargs = {}
+        if "size" in opts:
+            try:
+                w, h = (int(v) for v in str(opts["size"]).lower().split("x"))
+            except ValueError:
+                raise InputError(f"expected WIDTHxHEIGHT, got {opts['size']!r}", source="--size") from None
+            kwargs["size"] = (w, h)
+        if "fps" in opts:
+            kwargs["fps"] = int(str(opts["fps"]))
+        out = render_gif(doc, str(opts["gif"]), **kwargs)
+        print(f"animation: {out}")
+    if opts.get("gui"):
+        show_gui(doc)
+    return 1 if problems else 0
+
+
+def cmd_plugins(argv: list[str]) -> int:
+    """tampkit plugins: every registered name and the distribution that registered it."""
+    from tampkit.plugins.manager import KINDS, registry
+
+    reg = registry()
+    for kind in KINDS:
+        table = getattr(reg, kind)
+        print(f"{kind}:")
+        for name in sorted(table):
+            r = table[name]
+            desc = getattr(r.spec, "description", "") or ""
+            extra = ""
+            if kind == "checkers":
+                extra = " [refines]" if r.spec.refines else " [screen]"
+            if kind == "domains":
+                extra = " [scene]" if r.spec.scene else " [symbolic]"
+            print(f"  {name:18s} {r.distribution:12s}{extra} {desc[:80]}")
+    return 0
+
+
+def cmd_run(argv: list[str]) -> int:
+    """tampkit run [OVERRIDES]: Hydra main over conf/config.yaml."""
+    from tampkit.experiments.runner import main_with_hydra
+
+    return main_with_hydra(argv)
+
+
+def cmd_report(argv: list[str]) -> int:
+    """tampkit report RUN_DIR."""
+    from tampkit.experiments.report import rebuild
+
+    if len(argv) != 1:
+        raise InputError("usage: tampkit report RUN_DIR", source="command line")
+    written = rebuild(argv[0])
+    for p in written:
+        print(p)
+    return 0
+
+
+COMMANDS = {"run": cmd_run, "solve": cmd_solve, "check": cmd_check, "replay": cmd_replay,
+            "report": cmd_report, "plugins": cmd_plugins}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the `tampkit` console script."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    os.environ.setdefault("HYDRA_FULL_ERROR", "0")
+    if not argv or argv[0] in ("-h", "--help", "help"):
+        print(USAGE)
+        return 0 if argv else 2
+    if argv[0] in ("--version", "version"):
+        from tampkit import __version__
+
+        print(__version__)
+        return 0
+    cmd = COMMANDS.get(argv[0])
+    if cmd is None:
+        _err(f"unknown command {argv[0]!r}\n{USAGE}")
+        return 2
+    try:
+        return cmd(argv[1:])
+    except InputError as exc:
+        _err(str(exc))
+        return 2
+    except NoPlan as exc:
+        print(f"no plan: {exc}")
+        return 1
+    except KeyboardInterrupt:
+        _err("interrupted")
+        return 130

@@ -1,0 +1,211 @@
+"""Settings: one place. The Hydra schema, composition, and validation against the plugins' specs.
+
+conf/config.yaml composes the groups strategy/, feasibility/, domain/ and (with +experiment=NAME)
+experiment/. The schema below types the top-level keys, so a wrong key or type is an error that
+names the key; the settings of strategies and checkers are checked against the defaults their
+plugins declare. Strategies, checkers and domains registered by plugins without a YAML file of
+their own become group options through Hydra's ConfigStore, so `feasibility=their_name` works
+with no change to tampkit.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from importlib import resources
+from typing import Any, Dict, List, Optional
+
+from omegaconf import DictConfig, ListConfig, OmegaConf
+
+from tampkit.errors import InputError
+
+CONFIG_MODULE = "tampkit.conf"
+
+
+class Generalisation(enum.Enum):
+    """How IDTMP generalises an infeasible step into a constraint."""
+
+    plan = "plan"
+    state = "state"
+    relevant = "relevant"
+
+
+@dataclass
+class DomainConfig:
+    """Which problem: a registered domain by name, or files (file/problem/scene paths)."""
+
+    name: str = "unpack"
+    file: Optional[str] = None       # a domain.pddl path instead of a registered name
+    problem: Optional[str] = None    # default: the pack's problem
+    scene: Optional[str] = None      # default: the pack's scene (none for symbolic domains)
+
+
+@dataclass
+class FeasibilityConfig:
+    """The checkers asked, in order; screens first, the refiner (e.g. motion) last."""
+
+    name: str = "motion"
+    pipeline: List[str] = field(default_factory=lambda: ["motion"])
+
+
+@dataclass
+class TampkitConfig:
+    """The top-level settings (see conf/config.yaml for what each means)."""
+
+    seed: int = 0
+    resolution: float = 0.04
+    time_limit: float = 300.0
+    generalisation: Generalisation = Generalisation.relevant
+    max_horizon: int = 30
+    quick: bool = False
+    verbose: bool = False
+    strategy: Dict[str, Any] = field(default_factory=lambda: {"name": "idtmp"})
+    feasibility: FeasibilityConfig = field(default_factory=FeasibilityConfig)
+    domain: DomainConfig = field(default_factory=DomainConfig)
+    checkers: Dict[str, Any] = field(default_factory=dict)
+    experiment: Optional[Dict[str, Any]] = None
+
+
+def _has_yaml(group: str, name: str) -> bool:
+    try:
+        return resources.files(CONFIG_MODULE).joinpath(group, f"{name}.yaml").is_file()
+    except (ModuleNotFoundError, FileNotFoundError):
+        return False
+
+
+_prepared = False
+
+
+def prepare_config_store() -> None:
+    """Register the schema and the plugins' group options with Hydra's ConfigStore (once)."""
+    global _prepared
+    if _prepared:
+        return
+    from hydra.core.config_store import ConfigStore
+
+    from tampkit.plugins.manager import registry
+
+    reg = registry()
+    cs = ConfigStore.instance()
+    schema = OmegaConf.structured(TampkitConfig)
+    # Every registered checker's settings, so checkers.NAME.KEY=VALUE needs no "+".
+    schema.checkers = {name: dict(r.spec.defaults) for name, r in sorted(reg.checkers.items())}
+    cs.store(name="tampkit_schema", node=schema)
+    for name, r in reg.strategies.items():
+        if not _has_yaml("strategy", name):
+            cs.store(group="strategy", name=name, node={"name": name, **dict(r.spec.defaults)})
+    for name, r in reg.checkers.items():
+        if not _has_yaml("feasibility", name):
+            pipe = [name] if r.spec.refines else [name, "motion"]
+            cs.store(group="feasibility", name=name, node={"name": name, "pipeline": pipe})
+    for name in reg.domains:
+        if not _has_yaml("domain", name):
+            cs.store(group="domain", name=name, node={"name": name})
+    _prepared = True
+
+
+def _explain(exc: BaseException) -> InputError:
+    """A Hydra / OmegaConf composition error as an InputError naming the key."""
+    cause = exc
+    while cause.__cause__ is not None and not hasattr(cause, "full_key"):
+        cause = cause.__cause__
+    text = str(exc).strip()
+    lines = [l.strip() for l in text.splitlines() if l.strip()]
+    key = getattr(cause, "full_key", None)
+    msg = lines[0] if lines else type(exc).__name__
+    if hasattr(cause, "full_key"):
+        inner = [l.strip() for l in str(cause).splitlines() if l.strip()]
+        if inner:
+            msg = inner[0]
+    if "is not in struct" in text or "not in struct" in msg:
+        missing = key or msg
+        msg = f"unknown key (not a tampkit setting; see conf/config.yaml or `tampkit plugins`)"
+        key = missing
+    if "Could not find" in msg or "Could not load" in msg:
+        # e.g. Could not find 'feasibility/foo'
+        msg = msg.replace("Could not find", "no such option:")
+    return InputError(msg, source=str(key) if key else "overrides")
+
+
+def compose(overrides: list[str]) -> DictConfig:
+    """Compose conf/config.yaml with overrides and validate the result."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+
+    prepare_config_store()
+    if GlobalHydra.instance().is_initialized():
+        GlobalHydra.instance().clear()
+    try:
+        with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
+            cfg = hydra_compose(config_name="config", overrides=list(overrides))
+    except InputError:
+        raise
+    except Exception as exc:  # hydra and omegaconf raise several kinds for bad overrides
+        raise _explain(exc) from None
+    validate(cfg)
+    return cfg
+
+
+def plain(node) -> Any:
+    """A config node as plain Python data (enums as their names)."""
+    if isinstance(node, (DictConfig, ListConfig)):
+        return OmegaConf.to_container(node, resolve=True, enum_to_str=True)
+    return node
+
+
+def _check_settings(values: dict, defaults: dict, where: str) -> None:
+    for key, value in values.items():
+        if key == "name":
+            continue
+        if key not in defaults:
+            raise InputError(f"unknown setting (known: {', '.join(sorted(defaults)) or 'none'})",
+                             source=f"{where}.{key}")
+        d = defaults[key]
+        if d is None or value is None:
+            continue
+        if isinstance(d, bool):
+            ok = isinstance(value, bool)
+        elif isinstance(d, int):
+            ok = isinstance(value, int) and not isinstance(value, bool)
+        elif isinstance(d, float):
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        elif isinstance(d, str):
+            ok = isinstance(value, str)
+        elif isinstance(d, (list, tuple)):
+            ok = isinstance(value, (list, tuple))
+        elif isinstance(d, dict):
+            ok = isinstance(value, dict)
+        else:
+            ok = True
+        if not ok:
+            raise InputError(f"expected {type(d).__name__}, got {value!r}", source=f"{where}.{key}")
+
+
+def validate(cfg: DictConfig) -> None:
+    """Check the composed settings against the registered plugins; InputError names the key."""
+    from tampkit.plugins.manager import registry
+
+    reg = registry()
+    if cfg.resolution <= 0:
+        raise InputError(f"must be positive, got {cfg.resolution}", source="resolution")
+    if cfg.time_limit <= 0:
+        raise InputError(f"must be positive, got {cfg.time_limit}", source="time_limit")
+    if cfg.max_horizon < 0:
+        raise InputError(f"must be >= 0, got {cfg.max_horizon}", source="max_horizon")
+    strat = plain(cfg.strategy)
+    spec = reg.get("strategies", strat.get("name", ""), key="strategy")
+    _check_settings(strat, dict(spec.defaults), "strategy")
+    pipeline = list(plain(cfg.feasibility.pipeline))
+    if not pipeline:
+        raise InputError("empty pipeline", source="feasibility.pipeline")
+    for n in pipeline:
+        reg.get("checkers", n, key="feasibility.pipeline")
+    checkers = plain(cfg.checkers) or {}
+    for n, values in checkers.items():
+        cspec = reg.get("checkers", n, key=f"checkers.{n}")
+        if not isinstance(values, dict):
+            raise InputError("expected a mapping of settings", source=f"checkers.{n}")
+        _check_settings(values, dict(cspec.defaults), f"checkers.{n}")
+    if cfg.domain.file is None:
+        reg.get("domains", cfg.domain.name, key="domain")

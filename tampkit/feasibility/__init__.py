@@ -1,0 +1,1 @@
+"""Feasibility checkers: the protocol, the motion-planning checker and (later) learned checkers."""

@@ -1,0 +1,1 @@
+"""Motion planning: grasps, inverse kinematics and the OMPL path planner."""

@@ -1,0 +1,1 @@
+"""The PDDL front end: parse with unified-planning, check features, ground, validate plans."""

@@ -1,0 +1,66 @@
+"""Reading PDDL with unified-planning, with errors that name the file, the line and the fault."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from tampkit.errors import InputError
+
+_LINE = re.compile(r"line:?\s*(\d+),?\s*col:?\s*(\d+)")
+
+
+def _quiet_environment():
+    import unified_planning.shortcuts as ups
+
+    env = ups.get_environment()
+    env.credits_stream = None
+    return env
+
+
+def _fault(exc: Exception, source: str) -> InputError:
+    """Turn a unified-planning / pyparsing exception into an InputError naming file and line."""
+    line = getattr(exc, "lineno", None)
+    col = getattr(exc, "col", None)
+    text = str(exc).strip() or type(exc).__name__
+    if line is None:
+        m = _LINE.search(text)
+        if m:
+            line, col = int(m.group(1)), int(m.group(2))
+    # pyparsing appends "(at char N), (line:L, col:C)"; the location is given separately.
+    text = re.sub(r"\s*\(at char \d+\),?\s*\(line:\d+, col:\d+\)", "", text)
+    kind = "syntax error" if type(exc).__name__ in ("ParseException", "ParseSyntaxException",
+                                                    "SyntaxError") else "error"
+    return InputError(f"{kind}: {text}", source=source, line=line, column=col)
+
+
+def _check_file(path: Path, what: str) -> None:
+    if not path.exists():
+        raise InputError(f"{what} file not found", source=str(path))
+    if not path.is_file():
+        raise InputError(f"{what} is not a file", source=str(path))
+    try:
+        path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read {what} file ({exc})", source=str(path)) from None
+
+
+def read_problem(domain_file: str | Path, problem_file: str | Path):
+    """Parse a PDDL domain and problem into a unified-planning Problem.
+
+    The domain is parsed on its own first so that a fault is reported against the right file.
+    """
+    from unified_planning.io import PDDLReader
+
+    _quiet_environment()
+    domain_file, problem_file = Path(domain_file), Path(problem_file)
+    _check_file(domain_file, "domain")
+    _check_file(problem_file, "problem")
+    try:
+        PDDLReader().parse_problem(str(domain_file))
+    except Exception as exc:  # unified-planning raises many kinds; all are faults of the file
+        raise _fault(exc, str(domain_file)) from None
+    try:
+        return PDDLReader().parse_problem(str(domain_file), str(problem_file))
+    except Exception as exc:
+        raise _fault(exc, str(problem_file)) from None

@@ -1,0 +1,1 @@
+"""Task planning: the incremental SMT planner that IDTMP drives."""

@@ -1,0 +1,280 @@
+"""Incremental SMT task planning (the task layer of IDTMP; Dantam et al. 2018), pysmt over z3.
+
+The formula for horizon k has state variables s[t][f] (t = 0..k) for every ground atom f and one
+action choice per step: a bit-vector op[t] whose value is the index of the action taken at step t,
+so "at most one action per step" costs nothing and "exactly one" is op[t] < |actions|. For each
+step t:
+
+    (op[t] = a)  ->  pre(a)@t  and  eff(a)@t+1                  (preconditions, effects)
+    s[t+1][f] and not s[t][f]  ->  OR{op[t] = a : a adds f}      (explanatory frame axioms)
+    not s[t+1][f] and s[t][f]  ->  OR{op[t] = a : a deletes f}
+
+The horizon deepens one step at a time in the same solver: the transition for step k is added
+permanently and the goal at k is asked for through an assumption literal, so nothing is rebuilt
+and z3 keeps what it learned. Since each step takes exactly one action and horizons are tried
+in increasing order, the first plan found is a shortest one.
+
+Learned constraints (from a motion planner, or a user) are guarded by one activation literal, so
+that they can all be cleared at the last horizon (IDTMP's completeness argument):
+- ``block_plan(actions)``: that sequence never again starts a plan;
+- ``forbid(action, premise)``: the action is never taken at a step where every literal of the
+  premise holds; instantiated for every step, including steps added later.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Iterable, Sequence
+
+from pysmt.environment import Environment
+from pysmt.logics import QF_BV
+
+from tampkit.pddl.grounding import Formula, GroundAction, GroundTask
+
+
+@dataclass
+class PlannerStats:
+    """Counters of one planner's work."""
+
+    solver_calls: int = 0
+    solve_time: float = 0.0
+    encode_time: float = 0.0
+    horizon: int = 0
+    learned: int = 0
+    cleared: int = 0
+
+
+@dataclass(frozen=True)
+class Forbid:
+    """Never take `action` at a step where all `premise` literals (atom, value) hold."""
+
+    action: int
+    premise: tuple[tuple[int, bool], ...]
+
+
+@dataclass
+class _Learned:
+    guard: object
+    forbids: list[Forbid] = field(default_factory=list)
+    blocks: list[tuple[int, ...]] = field(default_factory=list)
+
+
+class SmtPlanner:
+    """Shortest plans for a ground task by incremental SMT, with learned constraints."""
+
+    def __init__(self, task: GroundTask, *, max_horizon: int = 100, seed: int = 0,
+                 clear_at_last_horizon: bool = True):
+        self.task = task
+        self.max_horizon = max_horizon
+        self.clear_at_last_horizon = clear_at_last_horizon
+        self.stats = PlannerStats()
+        self.env = Environment()
+        self.mgr = self.env.formula_manager
+        self.solver = self.env.factory.Solver(name="z3", logic=QF_BV, random_seed=seed,
+                                              generate_models=True)
+        n = max(1, len(task.actions))
+        self.width = max(1, math.ceil(math.log2(n + 1)))
+        self.states: list[list] = []       # states[t][atom] -> Bool symbol
+        self.ops: list = []                # ops[t] -> BV symbol
+        self._learned = _Learned(self._new_guard())
+        self._goal_guards: dict[int, object] = {}
+        self.k = 0                         # the horizon now being searched
+        self._last_horizon_cleared = False
+        # Atoms each action adds / deletes, unconditionally or not, for the frame axioms.
+        self._adders: list[list[GroundAction]] = [[] for _ in task.atoms]
+        self._deleters: list[list[GroundAction]] = [[] for _ in task.atoms]
+        for a in task.actions:
+            for i in a.add:
+                self._adders[i].append(a)
+            for i in a.delete:
+                self._deleters[i].append(a)
+            for ce in a.conditional:
+                for i in ce.add:
+                    self._adders[i].append(a)
+                for i in ce.delete:
+                    self._deleters[i].append(a)
+        t0 = time.perf_counter()
+        self._add_state()
+        m = self.mgr
+        self.solver.add_assertion(m.And([self.states[0][i] if i in task.init else m.Not(self.states[0][i])
+                                         for i in range(len(task.atoms))]))
+        self.stats.encode_time += time.perf_counter() - t0
+
+    # -- encoding ----------------------------------------------------------------------------
+    def _new_guard(self):
+        self._gen = getattr(self, "_gen", -1) + 1
+        return self.mgr.Symbol(f"learned_{self._gen}")
+
+    def _add_state(self) -> None:
+        t = len(self.states)
+        self.states.append([self.mgr.Symbol(f"s{t}_{i}") for i in range(len(self.task.atoms))])
+
+    def _lit(self, t: int, atom: int, value: bool):
+        s = self.states[t][atom]
+        return s if value else self.mgr.Not(s)
+
+    def _formula(self, t: int, f: Formula):
+        m = self.mgr
+        if f is True:
+            return m.TRUE()
+        if f is False:
+            return m.FALSE()
+        if f[0] == "lit":
+            return self._lit(t, f[1], f[2])
+        parts = [self._formula(t, g) for g in f[1]]
+        return m.And(parts) if f[0] == "and" else m.Or(parts)
+
+    def _op(self, t: int, action: int):
+        m = self.mgr
+        return m.Equals(self.ops[t], m.BV(action, self.width))
+
+    def _add_step(self) -> None:
+        """Encode the transition from state t to t+1 (t = number of steps encoded so far)."""
+        m = self.mgr
+        t = len(self.ops)
+        self._add_state()
+        op = m.Symbol(f"op{t}", self.env.type_manager.BVType(self.width))
+        self.ops.append(op)
+        acts = self.task.actions
+        clauses = [m.BVULT(op, m.BV(len(acts), self.width))] if len(acts) < 2 ** self.width else []
+        if not acts:
+            clauses = [m.FALSE()]
+        for a in acts:
+            sel = self._op(t, a.index)
+            body = [self._lit(t, i, v) for i, v in a.pre]
+            if a.pre_rest is not True:
+                body.append(self._formula(t, a.pre_rest))
+            body.extend(self._lit(t + 1, i, True) for i in a.add)
+            body.extend(self._lit(t + 1, i, False) for i in a.delete)
+            for ce in a.conditional:
+                cond = self._formula(t, ce.cond)
+                eff = [self._lit(t + 1, i, True) for i in ce.add] + \
+                      [self._lit(t + 1, i, False) for i in ce.delete]
+                body.append(m.Implies(cond, m.And(eff)))
+            clauses.append(m.Implies(sel, m.And(body)))
+        for i in range(len(self.task.atoms)):
+            now, nxt = self.states[t][i], self.states[t + 1][i]
+            clauses.append(m.Implies(m.And(nxt, m.Not(now)), self._cause(t, self._adders[i], i, True)))
+            clauses.append(m.Implies(m.And(now, m.Not(nxt)), self._cause(t, self._deleters[i], i, False)))
+        self.solver.add_assertion(m.And(clauses))
+        for fb in self._learned.forbids:
+            self._assert_forbid(fb, t)
+        self.stats.horizon = len(self.ops)
+
+    def _cause(self, t: int, actions: list[GroundAction], atom: int, adds: bool):
+        """The disjunction of ways step t can make atom true (adds) or false."""
+        m = self.mgr
+        parts = []
+        for a in actions:
+            unconditional = atom in (a.add if adds else a.delete)
+            if unconditional:
+                parts.append(self._op(t, a.index))
+                continue
+            conds = [ce.cond for ce in a.conditional if atom in (ce.add if adds else ce.delete)]
+            parts.append(m.And(self._op(t, a.index), m.Or([self._formula(t, c) for c in conds])))
+        return m.Or(parts) if parts else m.FALSE()
+
+    def _ensure_steps(self, k: int) -> None:
+        t0 = time.perf_counter()
+        while len(self.ops) < k:
+            self._add_step()
+        self.stats.encode_time += time.perf_counter() - t0
+
+    def _goal_guard(self, k: int):
+        g = self._goal_guards.get(k)
+        if g is None:
+            g = self.mgr.Symbol(f"goal_{k}")
+            self.solver.add_assertion(self.mgr.Implies(g, self._formula(k, self.task.goal)))
+            self._goal_guards[k] = g
+        return g
+
+    # -- learned constraints -----------------------------------------------------------------
+    def _assert_forbid(self, fb: Forbid, t: int) -> None:
+        m = self.mgr
+        lits = [m.Not(self._learned.guard), m.Not(self._op(t, fb.action))]
+        lits.extend(m.Not(self._lit(t, i, v)) for i, v in fb.premise)
+        self.solver.add_assertion(m.Or(lits))
+
+    def forbid(self, action: GroundAction | int, premise: Iterable[tuple[int, bool]]) -> Forbid:
+        """Never take action at a step where every (atom, value) of premise holds."""
+        idx = action if isinstance(action, int) else action.index
+        fb = Forbid(idx, tuple(sorted(set(premise))))
+        self._learned.forbids.append(fb)
+        t0 = time.perf_counter()
+        for t in range(len(self.ops)):
+            self._assert_forbid(fb, t)
+        self.stats.encode_time += time.perf_counter() - t0
+        self.stats.learned += 1
+        return fb
+
+    def block_plan(self, actions: Sequence[GroundAction | int]) -> None:
+        """Never again propose a plan that starts with this sequence of actions."""
+        seq = tuple(a if isinstance(a, int) else a.index for a in actions)
+        if not seq:
+            raise ValueError("cannot block the empty plan")
+        self._ensure_steps(len(seq))
+        m = self.mgr
+        lits = [m.Not(self._learned.guard)] + [m.Not(self._op(t, a)) for t, a in enumerate(seq)]
+        self.solver.add_assertion(m.Or(lits))
+        self._learned.blocks.append(seq)
+        self.stats.learned += 1
+
+    def clear_learned(self) -> int:
+        """Drop every learned constraint; returns how many were dropped."""
+        n = len(self._learned.forbids) + len(self._learned.blocks)
+        self.solver.add_assertion(self.mgr.Not(self._learned.guard))
+        self._learned = _Learned(self._new_guard())
+        self.stats.cleared += n
+        return n
+
+    @property
+    def learned_count(self) -> int:
+        """Learned constraints now in force."""
+        return len(self._learned.forbids) + len(self._learned.blocks)
+
+    # -- solving -----------------------------------------------------------------------------
+    def solve_at(self, k: int) -> list[GroundAction] | None:
+        """One solver call: a plan of exactly k actions under the learned constraints, or None."""
+        self._ensure_steps(k)
+        assumptions = [self._goal_guard(k), self._learned.guard]
+        t0 = time.perf_counter()
+        sat = self.solver.solve(assumptions)
+        self.stats.solve_time += time.perf_counter() - t0
+        self.stats.solver_calls += 1
+        if not sat:
+            return None
+        plan = []
+        for t in range(k):
+            idx = self.solver.get_value(self.ops[t]).bv_unsigned_value()
+            plan.append(self.task.actions[idx])
+        return plan
+
+    def next_plan(self, deadline: float | None = None) -> list[GroundAction] | None:
+        """The next candidate plan: the current horizon first, deepening while unsat.
+
+        At the last horizon the learned constraints are cleared once (if enabled), so that plans
+        rejected earlier are reconsidered. None when the last horizon is exhausted or time is up.
+        """
+        while True:
+            if deadline is not None and time.perf_counter() > deadline:
+                return None
+            plan = self.solve_at(self.k)
+            if plan is not None:
+                return plan
+            if self.k >= self.max_horizon:
+                if (self.clear_at_last_horizon and not self._last_horizon_cleared
+                        and self.learned_count):
+                    self._last_horizon_cleared = True
+                    self.clear_learned()
+                    continue
+                return None
+            self.k += 1
+            if self.k == self.max_horizon and self.clear_at_last_horizon and self.learned_count:
+                self._last_horizon_cleared = True
+                self.clear_learned()
+
+    def plan(self, deadline: float | None = None) -> list[GroundAction] | None:
+        """A shortest plan (no learned constraints involved), or None within the limits."""
+        return self.next_plan(deadline)

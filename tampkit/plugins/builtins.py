@@ -1,0 +1,37 @@
+"""tampkit's built-in strategies, checkers, domains and experiments, registered like any plugin's."""
+
+from __future__ import annotations
+
+from tampkit.plugins.hookspecs import hookimpl
+
+
+@hookimpl
+def tampkit_register_strategies() -> list:
+    """IDTMP."""
+    from tampkit.strategies.idtmp import SPEC
+
+    return [SPEC]
+
+
+@hookimpl
+def tampkit_register_checkers() -> list:
+    """The motion-planning checker."""
+    from tampkit.feasibility.motion import SPEC
+
+    return [SPEC]
+
+
+@hookimpl
+def tampkit_register_domains() -> list:
+    """Every domain pack shipped in domains/."""
+    from tampkit.domain_pack import shipped_domains
+
+    return shipped_domains()
+
+
+@hookimpl
+def tampkit_register_experiments() -> list:
+    """The experiments of conf/experiment/."""
+    from tampkit.experiments import BUILTIN_EXPERIMENTS
+
+    return list(BUILTIN_EXPERIMENTS)

@@ -1,0 +1,1 @@
+"""TAMP strategies (IDTMP, ...), each registered by name through the plugin hooks."""

@@ -1,0 +1,227 @@
+"""IDTMP: iteratively deepened task and motion planning (Dantam et al.; the paper's Fig. 4 loop).
+
+    loop:
+        the SMT planner proposes a plan at the current horizon (deepening while unsat)
+        screens (e.g. NFC) check every step of it; the first rejected step fails the plan
+        the refiner (motion planner) checks its steps in order from the state each starts in,
+            reusing prefixes refined before
+        at the first infeasible step: a constraint goes back to the planner
+            plan:     this prefix never again starts a plan
+            state:    this action is never taken in exactly this symbolic state
+            relevant: this action is never taken while the target and the culprit bodies are
+                      where they were (sound for the checker's verdict, far fewer solver calls)
+        a plan whose every step is feasible is verified (unified-planning's validator and a dense
+            geometric replay) and returned
+    at the last horizon the learned constraints are cleared once, so rejected plans are retried.
+
+Without a scene (a purely symbolic problem) every plan is feasible and IDTMP is the SMT planner.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping
+
+from tampkit.errors import InputError
+from tampkit.feasibility.protocol import FeasibilityQuery, FeasibilityResult
+from tampkit.pddl.grounding import GroundAction
+from tampkit.pddl.problem import validate_plan
+from tampkit.planning.smt import SmtPlanner
+from tampkit.tamp.pipeline import FeasibilityPipeline
+from tampkit.tamp.problem import TampProblem
+from tampkit.tamp.result import PlanStep, SolveResult, SolveStats
+from tampkit.tamp.strategy import StrategySpec
+
+GENERALISATIONS = ("plan", "state", "relevant")
+
+DEFAULTS: dict[str, Any] = {
+    "generalisation": "relevant",
+    "max_horizon": 30,
+    "clear_at_last_horizon": True,
+    "reuse_prefixes": True,
+}
+
+
+@dataclass
+class _Failure:
+    index: int                     # the failed step
+    query: FeasibilityQuery
+    result: FeasibilityResult
+    atoms: frozenset[int]          # the symbolic state before the step
+
+
+@dataclass
+class _Refined:
+    query: FeasibilityQuery | None
+    result: FeasibilityResult | None
+    after: Any                     # WorldState after the step (None if it failed)
+
+
+class Idtmp:
+    """The IDTMP strategy; settings as in DEFAULTS (see conf/strategy/idtmp.yaml)."""
+
+    name = "idtmp"
+
+    def __init__(self, settings: Mapping[str, Any], seed: int):
+        s = {**DEFAULTS, **dict(settings)}
+        if s["generalisation"] not in GENERALISATIONS:
+            raise InputError(f"expected one of {', '.join(GENERALISATIONS)}, got {s['generalisation']!r}",
+                             source="generalisation")
+        if int(s["max_horizon"]) < 0:
+            raise InputError(f"must be >= 0, got {s['max_horizon']}", source="max_horizon")
+        self.settings = s
+        self.seed = seed
+
+    # -- the loop ----------------------------------------------------------------------------
+    def solve(self, problem: TampProblem, pipeline: FeasibilityPipeline | None, deadline: float,
+              progress: Callable[[dict], None] | None = None) -> SolveResult:
+        """Plan, check, learn, until a verified plan is found or the limits are reached."""
+        t_start = time.perf_counter()
+        task = problem.task
+        iface = problem.interface
+        planner = SmtPlanner(task, max_horizon=int(self.settings["max_horizon"]), seed=self.seed,
+                             clear_at_last_horizon=bool(self.settings["clear_at_last_horizon"]))
+        stats = SolveStats(parse_time=problem.parse_time, ground_time=problem.ground_time,
+                           atoms=len(task.atoms), ground_actions=len(task.actions),
+                           locations=len(problem.discretisation.locations) if problem.discretisation else 0)
+        cache: dict[tuple[int, ...], _Refined] = {}
+        cleared_seen = 0
+        reason = ""
+        steps: list[PlanStep] | None = None
+        notes: list[str] = []
+        if task.goal is False:
+            reason = "the goal can never hold: relaxed reachability rules it out"
+        while task.goal is not False:
+            plan = planner.next_plan(deadline)
+            if plan is None:
+                reason = (f"time limit reached at horizon {planner.k}" if time.perf_counter() > deadline
+                          else f"no plan up to the maximum horizon {planner.max_horizon}")
+                break
+            stats.plans_tried += 1
+            if planner.stats.cleared != cleared_seen:
+                # Constraints were cleared at the last horizon: failed steps get another chance.
+                cleared_seen = planner.stats.cleared
+                cache = {k: v for k, v in cache.items() if v.after is not None}
+            if iface is None or pipeline is None:
+                steps = [PlanStep(a.name, a.args) for a in plan]
+                failure = None
+            else:
+                outcome = self._check(problem, pipeline, plan, cache, stats)
+                if isinstance(outcome, _Failure):
+                    failure, steps = outcome, None
+                else:
+                    failure, steps = None, outcome
+            if failure is None:
+                assert steps is not None
+                ok, why, dt = validate_plan(task, plan)
+                stats.validation_time += dt
+                if not ok:
+                    # The SMT encoding and the validator disagree: a bug, never a returned plan.
+                    raise RuntimeError(f"internal error: plan {[str(a) for a in plan]} is invalid: {why}")
+                if iface is not None:
+                    geo = self._verify_geometry(problem, steps)
+                    if geo:
+                        notes.append(f"dense replay rejected a plan: {geo[0]}")
+                        planner.block_plan(plan)
+                        steps = None
+                        continue
+                break
+            self._learn(planner, plan, failure, iface)
+            if progress is not None:
+                progress({"plans_tried": stats.plans_tried, "horizon": planner.k,
+                          "solver_calls": planner.stats.solver_calls,
+                          "failed": str(plan[failure.index]), "reason": failure.result.reason,
+                          "culprits": list(failure.result.culprits)})
+        # statistics
+        ps = planner.stats
+        stats.solver_calls = ps.solver_calls
+        stats.task_time = ps.solve_time + ps.encode_time
+        stats.horizon = planner.k if steps is None else len(steps)
+        stats.learned_constraints = ps.learned
+        stats.cleared_constraints = ps.cleared
+        if pipeline is not None:
+            for c in pipeline.screens:
+                st = pipeline.stats.get(c.name)
+                if st:
+                    stats.classifier_calls += st.calls
+                    stats.feasibility_time += st.time
+            if pipeline.refiner is not None and pipeline.refiner.name in pipeline.stats:
+                st = pipeline.stats[pipeline.refiner.name]
+                stats.motion_calls = st.calls
+                stats.motion_time = st.time
+                stats.feasibility_time += st.time
+        stats.total_time = time.perf_counter() - t_start + problem.parse_time + problem.ground_time
+        solved = steps is not None
+        return SolveResult(solved, steps or [], stats, {}, "" if solved else reason, notes=notes)
+
+    # -- checking one plan -------------------------------------------------------------------
+    def _check(self, problem: TampProblem, pipeline: FeasibilityPipeline, plan: list[GroundAction],
+               cache: dict, stats: SolveStats) -> _Failure | list[PlanStep]:
+        task, iface = problem.task, problem.interface
+        assert iface is not None
+        atoms = [task.init]
+        for a in plan:
+            atoms.append(task.apply(a, atoms[-1]))
+        if pipeline.screens:
+            # The paper's IDTMP-NFC: only plans every screen accepts reach the motion planner.
+            state = iface.initial_state()
+            for i, a in enumerate(plan):
+                q = iface.query(a, state)
+                if q is not None:
+                    rejected = pipeline.screen(q)
+                    if rejected is not None:
+                        return _Failure(i, q, rejected, atoms[i])
+                state = iface.advance(q, state)
+        stats.plans_refined += 1
+        state = iface.initial_state()
+        steps = []
+        reuse = bool(self.settings["reuse_prefixes"])
+        for i, a in enumerate(plan):
+            key = tuple(x.index for x in plan[: i + 1])
+            entry = cache.get(key) if reuse else None
+            if entry is None:
+                q = iface.query(a, state)
+                res = pipeline.refine(q) if q is not None else None
+                after = state if q is None else (iface.advance(q, state, res) if res.feasible else None)
+                entry = _Refined(q, res, after)
+                cache[key] = entry
+            if entry.result is not None and not entry.result.feasible:
+                assert entry.query is not None
+                return _Failure(i, entry.query, entry.result, atoms[i])
+            kind, body, direction = iface.describe(a)
+            if entry.result is None:
+                steps.append(PlanStep(a.name, a.args, "other", trajectory=[list(state.configuration)]))
+            else:
+                r = entry.result
+                steps.append(PlanStep(a.name, a.args, kind, body, direction,
+                                      [list(q) for q in (r.trajectory or [])], r.attached,
+                                      r.grasp.body_in_hand if r.grasp is not None else None))
+            state = entry.after
+        return steps
+
+    def _learn(self, planner: SmtPlanner, plan: list[GroundAction], failure: _Failure, iface) -> None:
+        mode = self.settings["generalisation"]
+        action = plan[failure.index]
+        if mode == "plan":
+            planner.block_plan(plan[: failure.index + 1])
+        elif mode == "state":
+            planner.forbid(action, iface.full_premise(failure.atoms))
+        else:
+            planner.forbid(action, iface.relevant_premise(failure.atoms, failure.query,
+                                                          failure.result.culprits))
+
+    def _verify_geometry(self, problem: TampProblem, steps: list[PlanStep]) -> list[str]:
+        from tampkit.world.replay import check_plan_document, scene_document
+
+        doc = {"plan": [s.to_json() for s in steps], "scene": scene_document(problem.scene)}
+        return list(check_plan_document(doc))
+
+
+SPEC = StrategySpec(
+    name="idtmp",
+    factory=Idtmp,
+    description="iteratively deepened TAMP: incremental SMT task planning + feasibility pipeline + "
+                "learned constraints (plan / state / relevant generalisation)",
+    defaults=DEFAULTS,
+)

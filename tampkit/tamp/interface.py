@@ -1,0 +1,147 @@
+"""The task-motion interface: symbolic steps become feasibility queries, failures become premises.
+
+It follows a task plan through the geometry: the world state before each step (box poses, robot
+configuration, held box) is the initial scene changed by the steps before it. A pick's target pose
+is where the box stands; a place's is the location's grid point on its support, the box keeping the
+orientation it had when picked.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from tampkit.errors import InputError
+from tampkit.feasibility.protocol import FeasibilityQuery, FeasibilityResult, WorldState
+from tampkit.pddl.grounding import GroundAction, GroundTask
+from tampkit.world.scene import Discretisation, Scene
+
+
+class TaskMotionInterface:
+    """Maps the ground actions of one task onto one scene at one resolution."""
+
+    def __init__(self, task: GroundTask, scene: Scene, disc: Discretisation):
+        self.task = task
+        self.scene = scene
+        self.disc = disc
+        self.bindings = scene.bindings
+        self._params: dict[str, tuple[str, int, int, int | None]] = {}
+        up = task.problem
+        for name, b in scene.bindings.actions.items():
+            key = f"bindings.actions.{name}"
+            if not up.has_action(name):
+                raise InputError(f"{key}: the domain has no action {name!r} "
+                                 f"(actions: {', '.join(a.name for a in up.actions)})", source=scene.path)
+            params = [p.name for p in up.action(name).parameters]
+            idx = []
+            for part in ("body", "location", "direction"):
+                v = getattr(b, part)
+                if v is None:
+                    idx.append(None)
+                    continue
+                if isinstance(v, str):
+                    v = v.lstrip("?")
+                    if v not in params:
+                        raise InputError(f"{key}.{part}: {name} has no parameter ?{v} "
+                                         f"(parameters: {', '.join('?' + p for p in params)})",
+                                         source=scene.path)
+                    v = params.index(v)
+                if not 0 <= v < len(params):
+                    raise InputError(f"{key}.{part}: parameter index {v} out of range for {name} "
+                                     f"({len(params)} parameters)", source=scene.path)
+                idx.append(v)
+            self._params[name] = (b.kind, idx[0], idx[1], idx[2])
+        movable = {b.name for b in scene.movable}
+        for obj, body in scene.bindings.objects.items():
+            if body not in movable:
+                raise InputError(f"bindings.objects.{obj}: body {body!r} is not movable", source=scene.path)
+        self._objects_of_body = {b: scene.bindings.object_of(b) for b in movable}
+        self._atoms_mentioning: dict[str, list[int]] = {}
+        for i, (_, args) in enumerate(task.atoms):
+            for a in set(args):
+                self._atoms_mentioning.setdefault(a, []).append(i)
+
+    # -- the geometric state along a plan ----------------------------------------------------
+    def initial_state(self) -> WorldState:
+        """The scene's initial world state."""
+        return WorldState({b.name: b.pose for b in self.scene.movable},
+                          tuple(self.scene.robot.initial_configuration))
+
+    def kind(self, action: GroundAction) -> str:
+        """'pick', 'place' or 'other' (no geometric effect)."""
+        p = self._params.get(action.name)
+        return p[0] if p else "other"
+
+    def describe(self, action: GroundAction) -> tuple[str, str | None, str | None]:
+        """(kind, body, direction) of a ground action."""
+        p = self._params.get(action.name)
+        if p is None:
+            return "other", None, None
+        kind, bi, _, di = p
+        return kind, self.bindings.body_of(action.args[bi]), self._direction(action, di)
+
+    def _direction(self, action: GroundAction, di: int | None) -> str:
+        if di is None:
+            return self.bindings.default_direction
+        obj = action.args[di]
+        d = self.bindings.directions.get(obj)
+        if d is None:
+            raise InputError(f"bindings.directions: no direction given for PDDL object {obj!r} "
+                             f"(used by {action})", source=self.scene.path)
+        return d
+
+    def query(self, action: GroundAction, state: WorldState) -> FeasibilityQuery | None:
+        """The feasibility query for action in state; None for actions without geometry."""
+        p = self._params.get(action.name)
+        if p is None:
+            return None
+        kind, bi, li, di = p
+        body = self.bindings.body_of(action.args[bi])
+        direction = self._direction(action, di)
+        if kind == "pick":
+            if body not in state.poses:
+                raise InputError(f"{action}: body {body!r} is not a movable body of the scene standing "
+                                 "on a support", source=self.scene.path)
+            target = state.poses[body]
+        else:
+            loc = action.args[li]
+            if loc not in self.disc.locations:
+                raise InputError(f"{action}: {loc!r} is not a grid location of the scene's regions",
+                                 source=self.scene.path)
+            held_pose = state.held_pose or self.scene.body(body).pose
+            target = self.disc.placed_pose(self.scene, body, loc, held_pose.orientation)
+        return FeasibilityQuery(kind, body, direction, target, state, str(action))
+
+    def advance(self, query: FeasibilityQuery | None, state: WorldState,
+                result: FeasibilityResult | None = None) -> WorldState:
+        """The state after a step; the configuration moves only along a refiner's trajectory."""
+        if query is None:
+            return state
+        q = tuple(result.trajectory[-1]) if result is not None and result.trajectory else state.configuration
+        if query.kind == "pick":
+            poses = {b: p for b, p in state.poses.items() if b != query.body}
+            grasp = result.grasp if result is not None else None
+            return WorldState(poses, q, query.body, grasp, query.target_pose)
+        poses = dict(state.poses)
+        poses[query.body] = query.target_pose
+        return WorldState(poses, q)
+
+    # -- failures as premises ----------------------------------------------------------------
+    def relevant_premise(self, atoms_true: frozenset[int], query: FeasibilityQuery,
+                         culprits: tuple[str, ...]) -> list[tuple[int, bool]]:
+        """The true atoms that mention the target body or a culprit: "where they were"."""
+        objects = {self._objects_of_body.get(b, b) for b in (query.body, *culprits)}
+        lits = set()
+        for obj in objects:
+            for i in self._atoms_mentioning.get(obj, ()):
+                if i in atoms_true:
+                    lits.add((i, True))
+        return sorted(lits)
+
+    def full_premise(self, atoms_true: frozenset[int]) -> list[tuple[int, bool]]:
+        """The exact symbolic state: every atom with its value."""
+        return [(i, i in atoms_true) for i in range(len(self.task.atoms))]
+
+
+def with_configuration(state: WorldState, q) -> WorldState:
+    """The same state with another robot configuration."""
+    return replace(state, configuration=tuple(q))

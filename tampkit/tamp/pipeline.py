@@ -1,0 +1,84 @@
+"""The feasibility pipeline: screens (which only prune) first, then the refiner (which plans motion)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+from tampkit.errors import InputError
+from tampkit.feasibility.protocol import (CheckerContext, FeasibilityChecker, FeasibilityQuery,
+                                          FeasibilityResult)
+
+
+@dataclass
+class CheckerStats:
+    """Calls, rejections and seconds of one checker."""
+
+    calls: int = 0
+    rejected: int = 0
+    time: float = 0.0
+
+
+@dataclass
+class FeasibilityPipeline:
+    """Checkers in order: every screen must accept a step before the refiner is asked."""
+
+    screens: list[FeasibilityChecker]
+    refiner: FeasibilityChecker | None
+    stats: dict[str, CheckerStats] = field(default_factory=dict)
+
+    @property
+    def names(self) -> list[str]:
+        """The checkers' names in order."""
+        return [c.name for c in self.screens] + ([self.refiner.name] if self.refiner else [])
+
+    def _run(self, checker: FeasibilityChecker, query: FeasibilityQuery) -> FeasibilityResult:
+        st = self.stats.setdefault(checker.name, CheckerStats())
+        t0 = time.perf_counter()
+        res = checker.check(query)
+        dt = time.perf_counter() - t0
+        res.time = res.time or dt
+        st.calls += 1
+        st.time += dt
+        st.rejected += not res.feasible
+        return res
+
+    def screen(self, query: FeasibilityQuery) -> FeasibilityResult | None:
+        """The first screen's rejection of query, or None if every screen accepts it."""
+        for c in self.screens:
+            res = self._run(c, query)
+            if not res.feasible:
+                return res
+        return None
+
+    def refine(self, query: FeasibilityQuery) -> FeasibilityResult:
+        """The refiner's answer (with a trajectory when feasible)."""
+        assert self.refiner is not None
+        return self._run(self.refiner, query)
+
+    def close(self) -> None:
+        """Close every checker."""
+        for c in [*self.screens, *([self.refiner] if self.refiner else [])]:
+            try:
+                c.close()
+            except Exception:
+                pass
+
+
+def build_pipeline(names: list[str], registry, scene, settings: dict, seed: int) -> tuple[FeasibilityPipeline, list[str]]:
+    """Instantiate the named checkers; a pipeline without a refiner gets the motion checker appended."""
+    notes = []
+    names = list(names)
+    specs = [registry.get("checkers", n, key="feasibility.pipeline") for n in names]
+    if not specs or not specs[-1].refines:
+        specs.append(registry.get("checkers", "motion", key="feasibility.pipeline"))
+        notes.append(f"feasibility pipeline {names} ends without a refiner: the motion checker refines")
+    for s in specs[:-1]:
+        if s.refines:
+            raise InputError(f"checker {s.name!r} returns trajectories and must come last in the pipeline "
+                             f"{[x.name for x in specs]}", source="feasibility.pipeline")
+    checkers = []
+    for s in specs:
+        ctx = CheckerContext(scene, dict(settings.get(s.name, {}) or {}), seed)
+        checkers.append(s.factory(ctx))
+    return FeasibilityPipeline(checkers[:-1], checkers[-1]), notes

@@ -1,0 +1,47 @@
+"""A TAMP problem assembled: PDDL parsed, the scene discretised into it, the task grounded."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+from tampkit.pddl.grounding import GroundTask
+from tampkit.pddl.problem import PddlProblem, load_problem
+from tampkit.tamp.interface import TaskMotionInterface
+from tampkit.world.scene import Discretisation, Scene, discretise, initial_facts, load_scene
+
+
+@dataclass
+class TampProblem:
+    """Everything a strategy needs about one problem; scene is None for symbolic problems."""
+
+    name: str
+    pddl: PddlProblem
+    task: GroundTask
+    scene: Scene | None = None
+    discretisation: Discretisation | None = None
+    interface: TaskMotionInterface | None = None
+    resolution: float | None = None
+    parse_time: float = 0.0
+    ground_time: float = 0.0
+    notes: list[str] = field(default_factory=list)
+
+
+def build_problem(name: str, domain_file: str, problem_file: str, scene_file: str | None = None,
+                  resolution: float | None = None) -> TampProblem:
+    """Parse, add the scene's locations and facts, ground; faults are InputErrors."""
+    t0 = time.perf_counter()
+    pddl = load_problem(domain_file, problem_file)
+    scene = disc = None
+    if scene_file is not None:
+        scene = load_scene(scene_file)
+        disc = discretise(scene, resolution if resolution is not None else 0.04)
+        pddl.add_objects(sorted(disc.locations), scene.bindings.location_type,
+                         source=f"{scene.path}: bindings.location_type")
+        pddl.add_facts(initial_facts(scene, disc), source=f"{scene.path}: bindings")
+    t1 = time.perf_counter()
+    task = pddl.ground()
+    t2 = time.perf_counter()
+    interface = TaskMotionInterface(task, scene, disc) if scene is not None else None
+    return TampProblem(name, pddl, task, scene, disc, interface,
+                       disc.resolution if disc else None, t1 - t0, t2 - t1, list(pddl.notes))

@@ -1,0 +1,89 @@
+"""What a solve returns: the plan (symbolic steps with trajectories), statistics, the plan document."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from tampkit.world.pose import Pose
+
+
+@dataclass
+class PlanStep:
+    """One step of a plan: the ground action and, for picks and places, its motion."""
+
+    action: str
+    args: tuple[str, ...]
+    kind: str = "other"                       # "pick" | "place" | "other"
+    body: str | None = None
+    direction: str | None = None
+    trajectory: list[list[float]] = field(default_factory=list)
+    attached: str | None = None
+    grasp: Pose | None = None
+
+    @property
+    def text(self) -> str:
+        """The step as PDDL: (action arg ...)."""
+        return "(" + " ".join((self.action, *self.args)) + ")"
+
+    def to_json(self) -> dict:
+        """The plan document's form of the step."""
+        return {"action": self.action, "args": list(self.args), "kind": self.kind, "body": self.body,
+                "direction": self.direction,
+                "trajectory": [[float(v) for v in q] for q in self.trajectory],
+                "attached": self.attached,
+                "grasp": self.grasp.to_json() if self.grasp is not None else None}
+
+
+@dataclass
+class SolveStats:
+    """Statistics of one solve (design.md's plan document names; times in seconds)."""
+
+    total_time: float = 0.0
+    task_time: float = 0.0
+    motion_time: float = 0.0
+    feasibility_time: float = 0.0
+    solver_calls: int = 0
+    motion_calls: int = 0
+    classifier_calls: int = 0
+    plans_tried: int = 0
+    plans_refined: int = 0
+    horizon: int = 0
+    parse_time: float = 0.0
+    ground_time: float = 0.0
+    validation_time: float = 0.0
+    learned_constraints: int = 0
+    cleared_constraints: int = 0
+    atoms: int = 0
+    ground_actions: int = 0
+    locations: int = 0
+
+    def to_json(self) -> dict:
+        """All statistics as a flat dict."""
+        return {k: (round(v, 6) if isinstance(v, float) else v) for k, v in asdict(self).items()}
+
+
+@dataclass
+class SolveResult:
+    """A plan (or the reason there is none), its statistics and what produced it."""
+
+    solved: bool
+    steps: list[PlanStep]
+    stats: SolveStats
+    problem: dict[str, Any]                   # domain, problem file, resolution, seed, strategy, feasibility
+    reason: str = ""
+    scene: dict[str, Any] | None = None       # the plan document's scene section
+    notes: list[str] = field(default_factory=list)
+    verification: list[str] = field(default_factory=list)   # what the final checks found
+
+    def document(self) -> dict:
+        """The plan document of design.md."""
+        doc = {"solved": self.solved, "problem": self.problem,
+               "plan": [s.to_json() for s in self.steps], "stats": self.stats.to_json()}
+        if not self.solved:
+            doc["reason"] = self.reason
+        if self.scene is not None:
+            doc["scene"] = self.scene
+        if self.notes:
+            doc["notes"] = list(self.notes)
+        return doc

@@ -1,0 +1,88 @@
+"""One solve, from composed settings to a verified result (what `tampkit solve` and experiments call)."""
+
+from __future__ import annotations
+
+import random
+import time
+from pathlib import Path
+from typing import Callable
+
+from omegaconf import DictConfig
+
+from tampkit.config import plain
+from tampkit.domain_pack import DomainSpec, resolve_problem_file
+from tampkit.errors import InputError
+from tampkit.plugins.manager import registry
+from tampkit.tamp.pipeline import build_pipeline
+from tampkit.tamp.problem import TampProblem, build_problem
+from tampkit.tamp.result import SolveResult
+
+
+def resolve_domain(cfg: DictConfig) -> tuple[DomainSpec, str, str | None]:
+    """(domain spec, problem file, scene file) named by the domain settings."""
+    d = cfg.domain
+    if d.file is not None:
+        path = Path(d.file)
+        if not path.is_file():
+            raise InputError("domain file not found", source=str(path))
+        spec = DomainSpec(d.name or path.parent.name, str(path.resolve()), "", None)
+        if d.problem is None:
+            raise InputError("a domain file needs a problem file", source="domain.problem")
+    else:
+        spec = registry().get("domains", d.name, key="domain")
+    problem = resolve_problem_file(spec, d.problem)
+    scene = d.scene if d.scene is not None else spec.scene
+    if d.scene is not None and not Path(d.scene).is_file():
+        raise InputError("scene file not found", source=str(d.scene))
+    return spec, problem, scene
+
+
+def load(cfg: DictConfig) -> TampProblem:
+    """The problem the settings name, parsed, discretised and grounded."""
+    spec, problem_file, scene_file = resolve_domain(cfg)
+    return build_problem(spec.name, spec.domain, problem_file, scene_file, float(cfg.resolution))
+
+
+def solve(cfg: DictConfig, progress: Callable[[dict], None] | None = None,
+          problem: TampProblem | None = None) -> SolveResult:
+    """Solve the problem the settings name with the chosen strategy and feasibility pipeline."""
+    t0 = time.perf_counter()
+    seed = int(cfg.seed)
+    random.seed(seed)
+    reg = registry()
+    strat_settings = plain(cfg.strategy)
+    strat_spec = reg.get("strategies", strat_settings.pop("name"), key="strategy")
+    if problem is None:
+        problem = load(cfg)
+    deadline = t0 + float(cfg.time_limit)
+    strategy = strat_spec.factory(strat_settings, seed)
+    pipeline = None
+    notes = list(problem.notes)
+    if problem.scene is not None:
+        pipeline, pnotes = build_pipeline(list(plain(cfg.feasibility.pipeline)), reg, problem.scene,
+                                          plain(cfg.checkers) or {}, seed)
+        notes.extend(pnotes)
+    elif strat_spec.needs_scene:
+        raise InputError(f"strategy {strat_spec.name!r} needs a scene; domain {problem.name!r} has none",
+                         source="strategy")
+    try:
+        result = strategy.solve(problem, pipeline, deadline, progress)
+    finally:
+        if pipeline is not None:
+            pipeline.close()
+    result.problem = {
+        "domain": problem.name,
+        "problem_file": problem.pddl.problem_file,
+        "resolution": problem.resolution,
+        "seed": seed,
+        "strategy": strat_spec.name,
+        "feasibility": str(cfg.feasibility.name) if problem.scene is not None else None,
+        "pipeline": pipeline.names if pipeline is not None else [],
+        "generalisation": strat_settings.get("generalisation"),
+    }
+    result.notes = notes + result.notes
+    if problem.scene is not None:
+        from tampkit.world.replay import scene_document
+
+        result.scene = scene_document(problem.scene)
+    return result

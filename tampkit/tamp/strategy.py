@@ -1,0 +1,27 @@
+"""The strategy contract: a TAMP algorithm selectable by name (strategy=NAME)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping, Protocol
+
+
+class Strategy(Protocol):
+    """Solves one TampProblem with a feasibility pipeline within a deadline."""
+
+    name: str
+
+    def solve(self, problem, pipeline, deadline: float, progress=None):
+        """Return a tampkit.tamp.result.SolveResult."""
+        ...
+
+
+@dataclass(frozen=True)
+class StrategySpec:
+    """A registered strategy: name, factory(settings: Mapping, seed: int) -> Strategy, defaults."""
+
+    name: str
+    factory: Callable[[Mapping[str, Any], int], Strategy]
+    description: str = ""
+    defaults: Mapping[str, Any] = field(default_factory=dict)
+    needs_scene: bool = False     # False: also solves purely symbolic problems

@@ -1,0 +1,1 @@
+"""The geometric world: scene files, pybullet worlds, robots, replay and rendering."""

@@ -1,0 +1,440 @@
+"""Scene files: the geometry of a problem and its bindings to PDDL.
+
+A scene (YAML) names the robot, the static and movable bodies, the regions on their supports, and
+how PDDL and geometry meet: which PDDL objects are which bodies, which PDDL actions pick and place
+and which of their parameters are the body, the location and the grasp direction. Regions are
+discretised at a resolution into location objects ``<region>_<i>_<j>`` (grid offsets in steps
+from the region centre along x and y) whose facts are added to the PDDL problem.
+
+See docs/scenes.md for the format. Every fault is an InputError naming the file and the key.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from tampkit.errors import InputError
+from tampkit.world.pose import Pose, quat_from_euler
+
+DIRECTIONS = ("+x", "-x", "+y", "-y", "+z")
+ACTION_KINDS = ("pick", "place")
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """The robot: a URDF file (gripper included) standing at a base pose."""
+
+    urdf: str                       # absolute path
+    base_pose: Pose
+    joints: tuple[str, ...]         # the controlled joints, in configuration order
+    end_effector_link: str
+    initial_configuration: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class BodySpec:
+    """A box-shaped body: static (tables, pedestal, shelves) or movable."""
+
+    name: str
+    half_extents: tuple[float, float, float]
+    pose: Pose
+    movable: bool = False
+    color: tuple[float, float, float, float] = (0.6, 0.6, 0.6, 1.0)
+    shape: str = "box"
+
+
+@dataclass(frozen=True)
+class RegionSpec:
+    """A rectangular area on top of a support body where movable bodies may be placed."""
+
+    name: str
+    support: str
+    center: tuple[float, float, float]     # z is the support's top surface
+    half_extents: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class ActionBinding:
+    """Which PDDL action is a pick or a place, and which parameter is which (indices)."""
+
+    action: str
+    kind: str                      # "pick" | "place"
+    body: int | str                # parameter index, or parameter name without "?"
+    location: int | str
+    direction: int | str | None    # None: the scene's default direction
+
+
+@dataclass(frozen=True)
+class Bindings:
+    """How the PDDL problem and the geometry correspond."""
+
+    objects: dict[str, str]             # PDDL object -> body name
+    directions: dict[str, str]          # PDDL object -> "+x" | ... | "+z"
+    default_direction: str
+    actions: dict[str, ActionBinding]   # PDDL action name -> binding
+    location_type: str
+    location_facts: tuple[str, ...]     # templates with {location} {region}
+    body_facts: tuple[str, ...]         # templates with {body} {location} {region}
+
+    def body_of(self, pddl_object: str) -> str:
+        """The body a PDDL object stands for (same name unless mapped)."""
+        return self.objects.get(pddl_object, pddl_object)
+
+    def object_of(self, body: str) -> str:
+        """The PDDL object that stands for a body."""
+        for obj, b in self.objects.items():
+            if b == body:
+                return obj
+        return body
+
+
+@dataclass(frozen=True)
+class Location:
+    """A discretised place: a grid point of a region."""
+
+    name: str
+    region: str
+    index: tuple[int, int]
+    position: tuple[float, float, float]   # on the support's top surface
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A loaded scene file (geometry + bindings); discretise() adds the locations."""
+
+    path: str
+    robot: RobotSpec
+    bodies: tuple[BodySpec, ...]
+    regions: tuple[RegionSpec, ...]
+    bindings: Bindings
+    description: str = ""
+
+    def body(self, name: str) -> BodySpec:
+        """The body called name."""
+        for b in self.bodies:
+            if b.name == name:
+                return b
+        raise KeyError(name)
+
+    @property
+    def movable(self) -> tuple[BodySpec, ...]:
+        """The movable bodies."""
+        return tuple(b for b in self.bodies if b.movable)
+
+    def region(self, name: str) -> RegionSpec:
+        """The region called name."""
+        for r in self.regions:
+            if r.name == name:
+                return r
+        raise KeyError(name)
+
+
+@dataclass(frozen=True)
+class Discretisation:
+    """The regions of a scene cut into grid locations at one resolution."""
+
+    resolution: float
+    locations: dict[str, Location]
+    initial_locations: dict[str, str] = field(default_factory=dict)   # body -> location name
+
+    def placed_pose(self, scene: Scene, body: str, location: str, orientation) -> Pose:
+        """The pose of body resting at location with the given orientation."""
+        loc = self.locations[location]
+        hz = scene.body(body).half_extents[2]
+        return Pose((loc.position[0], loc.position[1], loc.position[2] + hz), tuple(orientation))
+
+
+def region_grid(region: RegionSpec, resolution: float) -> list[Location]:
+    """Grid locations of a region: (2*floor(L/2/s)+1) per side, centred on the region."""
+    nx = int(math.floor(region.half_extents[0] / resolution + 1e-9))
+    ny = int(math.floor(region.half_extents[1] / resolution + 1e-9))
+    cx, cy, cz = region.center
+    out = []
+    for i in range(-nx, nx + 1):
+        for j in range(-ny, ny + 1):
+            out.append(Location(f"{region.name}_{i}_{j}", region.name, (i, j),
+                                (cx + i * resolution, cy + j * resolution, cz)))
+    return out
+
+
+def discretise(scene: Scene, resolution: float) -> Discretisation:
+    """Cut every region at resolution; each movable body starts at the location nearest to it."""
+    if not (isinstance(resolution, (int, float)) and resolution > 0):
+        raise InputError(f"resolution must be a positive number of metres, got {resolution!r}",
+                         source="resolution")
+    locations: dict[str, Location] = {}
+    for region in scene.regions:
+        for loc in region_grid(region, resolution):
+            locations[loc.name] = loc
+    initial: dict[str, str] = {}
+    for body in scene.movable:
+        region = _region_containing(scene, body)
+        if region is None:
+            continue
+        grid = [loc for loc in locations.values() if loc.region == region.name]
+        x, y = body.pose.position[0], body.pose.position[1]
+        nearest = min(grid, key=lambda l: ((l.position[0] - x) ** 2 + (l.position[1] - y) ** 2, l.name))
+        initial[body.name] = nearest.name
+    return Discretisation(float(resolution), locations, initial)
+
+
+def _region_containing(scene: Scene, body: BodySpec) -> RegionSpec | None:
+    x, y, _ = body.pose.position
+    for region in scene.regions:
+        cx, cy, _ = region.center
+        hx, hy = region.half_extents
+        if abs(x - cx) <= hx + 1e-9 and abs(y - cy) <= hy + 1e-9:
+            return region
+    return None
+
+
+def initial_facts(scene: Scene, disc: Discretisation) -> list[str]:
+    """The PDDL facts the discretisation adds to the problem's initial state, as "(pred a b)"."""
+    b = scene.bindings
+    facts: list[str] = []
+    for loc in disc.locations.values():
+        for t in b.location_facts:
+            facts.append(t.format(location=loc.name, region=loc.region))
+    for body, lname in sorted(disc.initial_locations.items()):
+        loc = disc.locations[lname]
+        for t in b.body_facts:
+            facts.append(t.format(body=b.object_of(body), location=lname, region=loc.region))
+    return facts
+
+
+# ---------------------------------------------------------------------------------------------
+# Loading and validation
+
+
+class _Reader:
+    """Typed access to a YAML mapping whose faults name the file and the key path."""
+
+    def __init__(self, path: str):
+        self.path = path
+
+    def fail(self, key: str, message: str) -> InputError:
+        return InputError(f"{key}: {message}", source=self.path)
+
+    def mapping(self, value: Any, key: str) -> dict:
+        if not isinstance(value, dict):
+            raise self.fail(key, f"expected a mapping, got {type(value).__name__}")
+        return value
+
+    def require(self, data: dict, key: str, where: str) -> Any:
+        if key not in data:
+            raise self.fail(f"{where}.{key}" if where else key, "missing")
+        return data[key]
+
+    def unknown(self, data: dict, allowed: set[str], where: str) -> None:
+        extra = sorted(set(data) - allowed)
+        if extra:
+            raise self.fail(f"{where}.{extra[0]}" if where else extra[0],
+                            f"unknown key (expected one of: {', '.join(sorted(allowed))})")
+
+    def numbers(self, value: Any, n: int, key: str, positive: bool = False) -> tuple[float, ...]:
+        if not isinstance(value, (list, tuple)) or len(value) != n or not all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+            raise self.fail(key, f"expected a list of {n} numbers, got {value!r}")
+        if positive and not all(v > 0 for v in value):
+            raise self.fail(key, f"expected positive numbers, got {value!r}")
+        return tuple(float(v) for v in value)
+
+    def string(self, value: Any, key: str) -> str:
+        if not isinstance(value, str) or not value:
+            raise self.fail(key, f"expected a non-empty string, got {value!r}")
+        return value
+
+    def orientation(self, data: dict, key: str) -> tuple[float, float, float, float]:
+        if "orientation" in data and "rpy" in data:
+            raise self.fail(key, "give either orientation (quaternion) or rpy, not both")
+        if "rpy" in data:
+            r = self.numbers(data["rpy"], 3, f"{key}.rpy")
+            return quat_from_euler(*r)
+        if "orientation" in data:
+            q = self.numbers(data["orientation"], 4, f"{key}.orientation")
+            norm = math.sqrt(sum(v * v for v in q))
+            if norm < 1e-9:
+                raise self.fail(f"{key}.orientation", "quaternion has zero length")
+            return tuple(v / norm for v in q)  # type: ignore[return-value]
+        return (0.0, 0.0, 0.0, 1.0)
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read and validate a scene file."""
+    path = Path(path)
+    src = str(path)
+    if not path.is_file():
+        raise InputError("scene file not found", source=src)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        raise InputError(f"YAML syntax error: {getattr(exc, 'problem', exc)}", source=src,
+                         line=mark.line + 1 if mark else None,
+                         column=mark.column + 1 if mark else None) from None
+    rd = _Reader(src)
+    data = rd.mapping(data, "(top level)")
+    rd.unknown(data, {"description", "robot", "bodies", "regions", "bindings"}, "")
+    robot = _load_robot(rd, rd.mapping(rd.require(data, "robot", ""), "robot"), path.parent)
+    bodies_raw = rd.require(data, "bodies", "")
+    if not isinstance(bodies_raw, list):
+        raise rd.fail("bodies", "expected a list of bodies")
+    bodies = tuple(_load_body(rd, b, f"bodies[{i}]") for i, b in enumerate(bodies_raw))
+    names = [b.name for b in bodies]
+    for i, n in enumerate(names):
+        if n in names[:i]:
+            raise rd.fail(f"bodies[{i}].name", f"duplicate body name {n!r}")
+    regions_raw = data.get("regions", []) or []
+    if not isinstance(regions_raw, list):
+        raise rd.fail("regions", "expected a list of regions")
+    regions = tuple(_load_region(rd, r, f"regions[{i}]", bodies) for i, r in enumerate(regions_raw))
+    rnames = [r.name for r in regions]
+    for i, n in enumerate(rnames):
+        if n in rnames[:i] or n in names:
+            raise rd.fail(f"regions[{i}].name", f"duplicate name {n!r}")
+    bindings = _load_bindings(rd, rd.mapping(rd.require(data, "bindings", ""), "bindings"), bodies)
+    desc = data.get("description", "")
+    return Scene(src, robot, bodies, regions, bindings, str(desc or ""))
+
+
+def _load_robot(rd: _Reader, data: dict, base_dir: Path) -> RobotSpec:
+    from tampkit.world import robots
+
+    rd.unknown(data, {"urdf", "base_position", "base_orientation", "base_rpy", "joints",
+                      "end_effector_link", "initial_configuration"}, "robot")
+    urdf_name = rd.string(rd.require(data, "urdf", "robot"), "robot.urdf")
+    known = robots.known_robot(urdf_name)
+    if known is not None:
+        urdf, defaults = known.urdf, known
+    else:
+        p = Path(urdf_name)
+        p = p if p.is_absolute() else (base_dir / p)
+        if not p.is_file():
+            raise rd.fail("robot.urdf", f"no shipped robot and no file called {urdf_name!r} "
+                          f"(shipped: {', '.join(robots.ROBOTS)})")
+        urdf, defaults = str(p.resolve()), None
+    base_pos = rd.numbers(data.get("base_position", [0, 0, 0]), 3, "robot.base_position")
+    if "base_rpy" in data:
+        base_q = quat_from_euler(*rd.numbers(data["base_rpy"], 3, "robot.base_rpy"))
+    else:
+        base_q = rd.numbers(data.get("base_orientation", [0, 0, 0, 1]), 4, "robot.base_orientation")
+    joints = data.get("joints", list(defaults.joints) if defaults else None)
+    if not isinstance(joints, list) or not joints or not all(isinstance(j, str) for j in joints):
+        raise rd.fail("robot.joints", "expected a list of joint names")
+    ee = data.get("end_effector_link", defaults.end_effector_link if defaults else None)
+    ee = rd.string(ee, "robot.end_effector_link")
+    q0 = data.get("initial_configuration",
+                  list(defaults.home_configuration) if defaults else None)
+    q0 = rd.numbers(q0, len(joints), "robot.initial_configuration")
+    return RobotSpec(urdf, Pose(base_pos, base_q), tuple(joints), ee, q0)  # type: ignore[arg-type]
+
+
+def _load_body(rd: _Reader, data: Any, key: str) -> BodySpec:
+    data = rd.mapping(data, key)
+    rd.unknown(data, {"name", "shape", "half_extents", "size", "position", "orientation", "rpy",
+                      "movable", "color"}, key)
+    name = rd.string(rd.require(data, "name", key), f"{key}.name")
+    shape = data.get("shape", "box")
+    if shape != "box":
+        raise rd.fail(f"{key}.shape", f"unsupported shape {shape!r} (supported: box)")
+    if "size" in data and "half_extents" in data:
+        raise rd.fail(key, "give either size or half_extents, not both")
+    if "size" in data:
+        he = tuple(v / 2 for v in rd.numbers(data["size"], 3, f"{key}.size", positive=True))
+    else:
+        he = rd.numbers(rd.require(data, "half_extents", key), 3, f"{key}.half_extents", positive=True)
+    pos = rd.numbers(rd.require(data, "position", key), 3, f"{key}.position")
+    q = rd.orientation(data, key)
+    movable = data.get("movable", False)
+    if not isinstance(movable, bool):
+        raise rd.fail(f"{key}.movable", f"expected true or false, got {movable!r}")
+    color = data.get("color", [0.6, 0.6, 0.6, 1.0])
+    if isinstance(color, list) and len(color) == 3:
+        color = [*color, 1.0]
+    color = rd.numbers(color, 4, f"{key}.color")
+    return BodySpec(name, he, Pose(pos, q), movable, color, shape)  # type: ignore[arg-type]
+
+
+def _load_region(rd: _Reader, data: Any, key: str, bodies: tuple[BodySpec, ...]) -> RegionSpec:
+    data = rd.mapping(data, key)
+    rd.unknown(data, {"name", "support", "center", "half_extents", "size"}, key)
+    name = rd.string(rd.require(data, "name", key), f"{key}.name")
+    support = rd.string(rd.require(data, "support", key), f"{key}.support")
+    sup = next((b for b in bodies if b.name == support), None)
+    if sup is None:
+        raise rd.fail(f"{key}.support", f"no body called {support!r}")
+    if "size" in data:
+        he = tuple(v / 2 for v in rd.numbers(data["size"], 2, f"{key}.size", positive=True))
+    else:
+        he = rd.numbers(rd.require(data, "half_extents", key), 2, f"{key}.half_extents", positive=True)
+    c = rd.require(data, "center", key)
+    c = rd.numbers(c, 2, f"{key}.center")
+    top = sup.pose.position[2] + sup.half_extents[2]
+    return RegionSpec(name, support, (c[0], c[1], top), he)  # type: ignore[arg-type]
+
+
+def _load_bindings(rd: _Reader, data: dict, bodies: tuple[BodySpec, ...]) -> Bindings:
+    rd.unknown(data, {"objects", "directions", "default_direction", "actions", "location_type",
+                      "location_facts", "body_facts"}, "bindings")
+    body_names = {b.name for b in bodies}
+    objects_raw = data.get("objects", {}) or {}
+    rd.mapping(objects_raw, "bindings.objects")
+    objects: dict[str, str] = {}
+    for obj, body in objects_raw.items():
+        if body not in body_names:
+            raise rd.fail(f"bindings.objects.{obj}", f"no body called {body!r}")
+        objects[str(obj)] = str(body)
+    directions_raw = data.get("directions", {}) or {}
+    rd.mapping(directions_raw, "bindings.directions")
+    directions: dict[str, str] = {}
+    for obj, d in directions_raw.items():
+        if d not in DIRECTIONS:
+            raise rd.fail(f"bindings.directions.{obj}",
+                          f"unknown direction {d!r} (expected one of {', '.join(DIRECTIONS)})")
+        directions[str(obj)] = d
+    default_direction = data.get("default_direction", "+z")
+    if default_direction not in DIRECTIONS:
+        raise rd.fail("bindings.default_direction",
+                      f"unknown direction {default_direction!r} (expected one of {', '.join(DIRECTIONS)})")
+    actions_raw = rd.mapping(rd.require(data, "actions", "bindings"), "bindings.actions")
+    actions: dict[str, ActionBinding] = {}
+    for name, spec in actions_raw.items():
+        key = f"bindings.actions.{name}"
+        spec = rd.mapping(spec, key)
+        rd.unknown(spec, {"kind", "body", "location", "direction"}, key)
+        kind = spec.get("kind")
+        if kind not in ACTION_KINDS:
+            raise rd.fail(f"{key}.kind", f"expected one of {', '.join(ACTION_KINDS)}, got {kind!r}")
+        idx = {}
+        for part in ("body", "location", "direction"):
+            v = spec.get(part)
+            if v is None and part == "direction":
+                idx[part] = None
+                continue
+            if not isinstance(v, (int, str)) or isinstance(v, bool):
+                raise rd.fail(f"{key}.{part}", "expected a parameter index or name")
+            idx[part] = v
+        actions[str(name)] = ActionBinding(str(name), kind, idx["body"], idx["location"],  # type: ignore[arg-type]
+                                           idx["direction"])
+    loc_type = rd.string(data.get("location_type", "location"), "bindings.location_type")
+
+    def templates(key: str, allowed: set[str]) -> tuple[str, ...]:
+        raw = data.get(key, []) or []
+        if not isinstance(raw, list) or not all(isinstance(t, str) for t in raw):
+            raise rd.fail(f"bindings.{key}", "expected a list of fact templates like \"(at {body} {location})\"")
+        for i, t in enumerate(raw):
+            try:
+                t.format(**{k: "x" for k in allowed})
+            except (KeyError, IndexError, ValueError) as exc:
+                raise rd.fail(f"bindings.{key}[{i}]",
+                              f"bad template {t!r} ({exc}); placeholders: {', '.join(sorted(allowed))}") from None
+        return tuple(raw)
+
+    return Bindings(objects, directions, default_direction, actions, loc_type,
+                    templates("location_facts", {"location", "region"}),
+                    templates("body_facts", {"body", "location", "region"}))
