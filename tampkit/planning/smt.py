@@ -15,7 +15,8 @@ and z3 keeps what it learned. Since each step takes exactly one action and horiz
 in increasing order, the first plan found is a shortest one.
 
 Learned constraints (from a motion planner, or a user) are guarded by one activation literal, so
-that they can all be cleared at the last horizon (IDTMP's completeness argument):
+that they can all be cleared at the last horizon (IDTMP's completeness argument; the search then
+restarts from the shortest horizon that had a plan):
 - ``block_plan(actions)``: that sequence never again starts a plan;
 - ``forbid(action, premise)``: the action is never taken at a step where every literal of the
   premise holds; instantiated for every step, including steps added later.
@@ -82,6 +83,7 @@ class SmtPlanner:
         self._goal_guards: dict[int, object] = {}
         self.k = 0                         # the horizon now being searched
         self._last_horizon_cleared = False
+        self._first_plan_k: int | None = None
         # Atoms each action adds / deletes, unconditionally or not, for the frame axioms.
         self._adders: list[list[GroundAction]] = [[] for _ in task.atoms]
         self._deleters: list[list[GroundAction]] = [[] for _ in task.atoms]
@@ -254,26 +256,28 @@ class SmtPlanner:
     def next_plan(self, deadline: float | None = None) -> list[GroundAction] | None:
         """The next candidate plan: the current horizon first, deepening while unsat.
 
-        At the last horizon the learned constraints are cleared once (if enabled), so that plans
-        rejected earlier are reconsidered. None when the last horizon is exhausted or time is up.
+        When the last horizon is exhausted under learned constraints, they are cleared (once, if
+        enabled) and the search starts again from the shortest horizon that had a plan, so that
+        plans rejected earlier are reconsidered, shortest first. None when the last horizon is
+        exhausted or the deadline has passed.
         """
         while True:
             if deadline is not None and time.perf_counter() > deadline:
                 return None
             plan = self.solve_at(self.k)
             if plan is not None:
+                if self._first_plan_k is None:
+                    self._first_plan_k = self.k
                 return plan
             if self.k >= self.max_horizon:
                 if (self.clear_at_last_horizon and not self._last_horizon_cleared
                         and self.learned_count):
                     self._last_horizon_cleared = True
                     self.clear_learned()
+                    self.k = self._first_plan_k if self._first_plan_k is not None else 0
                     continue
                 return None
             self.k += 1
-            if self.k == self.max_horizon and self.clear_at_last_horizon and self.learned_count:
-                self._last_horizon_cleared = True
-                self.clear_learned()
 
     def plan(self, deadline: float | None = None) -> list[GroundAction] | None:
         """A shortest plan (no learned constraints involved), or None within the limits."""

@@ -1,0 +1,84 @@
+"""`tampkit run`: Hydra's main over conf/config.yaml; one job solves once or runs an experiment.
+
+Overrides are validated before Hydra starts (a sweep's first value stands in for the sweep), so a
+wrong key or value is an exit-2 error naming the key, as for every other command.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+
+from tampkit.config import compose, prepare_config_store
+from tampkit.errors import InputError
+from tampkit.io import write_atomic
+
+_status = {"code": 0}
+
+
+def _prevalidate(argv: list[str]) -> None:
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    plain = [a for a in argv if not a.startswith("-")]
+    try:
+        parsed = OverridesParser.create().parse_overrides(plain)
+    except Exception as exc:
+        raise InputError(str(exc).splitlines()[0], source="overrides") from None
+    check = []
+    for o, text in zip(parsed, plain):
+        key = o.get_key_element()
+        if key.lstrip("+~").startswith("hydra"):
+            continue
+        if o.is_sweep_override():
+            first = next(iter(o.sweep_string_iterator()), None)
+            if first is None:
+                continue
+            check.append(f"{key}={first}")
+        else:
+            check.append(text)
+    compose(check)
+
+
+def run_job(cfg: DictConfig) -> int:
+    """One Hydra job: write the composed config, then solve once or run the experiment."""
+    from hydra.core.hydra_config import HydraConfig
+
+    from tampkit.plugins.manager import registry
+
+    out = Path(HydraConfig.get().runtime.output_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    write_atomic(out / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
+    if cfg.experiment is None:
+        from tampkit.experiments.sweep import run_single
+
+        return run_single(cfg, out)
+    runner = cfg.experiment.get("runner") or cfg.experiment.get("name")
+    spec = registry().get("experiments", runner, key="experiment.runner")
+    return int(spec.run(cfg, out) or 0)
+
+
+def main_with_hydra(argv: list[str]) -> int:
+    """Validate the overrides, then hand the command line to hydra.main."""
+    import hydra
+
+    prepare_config_store()
+    if not any(a in ("--help", "-h", "--hydra-help", "--info") or a.startswith("--cfg") for a in argv):
+        _prevalidate(argv)
+
+    @hydra.main(config_path="pkg://tampkit.conf", config_name="config", version_base="1.3")
+    def _task(cfg: DictConfig) -> None:
+        try:
+            _status["code"] = max(_status["code"], run_job(cfg))
+        except InputError as exc:
+            print(f"tampkit: error: {exc}", file=sys.stderr)
+            raise SystemExit(2) from None
+
+    saved = sys.argv
+    sys.argv = ["tampkit run", *argv]
+    try:
+        _task()
+    finally:
+        sys.argv = saved
+    return _status["code"]

@@ -1,0 +1,190 @@
+"""Sweeps: solve a domain over resolutions x seeds x variants, one row per run in results.csv.
+
+Configured by conf/experiment/*.yaml (e.g. unpack_sweep.yaml):
+
+    experiment:
+      name: unpack_sweep          # the title of summary.md
+      runner: sweep
+      resolutions: [0.10, 0.08]
+      seeds: [0, 1, 2]
+      variants:                   # label -> overrides applied on top of the command line's
+        relevant: [generalisation=relevant]
+        state: [generalisation=state]
+      quick: {resolutions: [0.1], seeds: [0]}   # what quick=true keeps
+
+Every run is composed anew from the command line's overrides plus the variant's, so a variant may
+change anything (feasibility=nfc, strategy.reuse_prefixes=false, ...). results.csv is rewritten
+atomically after every run; running the same command with hydra.run.dir=DIR resumes, skipping
+the runs DIR/results.csv already holds.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import sys
+import time
+from pathlib import Path
+
+from omegaconf import DictConfig
+
+from tampkit.config import compose, plain
+from tampkit.errors import InputError
+from tampkit.experiments import ExperimentSpec
+from tampkit.io import write_atomic, write_json
+from tampkit.tamp.result import SolveResult, SolveStats
+
+STAT_FIELDS = list(SolveStats().to_json())
+FIELDS = ["experiment", "variant", "domain", "resolution", "seed", "strategy", "feasibility",
+          "generalisation", "solved", "plan_length", "reason", *STAT_FIELDS]
+
+
+def result_row(experiment: str, variant: str, result: SolveResult) -> dict:
+    """One results.csv row for a solve."""
+    p = result.problem
+    row = {"experiment": experiment, "variant": variant, "domain": p.get("domain"),
+           "resolution": p.get("resolution"), "seed": p.get("seed"), "strategy": p.get("strategy"),
+           "feasibility": p.get("feasibility"), "generalisation": p.get("generalisation"),
+           "solved": result.solved, "plan_length": len(result.steps) if result.solved else "",
+           "reason": result.reason}
+    row.update(result.stats.to_json())
+    return row
+
+
+def write_rows(path: Path, rows: list[dict]) -> None:
+    """Write results.csv atomically."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=FIELDS, extrasaction="ignore")
+    w.writeheader()
+    for r in rows:
+        w.writerow(r)
+    write_atomic(path, buf.getvalue())
+
+
+def read_rows(path: Path) -> list[dict]:
+    """Rows of a results.csv, with numbers and booleans parsed."""
+    if not path.is_file():
+        return []
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    out = []
+    for i, r in enumerate(rows, start=2):
+        if None in r or any(v is None for v in r.values()):
+            raise InputError("malformed row (wrong number of fields)", source=str(path), line=i)
+        parsed = {}
+        for k, v in r.items():
+            if v in ("True", "False"):
+                parsed[k] = v == "True"
+            else:
+                try:
+                    parsed[k] = int(v)
+                except ValueError:
+                    try:
+                        parsed[k] = float(v)
+                    except ValueError:
+                        parsed[k] = v
+        out.append(parsed)
+    return out
+
+
+def _base_overrides() -> list[str]:
+    from hydra.core.hydra_config import HydraConfig
+
+    try:
+        task = list(HydraConfig.get().overrides.task)
+    except ValueError:
+        return []
+    # The experiment itself and its reduced form are part of the base; the sweep sets these.
+    return [o for o in task if not o.split("=")[0].lstrip("+~") in ("resolution", "seed")]
+
+
+def _grid(cfg: DictConfig) -> tuple[list[float], list[int], dict[str, list[str]]]:
+    exp = plain(cfg.experiment)
+    resolutions = exp.get("resolutions", [cfg.resolution])
+    seeds = exp.get("seeds", [cfg.seed])
+    variants = exp.get("variants") or {"default": []}
+    if cfg.quick:
+        q = exp.get("quick") or {}
+        resolutions = q.get("resolutions", resolutions[:1])
+        seeds = q.get("seeds", seeds[:1])
+        keep = q.get("variants")
+        if keep is not None:
+            unknown = [v for v in keep if v not in variants]
+            if unknown:
+                raise InputError(f"unknown variant(s) {unknown} (variants: {', '.join(variants)})",
+                                 source="experiment.quick.variants")
+            variants = {k: variants[k] for k in keep}
+    for label, ovs in variants.items():
+        if not isinstance(ovs, list) or not all(isinstance(o, str) for o in ovs):
+            raise InputError("expected a list of overrides like [generalisation=state]",
+                             source=f"experiment.variants.{label}")
+    return [float(r) for r in resolutions], [int(s) for s in seeds], variants
+
+
+def run_sweep(cfg: DictConfig, out: Path) -> int:
+    """Run every (variant, resolution, seed), append rows, then write summary.md and figures."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from tampkit.experiments.report import rebuild
+    from tampkit.tamp.solve import load, solve
+
+    name = str(cfg.experiment.get("name", "sweep"))
+    resolutions, seeds, variants = _grid(cfg)
+    base = _base_overrides()
+    results_path = out / "results.csv"
+    rows = read_rows(results_path)
+    done = {(r["variant"], float(r["resolution"]), int(r["seed"])) for r in rows}
+    runs = [(v, r, s) for v in variants for r in resolutions for s in seeds]
+    todo = [x for x in runs if (x[0], x[1], x[2]) not in done]
+    console = Console(stderr=True)
+    if done:
+        console.print(f"resuming {name}: {len(done)} of {len(runs)} runs already in {results_path}")
+    problems: dict[tuple, object] = {}
+    (out / "plans").mkdir(exist_ok=True)
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), console=console, transient=False) as progress:
+        bar = progress.add_task(name, total=len(runs), completed=len(runs) - len(todo))
+        for variant, res, seed in todo:
+            run_cfg = compose([*base, *variants[variant], f"resolution={res}", f"seed={seed}"])
+            progress.update(bar, description=f"{name}: {variant} r={res:g} seed={seed}")
+            key = (str(run_cfg.domain.name), run_cfg.domain.file, run_cfg.domain.problem,
+                   run_cfg.domain.scene, res)
+            if key not in problems:
+                problems[key] = load(run_cfg)
+            t0 = time.perf_counter()
+            result = solve(run_cfg, problem=problems[key])  # type: ignore[arg-type]
+            row = result_row(name, variant, result)
+            rows.append(row)
+            write_rows(results_path, rows)
+            write_json(out / "plans" / f"{variant}_r{res:g}_s{seed}.json", result.document())
+            s = result.stats
+            verdict = f"{len(result.steps)} actions" if result.solved else f"NOT SOLVED ({result.reason})"
+            progress.console.print(
+                f"{variant:>10s} r={res:<5g} seed={seed}: {verdict}; solver calls {s.solver_calls}, "
+                f"motion calls {s.motion_calls}, plans refined {s.plans_refined}, "
+                f"task {s.task_time:.1f} s, motion {s.motion_time:.1f} s, total {s.total_time:.1f} s "
+                f"(wall {time.perf_counter() - t0:.1f} s)")
+            progress.advance(bar)
+    for p in rebuild(out):
+        console.print(f"wrote {p}")
+    return 0 if all(r["solved"] for r in rows) else 1
+
+
+def run_single(cfg: DictConfig, out: Path) -> int:
+    """`tampkit run` without an experiment: solve the configured problem once."""
+    from tampkit.cli import _print_result
+    from tampkit.experiments.report import rebuild
+    from tampkit.tamp.solve import solve
+
+    result = solve(cfg)
+    _print_result(result)
+    write_json(out / "plan.json", result.document())
+    write_rows(out / "results.csv", [result_row("solve", "default", result)])
+    for p in rebuild(out):
+        print(f"wrote {p}", file=sys.stderr)
+    return 0 if result.solved else 1
+
+
+SPECS = [ExperimentSpec("sweep", run_sweep,
+                        "solve over resolutions x seeds x variants (unpack_sweep, ...)")]

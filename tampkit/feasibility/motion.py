@@ -1,0 +1,362 @@
+"""The motion checker: answers a pick or place query with a collision-free joint trajectory, or says why not.
+
+pick  body in direction d: for each grasp candidate of d, the grasp configuration (IK, collision-
+      free), the pre-grasp `approach_distance` out along d, a straight-line approach between them,
+      and an OMPL path from the current configuration (after backing the hand out by
+      `retreat_distance` along its approach axis, when that is free) to the pre-grasp.
+      Trajectory: state.configuration ... pre-grasp ... grasp; attached None; grasp = the one used.
+place the held body at target_pose: lift it `lift_distance` straight up, an OMPL path carrying it to
+      the pre-place `lift_distance` above the target, and a straight descent until the body sits at
+      target_pose. Trajectory: state.configuration ... place; attached = body; grasp = state.grasp.
+
+Culprits (why a step is infeasible) are the movable bodies that block it: every body that an in-limit
+IK answer collided with, that the straight approach hit, or (when no path was found) that the path
+found with the movable bodies removed passes through. They are a union over the alternatives
+tried, so moving any one of them may make the step feasible and moving none of them will not
+(for the alternatives sampled): that is what makes a constraint generalised over the other bodies
+sound. A place whose target pose intersects a box fails at once with that box as culprit.
+
+Every answer is deterministic per (run seed, query): the query's random numbers (IK restarts,
+OMPL's seed) come from a generator seeded by the run seed and a stable hash of the query, so the
+answer does not depend on which queries came before it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+
+from tampkit.errors import InputError
+from tampkit.feasibility.protocol import (CheckerContext, CheckerSpec, Configuration, FeasibilityQuery,
+                                          FeasibilityResult, Grasp)
+from tampkit.motion.grasps import DIRECTIONS, grasp_candidates, pregrasp
+from tampkit.motion.ik import cartesian_path, solve_ik
+from tampkit.motion.planner import first_invalid, interpolate, plan_path, planner_class
+from tampkit.world.pose import Pose
+from tampkit.world.world import SELF, World
+
+DEFAULTS: dict[str, Any] = {
+    "planner": "RRTConnect",        # any OMPL geometric planner by name
+    "planning_time": 1.0,           # seconds of path planning per query (all grasp candidates together)
+    "ik_attempts": 8,               # IK tries per grasp candidate: the current configuration, then random
+    "collision_tolerance": 0.001,   # metres of penetration that still count as contact, not collision
+    "check_resolution": 0.01,       # radians per joint between densely re-checked configurations
+    "planner_resolution": 0.05,     # radians (L2) between OMPL's own motion checks (re-checked densely after)
+    "interpolation": 0.05,          # radians per joint between returned waypoints; 0 keeps planner vertices
+    "simplify": True,               # shortcut planner paths (deterministic)
+    "grasp_depth": 0.025,           # metres the fingertips reach past the grasped face
+    "grasp_offset": 0.0,            # metres the whole hand stands off the face
+    "approach_distance": 0.05,      # metres of straight approach to a grasp
+    "retreat_distance": 0.05,       # metres the empty hand backs out before a pick's path
+    "lift_distance": 0.05,          # metres a carried body is lifted before and lowered after its path
+    "cartesian_step": 0.01,         # metres between IK waypoints of straight-line segments
+    "culprit_analysis": True,       # on a path failure, plan without the movable bodies to name blockers
+}
+
+
+def _validate(settings: Mapping[str, Any]) -> dict[str, Any]:
+    unknown = sorted(set(settings) - set(DEFAULTS))
+    if unknown:
+        raise InputError(f"feasibility.motion.{unknown[0]}: unknown setting "
+                         f"(expected one of: {', '.join(DEFAULTS)})", source="motion checker settings")
+    s = {**DEFAULTS, **settings}
+    for key, default in DEFAULTS.items():
+        v = s[key]
+        if isinstance(default, bool):
+            if not isinstance(v, bool):
+                raise InputError(f"feasibility.motion.{key}: expected true or false, got {v!r}",
+                                 source="motion checker settings")
+        elif isinstance(default, (int, float)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0 or (
+                    v == 0 and key not in ("interpolation", "grasp_offset", "retreat_distance")):
+                raise InputError(f"feasibility.motion.{key}: expected a positive number, got {v!r}",
+                                 source="motion checker settings")
+            if isinstance(default, int):
+                if int(v) != v:
+                    raise InputError(f"feasibility.motion.{key}: expected a whole number, got {v!r}",
+                                     source="motion checker settings")
+                s[key] = int(v)
+    if not isinstance(s["planner"], str):
+        raise InputError(f"feasibility.motion.planner: expected a planner name, got {s['planner']!r}",
+                         source="motion checker settings")
+    planner_class(s["planner"])      # an unknown name fails here, before any query
+    return s
+
+
+def query_seed(run_seed: int, query: FeasibilityQuery) -> int:
+    """A 63-bit seed from the run seed and a stable hash of the query (order-independent)."""
+    def r(values: Iterable[float]) -> tuple:
+        return tuple(round(float(v), 9) + 0.0 for v in values)   # + 0.0 folds -0.0 into 0.0
+
+    st = query.state
+    key = (int(run_seed), query.kind, query.body, query.direction,
+           r(query.target_pose.position), r(query.target_pose.orientation),
+           tuple(sorted((b, r(p.position), r(p.orientation)) for b, p in st.poses.items())),
+           r(st.configuration), st.held,
+           None if st.grasp is None else (st.grasp.direction, r(st.grasp.body_in_hand.position),
+                                          r(st.grasp.body_in_hand.orientation)))
+    digest = hashlib.blake2b(repr(key).encode(), digest_size=8).digest()
+    return int.from_bytes(digest, "big") >> 1
+
+
+class _Failures:
+    """What went wrong with the alternatives tried, for the reason and the culprits."""
+
+    def __init__(self, movable: Iterable[str], exclude: Iterable[str]):
+        self.movable = set(movable) - set(exclude)
+        self.ik_collisions: set[str] = set()
+        self.ik_in_limit = 0
+        self.ik_free = 0
+        self.approach: set[str] = set()
+        self.approach_failed = 0
+        self.path_failed = 0
+        self.path_messages: list[str] = []
+        self.path_blockers: set[str] = set()
+        self.first_path: tuple[Configuration, Configuration] | None = None   # for culprit analysis
+
+    def culprits(self) -> tuple[str, ...]:
+        every = self.ik_collisions | self.approach | self.path_blockers
+        return tuple(sorted(every & self.movable))
+
+    def reason(self) -> str:
+        if self.ik_free == 0:
+            if self.ik_in_limit == 0:
+                return "no IK solution within the joint limits"
+            return "IK solutions collide with " + ", ".join(sorted(self.ik_collisions))
+        parts = []
+        if self.path_failed:
+            parts.append(self.path_messages[-1] if self.path_messages else "no path")
+        if self.approach_failed:
+            parts.append("straight approach blocked" + (
+                " by " + ", ".join(sorted(self.approach)) if self.approach else ""))
+        return "; ".join(parts) or "no trajectory"
+
+
+class _Validity:
+    """The planner's state-validity test for one attachment; also names what an invalid state hits."""
+
+    def __init__(self, world: World, attached: str | None, grasp: Grasp | None, ignore: Iterable[str] = ()):
+        self.world, self.attached, self.grasp, self.ignore = world, attached, grasp, tuple(ignore)
+
+    def __call__(self, q) -> bool:
+        return self.world.is_valid(q, attached=self.attached, grasp=self.grasp, ignore=self.ignore)
+
+    def hits(self, q) -> frozenset[str]:
+        """The bodies q collides with under this test."""
+        return self.world.collisions(q, attached=self.attached, grasp=self.grasp, ignore=self.ignore)
+
+
+class MotionChecker:
+    """IK + OMPL motion planning in a private pybullet world: the refining feasibility checker."""
+
+    name = "motion"
+    refines = True
+
+    def __init__(self, context: CheckerContext):
+        self.settings = _validate(dict(context.settings or {}))
+        self.seed = int(context.seed)
+        self.scene = context.scene
+        self.world = World(context.scene, tolerance=self.settings["collision_tolerance"])
+
+    def close(self) -> None:
+        """Release the pybullet client."""
+        self.world.close()
+
+    # -- entry point ----------------------------------------------------------------------------
+
+    def check(self, query: FeasibilityQuery) -> FeasibilityResult:
+        """Answer one pick or place query (see the module docstring)."""
+        t0 = time.perf_counter()
+        if query.kind not in ("pick", "place"):
+            raise InputError(f"motion checker: unknown action kind {query.kind!r} (expected pick or place)",
+                             source=query.action or None)
+        if query.body not in self.world.movable_names:
+            raise InputError(f"motion checker: no movable body called {query.body!r}",
+                             source=query.action or None)
+        seed = query_seed(self.seed, query)
+        rng = np.random.default_rng(seed)
+        self.world.clear_contact_cache()       # no memory of earlier queries: order-independent answers
+        if query.kind == "pick":
+            if query.direction not in DIRECTIONS:
+                raise InputError(f"motion checker: unknown grasp direction {query.direction!r}",
+                                 source=query.action or None)
+            result = self._pick(query, rng)
+        else:
+            result = self._place(query, rng)
+        result.time = time.perf_counter() - t0
+        result.details["seed"] = seed
+        return result
+
+    # -- helpers --------------------------------------------------------------------------------
+
+    def _fail(self, reason: str, culprits: Iterable[str] = (), **details: Any) -> FeasibilityResult:
+        return FeasibilityResult(False, self.name, probability=0.0, culprits=tuple(sorted(culprits)),
+                                 reason=reason, details=details)
+
+    def _line(self, start: Configuration, target: Pose, valid: "_Validity"
+              ) -> tuple[list[Configuration] | None, frozenset[str]]:
+        """A collision-free straight-line segment from start to the tool pose target, or (None, what it hit)."""
+        path = cartesian_path(self.world, start, target, step=self.settings["cartesian_step"])
+        if path is None:
+            return None, frozenset()
+        bad = first_invalid(path, valid, self.settings["check_resolution"])
+        if bad is not None:
+            return None, valid.hits(bad[1])
+        return path, frozenset()
+
+    def _plan(self, start: Configuration, goal: Configuration, valid, budget: float,
+              rng: np.random.Generator):
+        s = self.settings
+        lo, hi = self.world.joint_limits
+        return plan_path(start, goal, valid, lo, hi, planner=s["planner"], time_limit=max(budget, 1e-3),
+                         seed=int(rng.integers(1, 2**31 - 1)), simplify=s["simplify"],
+                         max_step=s["interpolation"] or None, check_step=s["check_resolution"],
+                         planner_step=s["planner_resolution"])
+
+    def _path_blockers(self, start: Configuration, goal: Configuration, attached: str | None,
+                       grasp: Grasp | None, keep: Iterable[str], rng: np.random.Generator) -> set[str]:
+        """Movable bodies crossed by a path planned as if they were absent (bodies in keep stay)."""
+        absent = [b for b in self.world.movable_names if b not in set(keep)]
+        res = self._plan(start, goal, _Validity(self.world, attached, grasp, absent),
+                         self.settings["planning_time"], rng)
+        if not res.ok:
+            return set()
+        blockers: set[str] = set()
+        for q in interpolate(res.path, self.settings["check_resolution"]):
+            blockers |= self.world.collisions(q, attached=attached, grasp=grasp)
+        return blockers - {SELF}
+
+    def _start_problem(self, q0: Configuration, attached: str | None, grasp: Grasp | None
+                       ) -> FeasibilityResult | None:
+        if len(q0) != len(self.world.joint_indices):
+            raise InputError(f"motion checker: configuration has {len(q0)} values, the robot "
+                             f"{len(self.world.joint_indices)} joints")
+        if not self.world.within_limits(q0, slack=1e-6):
+            return self._fail("start configuration outside the joint limits")
+        hits = self.world.collisions(q0, attached=attached, grasp=grasp)
+        if hits:
+            return self._fail("start configuration collides with " + ", ".join(sorted(hits)),
+                              hits & set(self.world.movable_names))
+        return None
+
+    # -- pick -----------------------------------------------------------------------------------
+
+    def _pick(self, query: FeasibilityQuery, rng: np.random.Generator) -> FeasibilityResult:
+        s, w, st = self.settings, self.world, query.state
+        if st.held is not None:
+            return self._fail(f"the hand already holds {st.held}")
+        w.set_state(st)
+        w.set_pose(query.body, query.target_pose)
+        q0 = tuple(float(v) for v in st.configuration)
+        problem = self._start_problem(q0, None, None)
+        if problem is not None:
+            return problem
+        free = _Validity(w, None, None)
+        # back the empty hand out first: after a place it still surrounds the released box
+        prefix = [q0]
+        if s["retreat_distance"] > 0:
+            out, _ = self._line(q0, pregrasp(w.end_effector_pose(q0), s["retreat_distance"]), free)
+            if out is not None:
+                prefix = out
+        body = self.scene.body(query.body)
+        fails = _Failures(w.movable_names, exclude=[query.body])
+        deadline = time.perf_counter() + s["planning_time"]
+        for cand in grasp_candidates(body.half_extents, query.direction, depth=s["grasp_depth"],
+                                     offset=s["grasp_offset"], approach=s["approach_distance"]):
+            tool = cand.tool_pose(query.target_pose)
+            ik = solve_ik(w, tool, rng, seeds=[q0], attempts=s["ik_attempts"])
+            fails.ik_in_limit += ik.in_limit
+            fails.ik_collisions |= ik.blocking - {SELF}
+            if ik.configuration is None:
+                continue
+            fails.ik_free += 1
+            back, hit = self._line(ik.configuration, cand.pregrasp_pose(query.target_pose), free)
+            if back is None:
+                fails.approach_failed += 1
+                fails.approach |= hit - {SELF}
+                continue
+            approach = back[::-1]                 # pre-grasp ... grasp
+            res = self._plan(prefix[-1], approach[0], free, deadline - time.perf_counter(), rng)
+            if not res.ok:
+                fails.path_failed += 1
+                fails.path_messages.append(res.message)
+                fails.first_path = fails.first_path or (prefix[-1], approach[0])
+                continue
+            traj = prefix + res.path[1:] + approach[1:]
+            return FeasibilityResult(True, self.name, probability=1.0, trajectory=traj, attached=None,
+                                     grasp=cand.grasp, reason="",
+                                     details={"grasp_candidate": cand.name, "path_status": res.status,
+                                              "path_time": res.time})
+        if fails.first_path and s["culprit_analysis"]:
+            fails.path_blockers = self._path_blockers(*fails.first_path, None, None, [query.body], rng)
+        return self._fail(fails.reason(), fails.culprits())
+
+    # -- place ----------------------------------------------------------------------------------
+
+    def _place(self, query: FeasibilityQuery, rng: np.random.Generator) -> FeasibilityResult:
+        s, w, st = self.settings, self.world, query.state
+        body = query.body
+        if st.held != body or st.grasp is None:
+            return self._fail(f"placing {body} needs it in hand (the hand holds {st.held or 'nothing'})")
+        grasp = st.grasp
+        w.set_state(st)
+        blocked = w.body_collisions(body, query.target_pose)
+        if blocked:
+            return self._fail(f"target pose of {body} intersects " + ", ".join(sorted(blocked)),
+                              blocked & set(w.movable_names))
+        q0 = tuple(float(v) for v in st.configuration)
+        problem = self._start_problem(q0, body, grasp)
+        if problem is not None:
+            return problem
+        carry = _Validity(w, body, grasp)
+        up = Pose((0.0, 0.0, s["lift_distance"]))
+        # lift straight up out of the support; if something is in the way, let the planner find a way
+        prefix = [q0]
+        lifted, _ = self._line(q0, up * w.end_effector_pose(q0), carry)
+        if lifted is not None:
+            prefix = lifted
+        tool = query.target_pose * grasp.body_in_hand.inverse()
+        fails = _Failures(w.movable_names, exclude=[body])
+        deadline = time.perf_counter() + s["planning_time"]
+        seeds = [q0]
+        attempts_left = s["ik_attempts"]
+        while attempts_left > 0:
+            ik = solve_ik(w, tool, rng, seeds=seeds, attempts=attempts_left, attached=body, grasp=grasp)
+            attempts_left -= ik.attempts
+            seeds = []
+            fails.ik_in_limit += ik.in_limit
+            fails.ik_collisions |= ik.blocking - {SELF}
+            if ik.configuration is None:
+                break
+            fails.ik_free += 1
+            back, hit = self._line(ik.configuration, up * tool, carry)
+            if back is None:
+                fails.approach_failed += 1
+                fails.approach |= hit - {SELF}
+                continue
+            descent = back[::-1]
+            res = self._plan(prefix[-1], descent[0], carry, deadline - time.perf_counter(), rng)
+            if not res.ok:
+                fails.path_failed += 1
+                fails.path_messages.append(res.message)
+                fails.first_path = (prefix[-1], descent[0])
+                break      # another IK answer for the same pose rarely makes a path appear
+            traj = prefix + res.path[1:] + descent[1:]
+            return FeasibilityResult(True, self.name, probability=1.0, trajectory=traj, attached=body,
+                                     grasp=grasp, details={"path_status": res.status, "path_time": res.time})
+        if fails.first_path and s["culprit_analysis"]:
+            fails.path_blockers = self._path_blockers(*fails.first_path, body, grasp, [], rng)
+        return self._fail(fails.reason(), fails.culprits())
+
+
+SPEC = CheckerSpec(
+    name="motion",
+    factory=MotionChecker,
+    refines=True,
+    description="IK with restarts + OMPL joint-space planning in pybullet: trajectories, or the movable "
+                "bodies that block the step",
+    defaults=dict(DEFAULTS),
+)

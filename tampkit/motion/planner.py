@@ -1,0 +1,200 @@
+"""Joint-space motion planning with OMPL: the one place tampkit talks to OMPL.
+
+The planner sees the world only through a state-validity callable (configuration -> bool), so it
+knows nothing of pybullet. Every path it returns has been re-checked densely (no joint moves more
+than `check_step` radians between checked configurations), whatever resolution OMPL itself used.
+
+Reproducibility. OMPL draws every random number from RNG instances whose seeds come from one
+process-wide seed generator; `ompl.util.RNG.setSeed` re-seeds that generator (OMPL logs an error
+when it is called after the first RNG was made, but, as tested with OMPL 2.0.1, it still takes
+effect for every RNG created afterwards). `plan_path` therefore sets the seed and then builds a
+fresh state space, planner and simplifier under a process-wide lock, so that the same seed and the
+same problem give the same path, in a fresh process and within one. This holds for planners that
+stop at their first solution (RRTConnect, RRT, KPIECE1, BKPIECE1, LBKPIECE1, and PRM's query): the
+anytime optimising planners (RRTstar, BITstar, PRMstar, FMT with its time budget ...) refine until
+the time limit, so their answer depends on how many iterations fit, i.e. on machine speed.
+Simplification uses OMPL's rope shortcutting, which has no time budget and so is deterministic.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from tampkit.errors import InputError
+
+Configuration = tuple[float, ...]
+Validity = Callable[[Sequence[float]], bool]
+
+ou.setLogLevel(ou.LOG_WARN)
+_LOCK = threading.Lock()     # OMPL's seed generator is process-wide
+_RECHECK_ATTEMPTS = 3
+
+
+def available_planners() -> tuple[str, ...]:
+    """Names of the OMPL geometric planners this OMPL build offers."""
+    return tuple(sorted(n for n in dir(og) if isinstance(getattr(og, n), type)
+                        and issubclass(getattr(og, n), ob.Planner)))
+
+
+def planner_class(name: str) -> type:
+    """The OMPL planner class called name; InputError listing the valid names otherwise."""
+    names = available_planners()
+    if name not in names:
+        raise InputError(f"unknown OMPL planner {name!r} (available: {', '.join(names)})",
+                         source="planner")
+    return getattr(og, name)
+
+
+@dataclass
+class PathResult:
+    """A planning outcome: the path (first = start, last = goal) or why there is none."""
+
+    path: list[Configuration] | None
+    status: str             # "exact" | "direct" | "invalid start" | "invalid goal" | "timeout" | "recheck failed"
+    planner: str
+    time: float
+    message: str = ""
+
+    @property
+    def ok(self) -> bool:
+        """Whether a path was found."""
+        return self.path is not None
+
+
+def interpolate(path: Sequence[Sequence[float]], max_step: float) -> list[Configuration]:
+    """Insert straight-line waypoints so that no joint moves more than max_step between neighbours."""
+    out: list[Configuration] = [tuple(float(v) for v in path[0])]
+    for a, b in zip(path, path[1:]):
+        n = steps_between(a, b, max_step)
+        for k in range(1, n + 1):
+            t = k / n
+            out.append(tuple(float(x + t * (y - x)) for x, y in zip(a, b)))
+    return out
+
+
+def steps_between(a: Sequence[float], b: Sequence[float], max_step: float) -> int:
+    """How many equal steps a straight joint-space segment needs so that no joint moves more than max_step."""
+    return max(1, int(math.ceil(max(abs(y - x) for x, y in zip(a, b)) / max_step - 1e-12)))
+
+
+def first_invalid(path: Sequence[Sequence[float]], is_valid: Validity, max_step: float
+                  ) -> tuple[int, Configuration] | None:
+    """The first (segment index, configuration) along path, densely interpolated, that is invalid; None if all valid."""
+    if not is_valid(path[0]):
+        return 0, tuple(path[0])
+    for i, (a, b) in enumerate(zip(path, path[1:])):
+        n = steps_between(a, b, max_step)
+        for k in range(1, n + 1):
+            t = k / n
+            q = tuple(float(x + t * (y - x)) for x, y in zip(a, b))
+            if not is_valid(q):
+                return i, q
+    return None
+
+
+def plan_path(start: Sequence[float], goal: Sequence[float], is_valid: Validity,
+              lower: Sequence[float], upper: Sequence[float], *, planner: str = "RRTConnect",
+              time_limit: float = 1.0, seed: int = 1, simplify: bool = True,
+              max_step: float | None = None, check_step: float = 0.01,
+              planner_step: float = 0.05, try_direct: bool = True) -> PathResult:
+    """Plan a collision-free joint-space path from start to goal.
+
+    is_valid: the only coupling with the world. planner: an OMPL geometric planner by name.
+    time_limit: seconds for the whole call. seed: OMPL's seed (see the module docstring).
+    simplify: shortcut the path (deterministic). max_step: if given, interpolate the answer so
+    that no joint moves more than max_step between waypoints; otherwise the planner's vertices.
+    check_step: resolution (radians per joint) of the dense re-check of the answer.
+    planner_step: OMPL's own motion-check resolution (radians, L2), coarser for speed.
+    try_direct: first try the straight segment, which needs no planner at all.
+    """
+    cls = planner_class(planner)
+    t0 = time.perf_counter()
+    start = tuple(float(v) for v in start)
+    goal = tuple(float(v) for v in goal)
+    n = len(start)
+
+    def done(path: list[Configuration] | None, status: str, message: str = "") -> PathResult:
+        return PathResult(path, status, planner, time.perf_counter() - t0, message)
+
+    def output(vertices: list[Configuration]) -> list[Configuration]:
+        # the re-check runs on the waypoints returned, so that a replay which interpolates between
+        # them the same way (as check_plan_document does) visits exactly the configurations checked
+        return interpolate(vertices, max_step) if max_step else vertices
+
+    if not is_valid(start):
+        return done(None, "invalid start", "start configuration is in collision")
+    if not is_valid(goal):
+        return done(None, "invalid goal", "goal configuration is in collision")
+    if try_direct:
+        direct = output([start, goal])
+        if first_invalid(direct, is_valid, check_step) is None:
+            return done(direct, "direct")
+
+    errors: list[BaseException] = []
+
+    def checker(state) -> bool:
+        # an exception must not cross into OMPL's C++ loop: remember it, call the state invalid
+        try:
+            return bool(is_valid(state[0:n]))
+        except BaseException as exc:   # noqa: BLE001 - re-raised below
+            errors.append(exc)
+            return False
+
+    message = ""
+    with _LOCK:
+        for attempt in range(_RECHECK_ATTEMPTS):
+            # a failed re-check means OMPL's sparser motion checks stepped over a thin collision:
+            # plan again, finer and from another (still deterministic) seed, so the path changes
+            step = planner_step / 2 ** attempt
+            remaining = time_limit - (time.perf_counter() - t0)
+            if remaining <= 0:
+                return done(None, "timeout", message or f"no path within {time_limit:g} s")
+            level = ou.getLogLevel()
+            ou.setLogLevel(ou.LOG_NONE)          # silence "random number generation already started"
+            ou.RNG.setSeed(max(1, (int(seed) + 7919 * attempt) & 0x7FFFFFFF))
+            ou.setLogLevel(level)
+            space = ob.RealVectorStateSpace(n)
+            bounds = ob.RealVectorBounds(n)
+            for i in range(n):
+                bounds.setLow(i, float(lower[i]))
+                bounds.setHigh(i, float(upper[i]))
+            space.setBounds(bounds)
+            si = ob.SpaceInformation(space)
+            si.setStateValidityChecker(checker)
+            si.setStateValidityCheckingResolution(step / space.getMaximumExtent())
+            si.setup()
+            a, b = space.allocState(), space.allocState()
+            for i in range(n):
+                a[i], b[i] = start[i], goal[i]
+            ss = og.SimpleSetup(si)
+            ss.setStartAndGoalStates(a, b)
+            ss.setPlanner(cls(si))
+            status = ss.solve(remaining)
+            if errors:
+                raise errors[0]
+            if status.getStatus() != ob.PlannerStatus.PlannerStatusType.EXACT_SOLUTION:
+                return done(None, "timeout", f"no path within {time_limit:g} s ({planner})")
+            path = ss.getSolutionPath()
+            if simplify:
+                # rope shortcutting (twice) shortens about as well as simplifyMax here at a fifth of
+                # the validity checks, and has no time budget, so it is deterministic
+                simplifier = og.PathSimplifier(si)
+                simplifier.ropeShortcutPath(path)
+                simplifier.ropeShortcutPath(path)
+                if errors:
+                    raise errors[0]
+            states = [tuple(float(s[i]) for i in range(n)) for s in path.getStates()]
+            states[0], states[-1] = start, goal      # exact endpoints, not float round trips
+            states = output(states)
+            if first_invalid(states, is_valid, check_step) is None:
+                return done(states, "exact")
+            message = f"{_RECHECK_ATTEMPTS} paths failed the dense re-check"
+    return done(None, "recheck failed", message)

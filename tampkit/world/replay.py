@@ -1,0 +1,366 @@
+"""The plan document's geometry: write its "scene" part, and rebuild and replay a plan from the document alone.
+
+`check_plan_document` is the independent geometric check of a returned plan: it uses nothing but
+the document and plain pybullet (no tampkit World, no scene file), and a different collision query
+than the planner (pairwise `getClosestPoints` instead of Bullet's collision pass), so a plan that
+passes it is checkable by anyone with the URDF file and pybullet. The rules are those of
+docs/motion.md: shapes collide when they penetrate deeper than `tolerance`; links joined by a
+joint (parent and child) and links rigidly joined by fixed joints never count; a carried body
+never collides with the hand (the end-effector link and the links rigidly attached to it).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import pybullet as pb
+
+from tampkit.errors import InputError, TampkitError
+from tampkit.world.pose import Pose
+
+_JOINT_TOLERANCE = 1e-6      # radians: continuity and limits of waypoints
+_HOLD_POSITION = 1e-3        # metres: a held body must sit this close to EE * grasp
+_HOLD_ANGLE = 1e-2           # radians
+
+
+def scene_document(scene) -> dict:
+    """The plan document's "scene" part for a tampkit Scene: robot, every body, every region."""
+    r = scene.robot
+    return {
+        "robot": {"urdf": str(Path(r.urdf).resolve()),
+                  "base_position": [float(v) for v in r.base_pose.position],
+                  "base_orientation": [float(v) for v in r.base_pose.orientation],
+                  "joints": list(r.joints), "end_effector_link": r.end_effector_link,
+                  "initial_configuration": [float(v) for v in r.initial_configuration]},
+        "bodies": [{"name": b.name, "shape": b.shape, "half_extents": [float(v) for v in b.half_extents],
+                    "position": [float(v) for v in b.pose.position],
+                    "orientation": [float(v) for v in b.pose.orientation],
+                    "movable": bool(b.movable), "color": [float(v) for v in b.color]}
+                   for b in scene.bodies],
+        "regions": [{"name": g.name, "support": g.support, "center": [float(v) for v in g.center],
+                     "half_extents": [float(g.half_extents[0]), float(g.half_extents[1]), 0.0]}
+                    for g in scene.regions],
+    }
+
+
+class _Rebuilt:
+    """A plan document's scene rebuilt in a fresh pybullet client."""
+
+    def __init__(self, doc: dict, mode: int = pb.DIRECT):
+        scene = _get(doc, "scene", "")
+        robot = _get(scene, "robot", "scene")
+        self.client = pb.connect(mode)
+        c = self.client
+        try:
+            urdf = _get(robot, "urdf", "scene.robot")
+            if not Path(urdf).is_file():
+                raise InputError(f"scene.robot.urdf: no file {urdf!r}", source="plan document")
+            self.robot = pb.loadURDF(urdf, _get(robot, "base_position", "scene.robot"),
+                                     _get(robot, "base_orientation", "scene.robot"), useFixedBase=True,
+                                     physicsClientId=c)
+            joints, links, parent, fixed, lower, upper = {}, {}, {}, {}, {}, {}
+            links[pb.getBodyInfo(self.robot, physicsClientId=c)[0].decode()] = -1
+            for j in range(pb.getNumJoints(self.robot, physicsClientId=c)):
+                info = pb.getJointInfo(self.robot, j, physicsClientId=c)
+                joints[info[1].decode()] = j
+                links[info[12].decode()] = j
+                parent[j], fixed[j] = info[16], info[2] == pb.JOINT_FIXED
+                lower[j], upper[j] = (info[8], info[9]) if info[9] >= info[8] else (-math.inf, math.inf)
+            names = _get(robot, "joints", "scene.robot")
+            for n in names:
+                if n not in joints:
+                    raise InputError(f"scene.robot.joints: the URDF has no joint {n!r}", source="plan document")
+            ee = _get(robot, "end_effector_link", "scene.robot")
+            if ee not in links:
+                raise InputError(f"scene.robot.end_effector_link: the URDF has no link {ee!r}",
+                                 source="plan document")
+            self.joint_indices = [joints[n] for n in names]
+            self.lower = [lower[j] for j in self.joint_indices]
+            self.upper = [upper[j] for j in self.joint_indices]
+            self.ee = links[ee]
+            self.link_names = {i: n for n, i in links.items()}
+            self.initial = [float(v) for v in _get(robot, "initial_configuration", "scene.robot")]
+
+            def root(link: int) -> int:
+                while link != -1 and fixed[link]:
+                    link = parent[link]
+                return link
+
+            group = {link: root(link) for link in links.values()}
+            self.hand = {link for link in links.values() if group[link] == group[self.ee]}
+            shaped = [link for link in sorted(links.values())
+                      if pb.getCollisionShapeData(self.robot, link, physicsClientId=c)]
+            self.self_pairs = [(a, b) for i, a in enumerate(shaped) for b in shaped[i + 1:]
+                               if group[a] != group[b] and parent.get(b) != a and parent.get(a) != b]
+            self.bodies: dict[str, int] = {}
+            self.movable: set[str] = set()
+            self.initial_poses: dict[str, Pose] = {}
+            for k, body in enumerate(_get(scene, "bodies", "scene")):
+                where = f"scene.bodies[{k}]"
+                name = _get(body, "name", where)
+                if body.get("shape", "box") != "box":
+                    raise InputError(f"{where}.shape: only boxes are supported", source="plan document")
+                he = _get(body, "half_extents", where)
+                color = body.get("color") or ([0.8, 0.5, 0.2, 1] if body.get("movable") else [0.6, 0.6, 0.6, 1])
+                col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=he, physicsClientId=c)
+                vis = pb.createVisualShape(pb.GEOM_BOX, halfExtents=he, rgbaColor=color, physicsClientId=c)
+                pose = Pose(tuple(_get(body, "position", where)), tuple(body.get("orientation", (0, 0, 0, 1))))
+                self.bodies[name] = pb.createMultiBody(0.0, col, vis, pose.position, pose.orientation,
+                                                       physicsClientId=c)
+                self.initial_poses[name] = pose
+                if body.get("movable"):
+                    self.movable.add(name)
+        except Exception:
+            pb.disconnect(physicsClientId=c)
+            raise
+
+    def close(self) -> None:
+        try:
+            pb.disconnect(physicsClientId=self.client)
+        except pb.error:
+            pass
+
+    def set_q(self, q: Sequence[float]) -> None:
+        pb.resetJointStatesMultiDof(self.robot, self.joint_indices, [[float(v)] for v in q],
+                                    physicsClientId=self.client)
+
+    def ee_pose(self) -> Pose:
+        s = pb.getLinkState(self.robot, self.ee, computeForwardKinematics=True, physicsClientId=self.client)
+        return Pose(tuple(s[4]), tuple(s[5]))
+
+    def set_pose(self, name: str, pose: Pose) -> None:
+        pb.resetBasePositionAndOrientation(self.bodies[name], pose.position, pose.orientation,
+                                           physicsClientId=self.client)
+
+    def penetrations(self, held: str | None, tol: float) -> list[tuple[str, str, float]]:
+        """(what, with what, depth) for every pair penetrating deeper than tol in the current state."""
+        c, out = self.client, []
+        for name, bid in self.bodies.items():
+            if name == held:
+                continue
+            for pt in pb.getClosestPoints(self.robot, bid, 0.0, physicsClientId=c):
+                if pt[8] < -tol:
+                    out.append((f"robot link {self.link_names[pt[3]]}", name, -pt[8]))
+                    break
+        for a, b in self.self_pairs:
+            for pt in pb.getClosestPoints(self.robot, self.robot, 0.0, a, b, physicsClientId=c):
+                if pt[8] < -tol:
+                    out.append((f"robot link {self.link_names[a]}", f"robot link {self.link_names[b]}", -pt[8]))
+                    break
+        if held is not None:
+            hid = self.bodies[held]
+            for name, bid in self.bodies.items():
+                if name != held:
+                    for pt in pb.getClosestPoints(hid, bid, 0.0, physicsClientId=c):
+                        if pt[8] < -tol:
+                            out.append((f"carried {held}", name, -pt[8]))
+                            break
+            for pt in pb.getClosestPoints(hid, self.robot, 0.0, physicsClientId=c):
+                if pt[8] < -tol and pt[4] not in self.hand:
+                    out.append((f"carried {held}", f"robot link {self.link_names[pt[4]]}", -pt[8]))
+                    break
+        return out
+
+
+def _get(data: Any, key: str, where: str) -> Any:
+    if not isinstance(data, dict) or key not in data:
+        raise InputError(f"{where + '.' if where else ''}{key}: missing", source="plan document")
+    return data[key]
+
+
+def _pose_gap(a: Pose, b: Pose) -> tuple[float, float]:
+    dot = abs(sum(x * y for x, y in zip(a.orientation, b.orientation)))
+    return math.dist(a.position, b.position), 2.0 * math.asin(min(1.0, math.sqrt(max(0.0, 1.0 - dot * dot))))
+
+
+def _dense(a: Sequence[float], b: Sequence[float], max_step: float):
+    n = max(1, math.ceil(max(abs(y - x) for x, y in zip(a, b)) / max_step - 1e-12))
+    for k in range(1, n + 1):
+        t = k / n
+        yield [x + t * (y - x) for x, y in zip(a, b)]
+
+
+def check_plan_document(doc: dict, tolerance: float = 1e-3, max_step: float = 0.01) -> list[str]:
+    """Problems found by a dense geometric replay of a plan document (empty: the plan is geometrically valid)."""
+    world = _Rebuilt(doc)
+    problems: list[str] = []
+    try:
+        poses = dict(world.initial_poses)
+        for name, pose in poses.items():
+            world.set_pose(name, pose)
+        held: str | None = None
+        q_prev = world.initial
+        n = len(world.joint_indices)
+        for i, step in enumerate(_get(doc, "plan", "")):
+            kind, body = step.get("kind", "other"), step.get("body")
+            label = f"step {i} ({step.get('action') or kind} {body or ''})".replace(" )", ")")
+            traj = step.get("trajectory") or []
+            if not traj:
+                if kind in ("pick", "place"):
+                    problems.append(f"{label}: no trajectory")
+                continue
+            if any(len(q) != n for q in traj):
+                problems.append(f"{label}: waypoints must have {n} joint values")
+                continue
+            gap = max(abs(a - b) for a, b in zip(traj[0], q_prev))
+            if gap > _JOINT_TOLERANCE:
+                problems.append(f"{label}: starts {gap:.3g} rad away from where the previous step ended"
+                                if i else f"{label}: does not start at the initial configuration ({gap:.3g} rad away)")
+            for k, q in enumerate(traj):
+                bad = [j for j, v in enumerate(q)
+                       if not world.lower[j] - _JOINT_TOLERANCE <= v <= world.upper[j] + _JOINT_TOLERANCE]
+                if bad:
+                    problems.append(f"{label}: waypoint {k} outside the limits of joint {bad[0]}")
+                    break
+            attached = step.get("attached")
+            grasp = Pose.from_json(step["grasp"]) if step.get("grasp") else None
+            if attached is not None:
+                if attached not in world.bodies:
+                    problems.append(f"{label}: carries unknown body {attached!r}")
+                    continue
+                if held != attached:
+                    problems.append(f"{label}: carries {attached} but the hand holds {held or 'nothing'}")
+                if grasp is None:
+                    problems.append(f"{label}: carries {attached} without a grasp")
+                    continue
+                world.set_q(traj[0])
+                pg, ag = _pose_gap(world.ee_pose() * grasp, poses[attached])
+                if pg > _HOLD_POSITION or ag > _HOLD_ANGLE:
+                    problems.append(f"{label}: {attached} is not in the hand at the start "
+                                    f"({pg * 1000:.1f} mm, {ag:.3f} rad off)")
+            elif held is not None:
+                problems.append(f"{label}: the robot moves while holding {held} but does not carry it")
+            # dense replay
+            first, count = None, 0
+            for k, (a, b) in enumerate(zip([traj[0]] + traj[:-1], traj)):
+                for q in ([a] if k == 0 else _dense(a, b, max_step)):
+                    world.set_q(q)
+                    if attached is not None and grasp is not None:
+                        world.set_pose(attached, world.ee_pose() * grasp)
+                    hits = world.penetrations(attached, tolerance)
+                    if hits:
+                        count += 1
+                        first = first or (k, hits[0])
+            if first is not None:
+                k, (what, other, depth) = first
+                problems.append(f"{label}: {count} colliding configuration(s), first before waypoint {k}: "
+                                f"{what} penetrates {other} by {depth * 1000:.1f} mm")
+            # effects on what the hand holds
+            world.set_q(traj[-1])
+            if kind == "pick":
+                if held is not None:
+                    problems.append(f"{label}: picks {body} while holding {held}")
+                if body not in world.bodies or grasp is None:
+                    problems.append(f"{label}: a pick needs a known body and a grasp")
+                else:
+                    pg, ag = _pose_gap(world.ee_pose() * grasp, poses[body])
+                    if pg > _HOLD_POSITION or ag > _HOLD_ANGLE:
+                        problems.append(f"{label}: the hand does not reach {body} "
+                                        f"({pg * 1000:.1f} mm, {ag:.3f} rad off the grasp)")
+                    held = body
+            elif kind == "place" and attached is not None and grasp is not None:
+                poses[attached] = world.ee_pose() * grasp      # released: it stays where it is
+                world.set_pose(attached, poses[attached])
+                held = None
+            q_prev = traj[-1]
+    finally:
+        world.close()
+    return problems
+
+
+def _frames(doc: dict, world: _Rebuilt, max_step: float):
+    """Yield once per frame after putting the robot and bodies where the plan has them."""
+    poses = dict(world.initial_poses)
+    for name, pose in poses.items():
+        world.set_pose(name, pose)
+    world.set_q(world.initial)
+    yield
+    for step in doc.get("plan", []):
+        traj = step.get("trajectory") or []
+        attached = step.get("attached")
+        grasp = Pose.from_json(step["grasp"]) if step.get("grasp") else None
+        for a, b in zip(traj, traj[1:]):
+            for q in _dense(a, b, max_step):
+                world.set_q(q)
+                if attached is not None and grasp is not None:
+                    world.set_pose(attached, world.ee_pose() * grasp)
+                yield
+
+
+def _camera(doc: dict, size: tuple[int, int]):
+    """A view from above one side of the robot that shows the arm, its pedestal and the movable bodies."""
+    scene = doc["scene"]
+    movable = [b for b in scene["bodies"] if b.get("movable")] or scene["bodies"]
+    base = scene["robot"]["base_position"]
+    cx = (base[0] + sum(b["position"][0] for b in movable) / len(movable)) / 2
+    cy = (base[1] + sum(b["position"][1] for b in movable) / len(movable)) / 2
+    view = pb.computeViewMatrixFromYawPitchRoll(cameraTargetPosition=[cx, cy, base[2] + 0.15],
+                                                distance=2.0, yaw=-35.0, pitch=-35.0, roll=0.0,
+                                                upAxisIndex=2)
+    proj = pb.computeProjectionMatrixFOV(fov=45.0, aspect=size[0] / size[1], nearVal=0.05, farVal=8.0)
+    return view, proj
+
+
+def render_gif(doc: dict, out_path: str | os.PathLike, size: tuple[int, int] = (320, 240), fps: int = 20,
+               max_step: float = 0.05, max_frames: int = 600) -> Path:
+    """Render the plan as an animated GIF with TinyRenderer (no display); written atomically."""
+    from PIL import Image
+
+    out = Path(out_path)
+    world = _Rebuilt(doc)
+    try:
+        view, proj = _camera(doc, size)
+        count = sum(1 for _ in _frames(doc, world, max_step))
+        keep = max(1, math.ceil(count / max_frames))        # subsample long plans
+        images = []
+        for k, _ in enumerate(_frames(doc, world, max_step)):
+            if k % keep and k != count - 1:
+                continue
+            w, h, rgba, _, _ = pb.getCameraImage(size[0], size[1], view, proj, renderer=pb.ER_TINY_RENDERER,
+                                                 physicsClientId=world.client)
+            pixels = np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)   # a list or an array, by build
+            images.append(Image.fromarray(pixels[:, :, :3]))
+    finally:
+        world.close()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=out.name + ".", suffix=".tmp", dir=out.parent)
+    os.close(fd)
+    try:
+        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                       duration=max(1, round(1000 / fps)), loop=0)
+        os.replace(tmp, out)          # readers never see a half-written file
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return out
+
+
+def show_gui(doc: dict, fps: int = 30, max_step: float = 0.02, loop: bool = True) -> None:
+    """Replay the plan in pybullet's GUI window (needs a display); returns when the window is closed."""
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise TampkitError("show_gui needs a display (DISPLAY is not set); use render_gif to get an animation")
+    try:
+        world = _Rebuilt(doc, pb.GUI)
+    except pb.error as exc:
+        raise TampkitError(f"cannot open pybullet's GUI ({exc}); use render_gif instead") from None
+    try:
+        pb.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0, physicsClientId=world.client)
+        while pb.isConnected(world.client):
+            for _ in _frames(doc, world, max_step):
+                if not pb.isConnected(world.client):
+                    return
+                time.sleep(1.0 / fps)
+            if not loop:
+                break
+            time.sleep(1.0)
+    except pb.error:
+        return            # the user closed the window
+    finally:
+        world.close()
