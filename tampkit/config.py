@@ -11,6 +11,7 @@ with no change to tampkit.
 from __future__ import annotations
 
 import enum
+import re
 from dataclasses import dataclass, field
 from importlib import resources
 from typing import Any, Dict, List, Optional
@@ -121,10 +122,29 @@ def _explain(exc: BaseException) -> InputError:
         missing = key or msg
         msg = f"unknown key (not a tampkit setting; see conf/config.yaml or `tampkit plugins`)"
         key = missing
-    if "Could not find" in msg or "Could not load" in msg:
-        # e.g. Could not find 'feasibility/foo'
-        msg = msg.replace("Could not find", "no such option:")
+    m = re.search(r"Could not (?:find|load) '([\w/]+)/([^']+)'", text)
+    if m:
+        group, option = m.group(1).split("/")[-1], m.group(2)
+        return InputError(f"no option {option!r} (options: {', '.join(group_options(group)) or 'none'})",
+                          source=group)
     return InputError(msg, source=str(key) if key else "overrides")
+
+
+def group_options(group: str) -> list[str]:
+    """The options of a config group: its YAML files and what plugins registered."""
+    from tampkit.plugins.manager import registry
+
+    names = set()
+    try:
+        for f in resources.files(CONFIG_MODULE).joinpath(group).iterdir():
+            if f.name.endswith(".yaml"):
+                names.add(f.name[:-5])
+    except (FileNotFoundError, NotADirectoryError):
+        pass
+    reg = registry()
+    names |= set({"strategy": reg.strategies, "feasibility": reg.checkers,
+                  "domain": reg.domains}.get(group, {}))
+    return sorted(names)
 
 
 def compose(overrides: list[str]) -> DictConfig:
@@ -187,6 +207,14 @@ def validate(cfg: DictConfig) -> None:
     from tampkit.plugins.manager import registry
 
     reg = registry()
+    for section, schema in ((cfg, TampkitConfig), (cfg.domain, DomainConfig),
+                            (cfg.feasibility, FeasibilityConfig)):
+        known = set(schema.__dataclass_fields__)
+        for key in section.keys():
+            if key not in known:
+                prefix = "" if section is cfg else ("domain." if schema is DomainConfig else "feasibility.")
+                raise InputError("unknown key (not a tampkit setting; see conf/config.yaml)",
+                                 source=f"{prefix}{key}")
     if cfg.resolution <= 0:
         raise InputError(f"must be positive, got {cfg.resolution}", source="resolution")
     if cfg.time_limit <= 0:

@@ -18,7 +18,7 @@ def _quiet_environment():
     return env
 
 
-def _fault(exc: Exception, source: str) -> InputError:
+def _fault(exc: Exception, source: str, domain=None) -> InputError:
     """Turn a unified-planning / pyparsing exception into an InputError naming file and line."""
     line = getattr(exc, "lineno", None)
     col = getattr(exc, "col", None)
@@ -29,6 +29,13 @@ def _fault(exc: Exception, source: str) -> InputError:
             line, col = int(m.group(1)), int(m.group(2))
     # pyparsing appends "(at char N), (line:L, col:C)"; the location is given separately.
     text = re.sub(r"\s*\(at char \d+\),?\s*\(line:\d+, col:\d+\)", "", text)
+    text = re.sub(r"\s*found at line: \d+, col \d+ to line: \d+, col \d+", "", text)
+    m = re.match(r"Not able to handle: \((\S+)", text)
+    if m and domain is not None:
+        head = m.group(1).lower()
+        known = {f.name.lower() for f in domain.fluents} | {a.name.lower() for a in domain.actions}
+        if head not in known and not head.startswith(":"):
+            text += f" (the domain declares no predicate {head!r})"
     kind = "syntax error" if type(exc).__name__ in ("ParseException", "ParseSyntaxException",
                                                     "SyntaxError") else "error"
     return InputError(f"{kind}: {text}", source=source, line=line, column=col)
@@ -57,10 +64,10 @@ def read_problem(domain_file: str | Path, problem_file: str | Path):
     _check_file(domain_file, "domain")
     _check_file(problem_file, "problem")
     try:
-        PDDLReader().parse_problem(str(domain_file))
+        domain = PDDLReader().parse_problem(str(domain_file))
     except Exception as exc:  # unified-planning raises many kinds; all are faults of the file
         raise _fault(exc, str(domain_file)) from None
     try:
         return PDDLReader().parse_problem(str(domain_file), str(problem_file))
     except Exception as exc:
-        raise _fault(exc, str(problem_file)) from None
+        raise _fault(exc, str(problem_file), domain) from None

@@ -1,0 +1,5 @@
+(define (problem p) (:domain blocksworld)
+  (:objects a b - block)
+  (:init (clear a) (ontable a) (clear b) (ontable b) (handempty)
+         (on-top-of a b))
+  (:goal (on a b)))

@@ -1,0 +1,3 @@
+(define (problem count-to-three) (:domain counters)
+  (:init (= (count) 0))
+  (:goal (done)))
