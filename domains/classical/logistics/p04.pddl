@@ -1,0 +1,15 @@
+; Two cities, two packages crossing in opposite directions; one airplane.
+(define (problem logistics-p04)
+  (:domain logistics)
+  (:objects north south - city
+            north-airport south-airport - airport
+            north-depot south-depot - location
+            north-truck south-truck - truck
+            plane1 - airplane
+            pkg1 pkg2 - package)
+  (:init (in-city north-airport north) (in-city north-depot north)
+         (in-city south-airport south) (in-city south-depot south)
+         (at north-truck north-depot) (at south-truck south-airport)
+         (at plane1 north-airport)
+         (at pkg1 north-depot) (at pkg2 south-airport))
+  (:goal (and (at pkg1 south-airport) (at pkg2 north-depot))))
