@@ -44,7 +44,6 @@ DEFAULTS: dict[str, Any] = {
     "ik_attempts": 8,               # IK tries per grasp candidate: the current configuration, then random
     "collision_tolerance": 0.001,   # metres of penetration that still count as contact, not collision
     "check_resolution": 0.01,       # radians per joint between densely re-checked configurations
-    "planner_resolution": 0.05,     # radians (L2) between OMPL's own motion checks (re-checked densely after)
     "interpolation": 0.05,          # radians per joint between returned waypoints; 0 keeps planner vertices
     "simplify": True,               # shortcut planner paths (deterministic)
     "grasp_depth": 0.025,           # metres the fingertips reach past the grasped face
@@ -112,6 +111,7 @@ class _Failures:
         self.ik_free = 0
         self.approach: set[str] = set()
         self.approach_failed = 0
+        self.approach_unreachable = 0
         self.path_failed = 0
         self.path_messages: list[str] = []
         self.path_blockers: set[str] = set()
@@ -125,14 +125,29 @@ class _Failures:
         if self.ik_free == 0:
             if self.ik_in_limit == 0:
                 return "no IK solution within the joint limits"
-            return "IK solutions collide with " + ", ".join(sorted(self.ik_collisions))
+            return "IK solutions collide with " + _names(self.ik_collisions)
         parts = []
         if self.path_failed:
             parts.append(self.path_messages[-1] if self.path_messages else "no path")
         if self.approach_failed:
-            parts.append("straight approach blocked" + (
-                " by " + ", ".join(sorted(self.approach)) if self.approach else ""))
+            parts.append("straight approach blocked" + (" by " + _names(self.approach) if self.approach else ""))
+        if self.approach_unreachable:
+            parts.append("straight approach out of reach")
         return "; ".join(parts) or "no trajectory"
+
+    def approach_blocked(self, hit: frozenset[str] | None) -> None:
+        """Record a straight approach (or descent) that failed: hit bodies, or out of reach (None)."""
+        if hit is None:
+            self.approach_unreachable += 1
+        else:
+            self.approach_failed += 1
+            self.approach |= hit
+
+
+def _names(bodies: Iterable[str]) -> str:
+    """Body names for a reason, self-collision last and spelled out."""
+    names = sorted(b for b in bodies if b != SELF)
+    return ", ".join(names + (["the robot itself"] if SELF in bodies else []))
 
 
 class _Validity:
@@ -197,11 +212,14 @@ class MotionChecker:
                                  reason=reason, details=details)
 
     def _line(self, start: Configuration, target: Pose, valid: "_Validity"
-              ) -> tuple[list[Configuration] | None, frozenset[str]]:
-        """A collision-free straight-line segment from start to the tool pose target, or (None, what it hit)."""
+              ) -> tuple[list[Configuration] | None, frozenset[str] | None]:
+        """A collision-free straight-line segment from start to the tool pose target, or (None, what it hit).
+
+        What it hit is None when the line leaves the reachable workspace (no IK along it).
+        """
         path = cartesian_path(self.world, start, target, step=self.settings["cartesian_step"])
         if path is None:
-            return None, frozenset()
+            return None, None
         bad = first_invalid(path, valid, self.settings["check_resolution"])
         if bad is not None:
             return None, valid.hits(bad[1])
@@ -213,13 +231,12 @@ class MotionChecker:
         lo, hi = self.world.joint_limits
         return plan_path(start, goal, valid, lo, hi, planner=s["planner"], time_limit=max(budget, 1e-3),
                          seed=int(rng.integers(1, 2**31 - 1)), simplify=s["simplify"],
-                         max_step=s["interpolation"] or None, check_step=s["check_resolution"],
-                         planner_step=s["planner_resolution"])
+                         max_step=s["interpolation"] or None, check_step=s["check_resolution"])
 
     def _path_blockers(self, start: Configuration, goal: Configuration, attached: str | None,
                        grasp: Grasp | None, keep: Iterable[str], rng: np.random.Generator) -> set[str]:
         """Movable bodies crossed by a path planned as if they were absent (bodies in keep stay)."""
-        absent = [b for b in self.world.movable_names if b not in set(keep)]
+        absent = [b for b in self.world.movable_names if b not in set(keep) and b != attached]
         res = self._plan(start, goal, _Validity(self.world, attached, grasp, absent),
                          self.settings["planning_time"], rng)
         if not res.ok:
@@ -238,7 +255,7 @@ class MotionChecker:
             return self._fail("start configuration outside the joint limits")
         hits = self.world.collisions(q0, attached=attached, grasp=grasp)
         if hits:
-            return self._fail("start configuration collides with " + ", ".join(sorted(hits)),
+            return self._fail("start configuration collides with " + _names(hits),
                               hits & set(self.world.movable_names))
         return None
 
@@ -269,14 +286,13 @@ class MotionChecker:
             tool = cand.tool_pose(query.target_pose)
             ik = solve_ik(w, tool, rng, seeds=[q0], attempts=s["ik_attempts"])
             fails.ik_in_limit += ik.in_limit
-            fails.ik_collisions |= ik.blocking - {SELF}
+            fails.ik_collisions |= ik.blocking
             if ik.configuration is None:
                 continue
             fails.ik_free += 1
             back, hit = self._line(ik.configuration, cand.pregrasp_pose(query.target_pose), free)
             if back is None:
-                fails.approach_failed += 1
-                fails.approach |= hit - {SELF}
+                fails.approach_blocked(hit)
                 continue
             approach = back[::-1]                 # pre-grasp ... grasp
             res = self._plan(prefix[-1], approach[0], free, deadline - time.perf_counter(), rng)
@@ -328,14 +344,13 @@ class MotionChecker:
             attempts_left -= ik.attempts
             seeds = []
             fails.ik_in_limit += ik.in_limit
-            fails.ik_collisions |= ik.blocking - {SELF}
+            fails.ik_collisions |= ik.blocking
             if ik.configuration is None:
                 break
             fails.ik_free += 1
             back, hit = self._line(ik.configuration, up * tool, carry)
             if back is None:
-                fails.approach_failed += 1
-                fails.approach |= hit - {SELF}
+                fails.approach_blocked(hit)
                 continue
             descent = back[::-1]
             res = self._plan(prefix[-1], descent[0], carry, deadline - time.perf_counter(), rng)

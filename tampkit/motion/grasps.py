@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 from tampkit.feasibility.protocol import Grasp
 from tampkit.world.pose import Pose, Quat, Vec3
+from tampkit.world.scene import DIRECTIONS
 
-DIRECTIONS = ("+x", "-x", "+y", "-y", "+z")
 _AXES: dict[str, Vec3] = {"+x": (1.0, 0.0, 0.0), "-x": (-1.0, 0.0, 0.0), "+y": (0.0, 1.0, 0.0),
                           "-y": (0.0, -1.0, 0.0), "+z": (0.0, 0.0, 1.0)}
 DEFAULT_DEPTH = 0.025      # fingertips 2.5 cm past the face: the palm stays clear of a 5 cm box's top

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from typing import Iterable, Sequence
 
 import numpy as np
-import pybullet as pb
+from tampkit.world.bullet import pb
 
 from tampkit.feasibility.protocol import Grasp
 from tampkit.world.pose import Pose

@@ -1,21 +1,23 @@
 """Joint-space motion planning with OMPL: the one place tampkit talks to OMPL.
 
 The planner sees the world only through a state-validity callable (configuration -> bool), so it
-knows nothing of pybullet. Every path it returns has been re-checked densely (no joint moves more
-than `check_step` radians between checked configurations), whatever resolution OMPL itself used.
+knows nothing of pybullet. OMPL's motion checks are replaced by our own (`_SegmentValidator`): an
+edge is valid if every configuration that the dense re-check, and a replay such as
+`tampkit.world.replay.check_plan_document`, will visit on it is valid (no joint moves more than
+`check_step` radians between them, after interpolation to `max_step`). The answer is re-checked
+anyway before it is returned.
 
 Reproducibility. OMPL draws every random number from RNG instances whose seeds come from one
 process-wide seed generator; `ompl.util.RNG.setSeed` re-seeds that generator (OMPL logs an error
 when it is called after the first RNG was made, but, as tested with OMPL 2.0.1, it still takes
 effect for every RNG created afterwards). `plan_path` therefore sets the seed and then builds a
 fresh state space, planner and simplifier under a process-wide lock, so that the same seed and the
-same problem give the same path, in a fresh process and within one. This holds for planners that
-stop at their first solution (RRTConnect, RRT, KPIECE1, BKPIECE1, LBKPIECE1, and PRM's query): the
-anytime optimising planners (RRTstar, BITstar, PRMstar, FMT with its time budget ...) refine until
-the time limit, so their answer depends on how many iterations fit, i.e. on machine speed.
-Simplification uses OMPL's rope shortcutting, which has no time budget and so is deterministic.
+same problem give the same path, in a fresh process and within one. This holds for the
+single-threaded planners that stop at their first solution (RRTConnect, RRT, KPIECE1, BKPIECE1,
+LBKPIECE1). PRM grows its roadmap while a second thread looks for a solution, and the optimising
+planners (RRTstar, BITstar, PRMstar, FMT, ...) refine until the time limit: their answers depend on
+timing. Simplification is OMPL's rope shortcutting, which has no time budget (deterministic).
 """
-
 from __future__ import annotations
 
 import math
@@ -35,7 +37,7 @@ Validity = Callable[[Sequence[float]], bool]
 
 ou.setLogLevel(ou.LOG_WARN)
 _LOCK = threading.Lock()     # OMPL's seed generator is process-wide
-_RECHECK_ATTEMPTS = 3
+_ATTEMPTS = 2     # plans from different seeds when the dense re-check fails
 
 
 def available_planners() -> tuple[str, ...]:
@@ -104,15 +106,14 @@ def plan_path(start: Sequence[float], goal: Sequence[float], is_valid: Validity,
               lower: Sequence[float], upper: Sequence[float], *, planner: str = "RRTConnect",
               time_limit: float = 1.0, seed: int = 1, simplify: bool = True,
               max_step: float | None = None, check_step: float = 0.01,
-              planner_step: float = 0.05, try_direct: bool = True) -> PathResult:
+              try_direct: bool = True) -> PathResult:
     """Plan a collision-free joint-space path from start to goal.
 
     is_valid: the only coupling with the world. planner: an OMPL geometric planner by name.
     time_limit: seconds for the whole call. seed: OMPL's seed (see the module docstring).
     simplify: shortcut the path (deterministic). max_step: if given, interpolate the answer so
     that no joint moves more than max_step between waypoints; otherwise the planner's vertices.
-    check_step: resolution (radians per joint) of the dense re-check of the answer.
-    planner_step: OMPL's own motion-check resolution (radians, L2), coarser for speed.
+    check_step: resolution (radians per joint) of every motion check, OMPL's included.
     try_direct: first try the straight segment, which needs no planner at all.
     """
     cls = planner_class(planner)
@@ -148,12 +149,16 @@ def plan_path(start: Sequence[float], goal: Sequence[float], is_valid: Validity,
             errors.append(exc)
             return False
 
+    def segment_valid(a: Sequence[float], b: Sequence[float]) -> bool:
+        try:
+            return all(is_valid(q) for q in _coarse_to_fine(segment_samples(a, b, max_step, check_step)))
+        except BaseException as exc:   # noqa: BLE001 - re-raised below
+            errors.append(exc)
+            return False
+
     message = ""
     with _LOCK:
-        for attempt in range(_RECHECK_ATTEMPTS):
-            # a failed re-check means OMPL's sparser motion checks stepped over a thin collision:
-            # plan again, finer and from another (still deterministic) seed, so the path changes
-            step = planner_step / 2 ** attempt
+        for attempt in range(_ATTEMPTS):
             remaining = time_limit - (time.perf_counter() - t0)
             if remaining <= 0:
                 return done(None, "timeout", message or f"no path within {time_limit:g} s")
@@ -169,7 +174,8 @@ def plan_path(start: Sequence[float], goal: Sequence[float], is_valid: Validity,
             space.setBounds(bounds)
             si = ob.SpaceInformation(space)
             si.setStateValidityChecker(checker)
-            si.setStateValidityCheckingResolution(step / space.getMaximumExtent())
+            validator = _SegmentValidator(si, n, segment_valid)     # referenced until planning ends
+            si.setMotionValidator(validator)
             si.setup()
             a, b = space.allocState(), space.allocState()
             for i in range(n):
@@ -194,7 +200,47 @@ def plan_path(start: Sequence[float], goal: Sequence[float], is_valid: Validity,
             states = [tuple(float(s[i]) for i in range(n)) for s in path.getStates()]
             states[0], states[-1] = start, goal      # exact endpoints, not float round trips
             states = output(states)
+            del validator
+            # OMPL checked every edge at exactly these configurations; the re-check is a safety net
+            # (contact depths within a few micrometres of the tolerance can flip between queries)
             if first_invalid(states, is_valid, check_step) is None:
                 return done(states, "exact")
-            message = f"{_RECHECK_ATTEMPTS} paths failed the dense re-check"
+            message = f"{_ATTEMPTS} paths failed the dense re-check"
     return done(None, "recheck failed", message)
+
+
+class _SegmentValidator(ob.MotionValidator):
+    """OMPL's motion check, done at exactly the configurations the dense re-check (and a replay) visit."""
+
+    def __init__(self, si: ob.SpaceInformation, n: int, segment_valid: Callable[[Sequence[float], Sequence[float]], bool]):
+        super().__init__(si)
+        self._n = n
+        self._segment_valid = segment_valid
+
+    def checkMotion(self, s1, s2, *rest) -> bool:   # noqa: N802 - OMPL's name
+        return self._segment_valid(s1[0:self._n], s2[0:self._n])
+
+
+def segment_samples(a: Sequence[float], b: Sequence[float], max_step: float | None, check_step: float
+                    ) -> list[Configuration]:
+    """The configurations a dense check visits on segment a-b (b included, a not), after interpolation to max_step."""
+    vertices = interpolate([a, b], max_step) if max_step else [tuple(a), tuple(b)]
+    out: list[Configuration] = []
+    for x, y in zip(vertices, vertices[1:]):
+        k = steps_between(x, y, check_step)
+        out.extend(tuple(float(u + (i / k) * (v - u)) for u, v in zip(x, y)) for i in range(1, k + 1))
+    return out
+
+
+def _coarse_to_fine(items: list) -> list:
+    """The last item, then the rest halving the stride: a collision anywhere is met early."""
+    m = len(items)
+    order, seen = [m - 1], {m - 1}
+    stride = 1 << max(0, (m - 1).bit_length())
+    while stride >= 1:
+        for i in range(0, m, stride):
+            if i not in seen:
+                seen.add(i)
+                order.append(i)
+        stride //= 2
+    return [items[i] for i in order]

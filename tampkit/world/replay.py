@@ -1,4 +1,4 @@
-"""The plan document's geometry: write its "scene" part, and rebuild and replay a plan from the document alone.
+"""The plan document's geometry: write its "scene" part, read a document, and rebuild and replay a plan from it alone.
 
 `check_plan_document` is the independent geometric check of a returned plan: it uses nothing but
 the document and plain pybullet (no tampkit World, no scene file), and a different collision query
@@ -11,6 +11,7 @@ never collides with the hand (the end-effector link and the links rigidly attach
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import sys
@@ -20,7 +21,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
-import pybullet as pb
+from tampkit.world.bullet import pb
 
 from tampkit.errors import InputError, TampkitError
 from tampkit.world.pose import Pose
@@ -50,6 +51,39 @@ def scene_document(scene) -> dict:
     }
 
 
+def load_plan_document(path: str | os.PathLike) -> dict:
+    """Read a plan document (JSON, as `tampkit solve --json` writes it); InputError naming the file and key otherwise."""
+    src = str(path)
+    p = Path(path)
+    if not p.is_file():
+        raise InputError("plan document not found", source=src)
+    try:
+        doc = json.loads(p.read_text())
+    except json.JSONDecodeError as exc:
+        raise InputError(f"not valid JSON: {exc.msg}", source=src, line=exc.lineno, column=exc.colno) from None
+    if not isinstance(doc, dict):
+        raise InputError("expected a JSON object with 'scene' and 'plan'", source=src)
+    for key, kind in (("scene", dict), ("plan", list)):
+        if not isinstance(doc.get(key), kind):
+            raise InputError(f"{key}: missing or not a{'n object' if kind is dict else ' list'}", source=src)
+    for key in ("robot", "bodies"):
+        if key not in doc["scene"]:
+            raise InputError(f"scene.{key}: missing", source=src)
+    for i, step in enumerate(doc["plan"]):
+        if not isinstance(step, dict):
+            raise InputError(f"plan[{i}]: expected an object", source=src)
+        traj = step.get("trajectory") or []
+        if not isinstance(traj, list) or not all(
+                isinstance(q, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in q)
+                for q in traj):
+            raise InputError(f"plan[{i}].trajectory: expected a list of lists of numbers", source=src)
+        grasp = step.get("grasp")
+        if grasp is not None and not (isinstance(grasp, dict) and len(grasp.get("position", ())) == 3
+                                      and len(grasp.get("orientation", ())) == 4):
+            raise InputError(f"plan[{i}].grasp: expected {{position: [3], orientation: [4]}}", source=src)
+    return doc
+
+
 class _Rebuilt:
     """A plan document's scene rebuilt in a fresh pybullet client."""
 
@@ -57,6 +91,9 @@ class _Rebuilt:
         scene = _get(doc, "scene", "")
         robot = _get(scene, "robot", "scene")
         self.client = pb.connect(mode)
+        if self.client < 0:
+            raise TampkitError("pybullet could not open a physics client"
+                               + (" with a GUI window" if mode == pb.GUI else ""))
         c = self.client
         try:
             urdf = _get(robot, "urdf", "scene.robot")
@@ -222,8 +259,8 @@ def check_plan_document(doc: dict, tolerance: float = 1e-3, max_step: float = 0.
             attached = step.get("attached")
             grasp = Pose.from_json(step["grasp"]) if step.get("grasp") else None
             if attached is not None:
-                if attached not in world.bodies:
-                    problems.append(f"{label}: carries unknown body {attached!r}")
+                if attached not in world.movable:
+                    problems.append(f"{label}: carries {attached!r}, which is not a movable body")
                     continue
                 if held != attached:
                     problems.append(f"{label}: carries {attached} but the hand holds {held or 'nothing'}")
@@ -257,8 +294,8 @@ def check_plan_document(doc: dict, tolerance: float = 1e-3, max_step: float = 0.
             if kind == "pick":
                 if held is not None:
                     problems.append(f"{label}: picks {body} while holding {held}")
-                if body not in world.bodies or grasp is None:
-                    problems.append(f"{label}: a pick needs a known body and a grasp")
+                if body not in world.movable or grasp is None:
+                    problems.append(f"{label}: a pick needs a movable body and a grasp")
                 else:
                     pg, ag = _pose_gap(world.ee_pose() * grasp, poses[body])
                     if pg > _HOLD_POSITION or ag > _HOLD_ANGLE:
@@ -335,7 +372,10 @@ def render_gif(doc: dict, out_path: str | os.PathLike, size: tuple[int, int] = (
     try:
         images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
                        duration=max(1, round(1000 / fps)), loop=0)
-        os.replace(tmp, out)          # readers never see a half-written file
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)   # mkstemp makes 0600; give the file the usual permissions
+        os.replace(tmp, out)            # readers never see a half-written file
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -346,15 +386,12 @@ def show_gui(doc: dict, fps: int = 30, max_step: float = 0.02, loop: bool = True
     """Replay the plan in pybullet's GUI window (needs a display); returns when the window is closed."""
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise TampkitError("show_gui needs a display (DISPLAY is not set); use render_gif to get an animation")
-    try:
-        world = _Rebuilt(doc, pb.GUI)
-    except pb.error as exc:
-        raise TampkitError(f"cannot open pybullet's GUI ({exc}); use render_gif instead") from None
+    world = _Rebuilt(doc, pb.GUI)
     try:
         pb.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0, physicsClientId=world.client)
-        while pb.isConnected(world.client):
+        while pb.isConnected(physicsClientId=world.client):
             for _ in _frames(doc, world, max_step):
-                if not pb.isConnected(world.client):
+                if not pb.isConnected(physicsClientId=world.client):
                     return
                 time.sleep(1.0 / fps)
             if not loop:

@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 from typing import Iterable, Sequence
 
-import pybullet as pb
+from tampkit.world.bullet import pb
 
 from tampkit.errors import InputError
 from tampkit.feasibility.protocol import Grasp, WorldState
@@ -48,7 +48,12 @@ class World:
     def __init__(self, scene: Scene, *, tolerance: float = DEFAULT_TOLERANCE):
         self.scene = scene
         self.tolerance = float(tolerance)
+        self._closed = True
+        if any(b.name == SELF for b in scene.bodies):
+            raise InputError(f"bodies: {SELF!r} is reserved for the robot; rename that body", source=scene.path)
         self.client: int = pb.connect(pb.DIRECT)
+        if self.client < 0:
+            raise RuntimeError("pybullet could not start a DIRECT physics client")
         self._closed = False
         try:
             self._load_robot()
