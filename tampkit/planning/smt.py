@@ -35,6 +35,24 @@ from pysmt.logics import QF_BV
 from tampkit.pddl.grounding import Formula, GroundAction, GroundTask
 
 
+def _solver_in_own_context(env: Environment, seed: int):
+    """A pysmt z3 solver on a z3 context of its own.
+
+    pysmt puts every z3 solver on z3's global context, where term ids (and so z3's search order)
+    depend on what the process built before: two planners with the same seed could then return
+    different plans. A fresh context per planner makes the same seed give the same plan.
+    """
+    import z3
+    from pysmt.solvers.z3 import Z3Converter
+
+    solver = env.factory.Solver(name="z3", logic=QF_BV, random_seed=seed, generate_models=True)
+    ctx = z3.Context()
+    solver.z3 = z3.SolverFor("QF_BV", ctx=ctx)
+    solver.options(solver)
+    solver.converter = Z3Converter(env, z3_ctx=ctx)
+    return solver
+
+
 @dataclass
 class PlannerStats:
     """Counters of one planner's work."""
@@ -73,8 +91,7 @@ class SmtPlanner:
         self.stats = PlannerStats()
         self.env = Environment()
         self.mgr = self.env.formula_manager
-        self.solver = self.env.factory.Solver(name="z3", logic=QF_BV, random_seed=seed,
-                                              generate_models=True)
+        self.solver = _solver_in_own_context(self.env, seed)
         n = max(1, len(task.actions))
         self.width = max(1, math.ceil(math.log2(n + 1)))
         self.states: list[list] = []       # states[t][atom] -> Bool symbol
