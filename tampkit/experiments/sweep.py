@@ -164,10 +164,10 @@ def run_sweep(cfg: DictConfig, out: Path) -> int:
                 f"{variant:>10s} r={res:<5g} seed={seed}: {verdict}; solver calls {s.solver_calls}, "
                 f"motion calls {s.motion_calls}, plans refined {s.plans_refined}, "
                 f"task {s.task_time:.1f} s, motion {s.motion_time:.1f} s, total {s.total_time:.1f} s "
-                f"(wall {time.perf_counter() - t0:.1f} s)")
+                f"(wall {time.perf_counter() - t0:.1f} s)", soft_wrap=True)
             progress.advance(bar)
     for p in rebuild(out):
-        console.print(f"wrote {p}")
+        console.print(f"wrote {p}", soft_wrap=True)
     return 0 if all(r["solved"] for r in rows) else 1
 
 

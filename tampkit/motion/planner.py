@@ -130,6 +130,11 @@ def plan_path(start: Sequence[float], goal: Sequence[float], is_valid: Validity,
         # them the same way (as check_plan_document does) visits exactly the configurations checked
         return interpolate(vertices, max_step) if max_step else vertices
 
+    if any(v < lo - 1e-6 or v > hi + 1e-6 for v, lo, hi in zip(start + goal, tuple(lower) * 2, tuple(upper) * 2)):
+        return done(None, "out of bounds", "start or goal configuration outside the joint limits")
+    # OMPL refuses states a rounding error outside its bounds ("start tree could not be initialized")
+    start = tuple(min(max(v, lo), hi) for v, lo, hi in zip(start, lower, upper))
+    goal = tuple(min(max(v, lo), hi) for v, lo, hi in zip(goal, lower, upper))
     if not is_valid(start):
         return done(None, "invalid start", "start configuration is in collision")
     if not is_valid(goal):

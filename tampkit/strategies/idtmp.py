@@ -12,7 +12,9 @@
                       where they were (sound for the checker's verdict, far fewer solver calls)
         a plan whose every step is feasible is verified (unified-planning's validator and a dense
             geometric replay) and returned
-    at the last horizon the learned constraints are cleared once, so rejected plans are retried.
+    when the last horizon is exhausted, the learned constraints are cleared once and the search
+    restarts from the shortest horizon with the screens switched off, so that nothing a screen
+    rejected is lost for good (completeness).
 
 Without a scene (a purely symbolic problem) every plan is feasible and IDTMP is the SMT planner.
 """
@@ -87,6 +89,7 @@ class Idtmp:
                            locations=len(problem.discretisation.locations) if problem.discretisation else 0)
         cache: dict[tuple[int, ...], _Refined] = {}
         cleared_seen = 0
+        screens_on = True
         reason = ""
         steps: list[PlanStep] | None = None
         notes: list[str] = []
@@ -100,14 +103,20 @@ class Idtmp:
                 break
             stats.plans_tried += 1
             if planner.stats.cleared != cleared_seen:
-                # Constraints were cleared at the last horizon: failed steps get another chance.
+                # Constraints were cleared at the last horizon: failed steps get another chance,
+                # and what the screens rejected is now left to the refiner alone (a learned
+                # screen may prune, never make a solvable problem unsolvable).
                 cleared_seen = planner.stats.cleared
                 cache = {k: v for k, v in cache.items() if v.after is not None}
+                if pipeline is not None and pipeline.screens and screens_on:
+                    screens_on = False
+                    notes.append("learned constraints cleared at the last horizon: screens "
+                                 f"{[c.name for c in pipeline.screens]} switched off, the refiner decides alone")
             if iface is None or pipeline is None:
                 steps = [PlanStep(a.name, a.args) for a in plan]
                 failure = None
             else:
-                outcome = self._check(problem, pipeline, plan, cache, stats)
+                outcome = self._check(problem, pipeline, plan, cache, stats, screens_on)
                 if isinstance(outcome, _Failure):
                     failure, steps = outcome, None
                 else:
@@ -157,13 +166,13 @@ class Idtmp:
 
     # -- checking one plan -------------------------------------------------------------------
     def _check(self, problem: TampProblem, pipeline: FeasibilityPipeline, plan: list[GroundAction],
-               cache: dict, stats: SolveStats) -> _Failure | list[PlanStep]:
+               cache: dict, stats: SolveStats, screens_on: bool = True) -> _Failure | list[PlanStep]:
         task, iface = problem.task, problem.interface
         assert iface is not None
         atoms = [task.init]
         for a in plan:
             atoms.append(task.apply(a, atoms[-1]))
-        if pipeline.screens:
+        if pipeline.screens and screens_on:
             # The paper's IDTMP-NFC: only plans every screen accepts reach the motion planner.
             state = iface.initial_state()
             for i, a in enumerate(plan):
