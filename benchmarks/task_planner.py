@@ -30,6 +30,9 @@ GRIDS = {0.10: (3, 3), 0.08: (3, 3), 0.06: (3, 5), 0.04: (5, 7), 0.02: (11, 15),
 
 def _tampkit(domain: str, problem: str, queue) -> None:
     t0 = time.perf_counter()
+    import unified_planning.io  # noqa: F401  (the import is not parse time)
+    import unified_planning.shortcuts  # noqa: F401
+
     from tampkit.pddl.problem import load_problem, validate_plan
     from tampkit.planning.smt import SmtPlanner
 

@@ -159,12 +159,19 @@ def cmd_solve(argv: list[str]) -> int:
         raise InputError(f"unexpected arguments {pos[2:]}", source="command line")
     cfg = _compose_for(pos[0], pos[1] if len(pos) > 1 else None, opts.get("scene"), overrides)  # type: ignore[arg-type]
 
+    live = sys.stderr.isatty() and not cfg.verbose and not opts.get("quiet")
+
     def progress(ev: dict) -> None:
         if cfg.verbose:
             print(f"  plan {ev['plans_tried']:4d} (horizon {ev['horizon']}): {ev['failed']} infeasible: "
                   f"{ev['reason']}", file=sys.stderr)
+        elif live:
+            print(f"\r  plans tried {ev['plans_tried']}, horizon {ev['horizon']}, solver calls "
+                  f"{ev['solver_calls']} ... ", end="", file=sys.stderr, flush=True)
 
     result = solve(cfg, progress)
+    if live:
+        print("\r\033[K", end="", file=sys.stderr, flush=True)
     if not opts.get("quiet"):
         _print_result(result)
     if "json" in opts:

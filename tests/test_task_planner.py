@@ -135,3 +135,51 @@ def test_horizon_deepens_in_one_solver():
     plan = planner.plan()
     assert planner.solver is solver
     assert planner.stats.solver_calls == len(plan) + 1   # horizons 0..n, one call each
+
+
+def test_h2_mutexes_are_true_invariants():
+    """Every mutex pair is never true together in any reachable state (explicit enumeration)."""
+    from collections import deque
+
+    from tampkit.planning.mutex import h2_mutexes, mutex_groups
+
+    for name in ("gripper", "blocksworld", "negation", "logistics"):
+        dom = CLASSICAL / name / "domain.pddl"
+        task = _task(dom, CLASSICAL / name / "p03.pddl")
+        mutex = h2_mutexes(task)
+        assert mutex is not None and mutex.any()
+        seen = {task.init}
+        frontier = deque([task.init])
+        while frontier and len(seen) < 20000:
+            s = frontier.popleft()
+            l = sorted(s)
+            for i in l:
+                assert not mutex[i, l].any(), f"{name}: {task.atom_str(i)} marked mutex in a reachable state"
+            for a in task.actions:
+                if task.applicable(a, s):
+                    n = task.apply(a, s)
+                    if n not in seen:
+                        seen.add(n)
+                        frontier.append(n)
+        groups, pairs = mutex_groups(mutex)
+        for g in groups:
+            assert all(mutex[i, j] for i in g for j in g if i != j)
+
+
+def test_invariants_keep_plans_shortest():
+    dom = CLASSICAL / "hanoi" / "domain.pddl"
+    task = _task(dom, CLASSICAL / "hanoi" / "p04.pddl")
+    with_inv = SmtPlanner(task, invariants=True).plan()
+    without = SmtPlanner(task, invariants=False).plan()
+    assert len(with_inv) == len(without) == bfs_plan_length(dom, CLASSICAL / "hanoi" / "p04.pddl")
+
+
+def test_deadline_stops_a_hard_solver_call():
+    import time
+
+    dom = CLASSICAL / "gripper" / "domain.pddl"
+    task = _task(dom, CLASSICAL / "gripper" / "p05.pddl")
+    planner = SmtPlanner(task, invariants=False)
+    t0 = time.perf_counter()
+    assert planner.next_plan(deadline=t0 + 0.01) is None
+    assert planner.timed_out and time.perf_counter() - t0 < 2.0

@@ -21,6 +21,7 @@ timing. Simplification is OMPL's rope shortcutting, which has no time budget (de
 from __future__ import annotations
 
 import math
+import os
 import threading
 import time
 from dataclasses import dataclass
@@ -35,7 +36,12 @@ from tampkit.errors import InputError
 Configuration = tuple[float, ...]
 Validity = Callable[[Sequence[float]], bool]
 
-ou.setLogLevel(ou.LOG_WARN)
+# Every OMPL outcome reaches the caller as a PathResult status, so OMPL's own console messages are
+# noise for users ("start tree could not be initialized" when a contact within micrometres of the
+# tolerance flips between two checks of one configuration). TAMPKIT_OMPL_LOG=warn|info|debug shows them.
+_LEVELS = {"none": ou.LOG_NONE, "error": ou.LOG_ERROR, "warn": ou.LOG_WARN, "info": ou.LOG_INFO,
+           "debug": ou.LOG_DEBUG}
+ou.setLogLevel(_LEVELS.get(os.environ.get("TAMPKIT_OMPL_LOG", "none").lower(), ou.LOG_NONE))
 _LOCK = threading.Lock()     # OMPL's seed generator is process-wide
 _ATTEMPTS = 2     # plans from different seeds when the dense re-check fails
 

@@ -55,7 +55,7 @@ def _check_file(path: Path, what: str) -> None:
 def read_problem(domain_file: str | Path, problem_file: str | Path):
     """Parse a PDDL domain and problem into a unified-planning Problem.
 
-    The domain is parsed on its own first so that a fault is reported against the right file.
+    On a fault the domain is parsed on its own, so that the fault is reported against the right file.
     """
     from unified_planning.io import PDDLReader
 
@@ -64,10 +64,10 @@ def read_problem(domain_file: str | Path, problem_file: str | Path):
     _check_file(domain_file, "domain")
     _check_file(problem_file, "problem")
     try:
-        domain = PDDLReader().parse_problem(str(domain_file))
-    except Exception as exc:  # unified-planning raises many kinds; all are faults of the file
-        raise _fault(exc, str(domain_file)) from None
-    try:
         return PDDLReader().parse_problem(str(domain_file), str(problem_file))
-    except Exception as exc:
-        raise _fault(exc, str(problem_file), domain) from None
+    except Exception as fault:  # unified-planning raises many kinds; all are faults of a file
+        try:
+            domain = PDDLReader().parse_problem(str(domain_file))
+        except Exception as exc:
+            raise _fault(exc, str(domain_file)) from None
+        raise _fault(fault, str(problem_file), domain) from None

@@ -63,6 +63,8 @@ class PlannerStats:
     horizon: int = 0
     learned: int = 0
     cleared: int = 0
+    invariant_groups: int = 0
+    invariant_pairs: int = 0
 
 
 @dataclass(frozen=True)
@@ -84,7 +86,7 @@ class SmtPlanner:
     """Shortest plans for a ground task by incremental SMT, with learned constraints."""
 
     def __init__(self, task: GroundTask, *, max_horizon: int = 100, seed: int = 0,
-                 clear_at_last_horizon: bool = True):
+                 clear_at_last_horizon: bool = True, invariants: bool = True):
         self.task = task
         self.max_horizon = max_horizon
         self.clear_at_last_horizon = clear_at_last_horizon
@@ -101,6 +103,7 @@ class SmtPlanner:
         self.k = 0                         # the horizon now being searched
         self._last_horizon_cleared = False
         self._first_plan_k: int | None = None
+        self.timed_out = False             # the last call stopped at its deadline
         # Atoms each action adds / deletes, unconditionally or not, for the frame axioms.
         self._adders: list[list[GroundAction]] = [[] for _ in task.atoms]
         self._deleters: list[list[GroundAction]] = [[] for _ in task.atoms]
@@ -115,6 +118,10 @@ class SmtPlanner:
                 for i in ce.delete:
                     self._deleters[i].append(a)
         t0 = time.perf_counter()
+        self._groups: list[list[int]] = []
+        self._pairs: list[tuple[int, int]] = []
+        if invariants:
+            self._find_invariants()
         self._add_state()
         m = self.mgr
         self.solver.add_assertion(m.And([self.states[0][i] if i in task.init else m.Not(self.states[0][i])
@@ -177,10 +184,43 @@ class SmtPlanner:
             now, nxt = self.states[t][i], self.states[t + 1][i]
             clauses.append(m.Implies(m.And(nxt, m.Not(now)), self._cause(t, self._adders[i], i, True)))
             clauses.append(m.Implies(m.And(now, m.Not(nxt)), self._cause(t, self._deleters[i], i, False)))
+        clauses.extend(self._invariant_clauses(t + 1))
         self.solver.add_assertion(m.And(clauses))
         for fb in self._learned.forbids:
             self._assert_forbid(fb, t)
         self.stats.horizon = len(self.ops)
+
+    def _find_invariants(self) -> None:
+        from tampkit.planning.mutex import h2_mutexes, mutex_groups
+
+        mutex = h2_mutexes(self.task)
+        if mutex is None:
+            return
+        self._groups, pairs = mutex_groups(mutex)
+        # pairs outside the cliques cost a clause each per step: keep them while they are few
+        self._pairs = pairs if len(pairs) <= 20 * max(1, len(self.task.atoms)) else []
+        self.stats.invariant_groups = len(self._groups)
+        self.stats.invariant_pairs = len(self._pairs)
+
+    def _invariant_clauses(self, t: int) -> list:
+        """At most one atom of each mutex group (sequential counter), and the other mutex pairs, at state t."""
+        m = self.mgr
+        s = self.states[t]
+        out = []
+        for g, group in enumerate(self._groups):
+            xs = [s[i] for i in group]
+            if len(xs) <= 4:
+                out.extend(m.Or(m.Not(a), m.Not(b)) for k, a in enumerate(xs) for b in xs[k + 1:])
+                continue
+            aux = [m.Symbol(f"amo{t}_{g}_{k}") for k in range(len(xs) - 1)]
+            out.append(m.Implies(xs[0], aux[0]))
+            for k in range(1, len(xs) - 1):
+                out.append(m.Implies(xs[k], aux[k]))
+                out.append(m.Implies(aux[k - 1], aux[k]))
+                out.append(m.Implies(xs[k], m.Not(aux[k - 1])))
+            out.append(m.Implies(xs[-1], m.Not(aux[-1])))
+        out.extend(m.Or(m.Not(s[i]), m.Not(s[j])) for i, j in self._pairs)
+        return out
 
     def _cause(self, t: int, actions: list[GroundAction], atom: int, adds: bool):
         """The disjunction of ways step t can make atom true (adds) or false."""
@@ -254,14 +294,26 @@ class SmtPlanner:
         return len(self._learned.forbids) + len(self._learned.blocks)
 
     # -- solving -----------------------------------------------------------------------------
-    def solve_at(self, k: int) -> list[GroundAction] | None:
-        """One solver call: a plan of exactly k actions under the learned constraints, or None."""
+    def solve_at(self, k: int, deadline: float | None = None) -> list[GroundAction] | None:
+        """One solver call: a plan of exactly k actions under the learned constraints, or None.
+
+        With a deadline, z3 stops when it passes (timed_out is then set and None returned).
+        """
+        from pysmt.exceptions import SolverReturnedUnknownResultError
+
         self._ensure_steps(k)
         assumptions = [self._goal_guard(k), self._learned.guard]
+        ms = 0 if deadline is None else max(1, int((deadline - time.perf_counter()) * 1000))
+        self.solver.z3.set("timeout", ms)         # 0: no limit
         t0 = time.perf_counter()
-        sat = self.solver.solve(assumptions)
-        self.stats.solve_time += time.perf_counter() - t0
-        self.stats.solver_calls += 1
+        try:
+            sat = self.solver.solve(assumptions)
+        except SolverReturnedUnknownResultError:
+            self.timed_out = True
+            return None
+        finally:
+            self.stats.solve_time += time.perf_counter() - t0
+            self.stats.solver_calls += 1
         if not sat:
             return None
         plan = []
@@ -280,8 +332,11 @@ class SmtPlanner:
         """
         while True:
             if deadline is not None and time.perf_counter() > deadline:
+                self.timed_out = True
                 return None
-            plan = self.solve_at(self.k)
+            plan = self.solve_at(self.k, deadline)
+            if self.timed_out:
+                return None
             if plan is not None:
                 if self._first_plan_k is None:
                     self._first_plan_k = self.k

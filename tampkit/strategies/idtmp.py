@@ -98,7 +98,8 @@ class Idtmp:
         while task.goal is not False:
             plan = planner.next_plan(deadline)
             if plan is None:
-                reason = (f"time limit reached at horizon {planner.k}" if time.perf_counter() > deadline
+                reason = (f"time limit reached at horizon {planner.k}"
+                          if planner.timed_out or time.perf_counter() > deadline
                           else f"no plan up to the maximum horizon {planner.max_horizon}")
                 break
             stats.plans_tried += 1

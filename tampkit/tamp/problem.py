@@ -30,6 +30,9 @@ class TampProblem:
 def build_problem(name: str, domain_file: str, problem_file: str, scene_file: str | None = None,
                   resolution: float | None = None) -> TampProblem:
     """Parse, add the scene's locations and facts, ground; faults are InputErrors."""
+    import unified_planning.io  # noqa: F401  (imported before the clock starts: not parse time)
+    import unified_planning.shortcuts  # noqa: F401
+
     t0 = time.perf_counter()
     pddl = load_problem(domain_file, problem_file)
     scene = disc = None
