@@ -97,6 +97,7 @@ class SmtPlanner:
         n = max(1, len(task.actions))
         self.width = max(1, math.ceil(math.log2(n + 1)))
         self.states: list[list] = []       # states[t][atom] -> Bool symbol
+        self._negated: list[list] = []     # _negated[t][atom] -> Not(states[t][atom])
         self.ops: list = []                # ops[t] -> BV symbol
         self._learned = _Learned(self._new_guard())
         self._goal_guards: dict[int, object] = {}
@@ -135,11 +136,13 @@ class SmtPlanner:
 
     def _add_state(self) -> None:
         t = len(self.states)
-        self.states.append([self.mgr.Symbol(f"s{t}_{i}") for i in range(len(self.task.atoms))])
+        symbols = [self.mgr.Symbol(f"s{t}_{i}") for i in range(len(self.task.atoms))]
+        self.states.append(symbols)
+        # negations made once: learned premises over the full state repeat them thousands of times
+        self._negated.append([self.mgr.Not(x) for x in symbols])
 
     def _lit(self, t: int, atom: int, value: bool):
-        s = self.states[t][atom]
-        return s if value else self.mgr.Not(s)
+        return self.states[t][atom] if value else self._negated[t][atom]
 
     def _formula(self, t: int, f: Formula):
         m = self.mgr
@@ -253,7 +256,7 @@ class SmtPlanner:
     def _assert_forbid(self, fb: Forbid, t: int) -> None:
         m = self.mgr
         lits = [m.Not(self._learned.guard), m.Not(self._op(t, fb.action))]
-        lits.extend(m.Not(self._lit(t, i, v)) for i, v in fb.premise)
+        lits.extend(self._lit(t, i, not v) for i, v in fb.premise)
         self.solver.add_assertion(m.Or(lits))
 
     def forbid(self, action: GroundAction | int, premise: Iterable[tuple[int, bool]]) -> Forbid:
@@ -316,9 +319,13 @@ class SmtPlanner:
             self.stats.solver_calls += 1
         if not sat:
             return None
+        # One z3 model for the whole plan: pysmt's get_value builds a fresh model per call, which
+        # for a formula of thousands of atoms costs milliseconds each.
+        model = self.solver.z3.model()
+        conv = self.solver.converter
         plan = []
         for t in range(k):
-            idx = self.solver.get_value(self.ops[t]).bv_unsigned_value()
+            idx = model.eval(conv.convert(self.ops[t]), model_completion=True).as_long()
             plan.append(self.task.actions[idx])
         return plan
 
