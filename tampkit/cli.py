@@ -10,7 +10,7 @@ import os
 import sys
 from pathlib import Path
 
-from tampkit.errors import InputError, NoPlan
+from tampkit.errors import InputError, TampkitError
 
 USAGE = """usage: tampkit COMMAND [ARGS...]
 
@@ -30,6 +30,18 @@ overrides: key=value, e.g. resolution=0.02 seed=3 feasibility=motion generalisat
 """
 
 
+class _Help(Exception):
+    """Raised by --help inside a command: print the usage and exit 0."""
+
+
+def _output_path(value: str, option: str) -> Path:
+    """An output file's path, refused early if it names a folder (before any long work)."""
+    p = Path(value)
+    if p.is_dir():
+        raise InputError("is a folder; give a file name", source=f"{option} {value}")
+    return p
+
+
 def _err(msg: str) -> None:
     print(f"tampkit: error: {msg}", file=sys.stderr)
 
@@ -40,6 +52,8 @@ def _split(argv: list[str], options: dict[str, bool]) -> tuple[list[str], dict[s
     i = 0
     while i < len(argv):
         a = argv[i]
+        if a in ("-h", "--help"):
+            raise _Help()
         if a.startswith("--"):
             name, eq, val = a[2:].partition("=")
             if name not in options:
@@ -54,8 +68,8 @@ def _split(argv: list[str], options: dict[str, bool]) -> tuple[list[str], dict[s
                 opts[name] = val
             else:
                 opts[name] = True
-        elif "=" in a and not Path(a).exists():
-            overrides.append(a)
+        elif (a[:1] in "+~" or "=" in a) and not Path(a).exists():
+            overrides.append(a)         # key=value, +key=value, ~key
         else:
             positional.append(a)
         i += 1
@@ -112,41 +126,6 @@ def _compose_for(domain: str, problem: str | None, scene: str | None, overrides:
     return cfg
 
 
-def _print_result(result, out=sys.stdout) -> None:
-    p = result.problem
-    head = f"{p['domain']}"
-    if p.get("resolution"):
-        head += f" (resolution {p['resolution']} m, seed {p['seed']}, {p['strategy']} + {'/'.join(p['pipeline'])}"
-        head += f", {p.get('generalisation')} generalisation)"
-    else:
-        head += f" (seed {p['seed']}, {p['strategy']}, symbolic)"
-    s = result.stats
-    for n in result.notes:
-        print(f"note: {n}", file=out)
-    if result.solved:
-        print(f"solved {head} in {s.total_time:.2f} s", file=out)
-        print(f"plan ({len(result.steps)} actions):", file=out)
-        for i, st in enumerate(result.steps, 1):
-            extra = ""
-            if st.kind != "other":
-                extra = f"   [{st.kind} {st.body} {st.direction}, {len(st.trajectory)} waypoints]"
-            print(f"  {i:3d}. {st.text}{extra}", file=out)
-    else:
-        print(f"no plan for {head}: {result.reason}", file=out)
-    print("statistics:", file=out)
-    rows = [("total_time", f"{s.total_time:.3f} s"), ("task_time", f"{s.task_time:.3f} s"),
-            ("motion_time", f"{s.motion_time:.3f} s"), ("feasibility_time", f"{s.feasibility_time:.3f} s"),
-            ("solver_calls", s.solver_calls), ("motion_calls", s.motion_calls),
-            ("classifier_calls", s.classifier_calls), ("plans_tried", s.plans_tried),
-            ("plans_refined", s.plans_refined), ("horizon", s.horizon),
-            ("parse+ground", f"{s.parse_time:.3f} + {s.ground_time:.3f} s"),
-            ("atoms / ground actions", f"{s.atoms} / {s.ground_actions}")]
-    if s.locations:
-        rows.append(("locations", s.locations))
-    for k, v in rows:
-        print(f"  {k:24s} {v}", file=out)
-
-
 def cmd_solve(argv: list[str]) -> int:
     """tampkit solve DOMAIN [PROBLEM] [--scene S] [--json OUT] [OVERRIDES]."""
     from tampkit.io import write_json
@@ -157,6 +136,8 @@ def cmd_solve(argv: list[str]) -> int:
         raise InputError("missing DOMAIN (a registered name or a domain file)", source="command line")
     if len(pos) > 2:
         raise InputError(f"unexpected arguments {pos[2:]}", source="command line")
+    if "json" in opts:
+        _output_path(str(opts["json"]), "--json")
     cfg = _compose_for(pos[0], pos[1] if len(pos) > 1 else None, opts.get("scene"), overrides)  # type: ignore[arg-type]
 
     live = sys.stderr.isatty() and not cfg.verbose and not opts.get("quiet")
@@ -173,7 +154,7 @@ def cmd_solve(argv: list[str]) -> int:
     if live:
         print("\r\033[K", end="", file=sys.stderr, flush=True)
     if not opts.get("quiet"):
-        _print_result(result)
+        print(result.text())
     if "json" in opts:
         path = write_json(str(opts["json"]), result.document())
         print(f"plan document: {path}")
@@ -213,14 +194,8 @@ def cmd_check(argv: list[str]) -> int:
     pipeline, _ = build_pipeline(list(plain(cfg.feasibility.pipeline)), registry(), problem.scene,
                                  plain(cfg.checkers) or {}, int(cfg.seed))
     try:
-        answers = []
-        rejected = None
-        for c in pipeline.screens:
-            r = c.check(query)
-            answers.append(r)
-            if not r.feasible:
-                rejected = r
-                break
+        rejected = pipeline.screen(query)
+        answers = [rejected] if rejected is not None else []
         if rejected is None:
             answers.append(pipeline.refine(query))
     finally:
@@ -247,9 +222,32 @@ def cmd_replay(argv: list[str]) -> int:
     """tampkit replay PLAN.json [--gif OUT] [--gui] [--check]."""
     from tampkit.world.replay import check_plan_document, load_plan_document, render_gif, show_gui
 
-    pos, opts, _ = _split(argv, {"gif": True, "gui": False, "check": False, "size": True, "fps": True})
+    pos, opts, overrides = _split(argv, {"gif": True, "gui": False, "size": True, "fps": True})
     if len(pos) != 1:
-        raise InputError("usage: tampkit replay PLAN.json [--gif OUT.gif] [--gui]", source="command line")
+        raise InputError("usage: tampkit replay PLAN.json [--gif OUT.gif] [--size WxH] [--fps N] [--gui]",
+                         source="command line")
+    if overrides:
+        raise InputError(f"replay takes no overrides (got {' '.join(overrides)})", source="command line")
+    kwargs = {}
+    if "size" in opts:
+        try:
+            w, h = (int(v) for v in str(opts["size"]).lower().split("x"))
+            if w < 16 or h < 16 or w > 4096 or h > 4096:
+                raise ValueError
+        except ValueError:
+            raise InputError(f"expected WIDTHxHEIGHT (16 to 4096 pixels), got {opts['size']!r}",
+                             source="--size") from None
+        kwargs["size"] = (w, h)
+    if "fps" in opts:
+        try:
+            kwargs["fps"] = int(str(opts["fps"]))
+            if not 1 <= kwargs["fps"] <= 100:
+                raise ValueError
+        except ValueError:
+            raise InputError(f"expected frames per second from 1 to 100, got {opts['fps']!r}",
+                             source="--fps") from None
+    if "gif" in opts:
+        _output_path(str(opts["gif"]), "--gif")
     doc = load_plan_document(pos[0])
     problems = check_plan_document(doc)
     if problems:
@@ -259,15 +257,6 @@ def cmd_replay(argv: list[str]) -> int:
     else:
         print(f"{pos[0]}: {len(doc.get('plan', []))} steps replay collision-free")
     if "gif" in opts:
-        kwargs = {}
-        if "size" in opts:
-            try:
-                w, h = (int(v) for v in str(opts["size"]).lower().split("x"))
-            except ValueError:
-                raise InputError(f"expected WIDTHxHEIGHT, got {opts['size']!r}", source="--size") from None
-            kwargs["size"] = (w, h)
-        if "fps" in opts:
-            kwargs["fps"] = int(str(opts["fps"]))
         out = render_gif(doc, str(opts["gif"]), **kwargs)
         print(f"animation: {out}")
     if opts.get("gui"):
@@ -292,6 +281,11 @@ def cmd_plugins(argv: list[str]) -> int:
             if kind == "domains":
                 extra = " [scene]" if r.spec.scene else " [symbolic]"
             print(f"  {name:18s} {r.distribution:12s}{extra} {desc[:80]}")
+    from tampkit.config import group_options
+
+    print("experiment configs (+experiment=NAME, conf/experiment/):")
+    for name in group_options("experiment"):
+        print(f"  {name}")
     return 0
 
 
@@ -336,12 +330,12 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return cmd(argv[1:])
-    except InputError as exc:
+    except _Help:
+        print(USAGE)
+        return 0
+    except TampkitError as exc:      # bad input, or a request this machine cannot serve (no display)
         _err(str(exc))
         return 2
-    except NoPlan as exc:
-        print(f"no plan: {exc}")
-        return 1
     except KeyboardInterrupt:
         _err("interrupted")
         return 130

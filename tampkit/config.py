@@ -120,7 +120,7 @@ def _explain(exc: BaseException) -> InputError:
             msg = inner[0]
     if "is not in struct" in text or "not in struct" in msg:
         missing = key or msg
-        msg = f"unknown key (not a tampkit setting; see conf/config.yaml or `tampkit plugins`)"
+        msg = "unknown key (not a tampkit setting; see conf/config.yaml or `tampkit plugins`)"
         key = missing
     m = re.search(r"Could not (?:find|load) '([\w/]+)/([^']+)'", text)
     if m:
@@ -207,6 +207,9 @@ def validate(cfg: DictConfig) -> None:
     from tampkit.plugins.manager import registry
 
     reg = registry()
+    for f in TampkitConfig.__dataclass_fields__:
+        if f not in cfg:
+            raise InputError("this setting cannot be removed", source=f)
     for section, schema in ((cfg, TampkitConfig), (cfg.domain, DomainConfig),
                             (cfg.feasibility, FeasibilityConfig)):
         known = set(schema.__dataclass_fields__)

@@ -43,10 +43,13 @@ def shipped_domains() -> list[DomainSpec]:
                 continue
             problem = problems[0]
         scene = folder / "scene.yaml"
-        readme = folder / "README.md"
-        desc = ""
-        if readme.is_file():
-            desc = next((l.strip("# ").strip() for l in readme.read_text().splitlines() if l.strip()), "")
+        # the description: the domain file's leading comment, up to its first full stop
+        comment = []
+        for line in dom.read_text().splitlines():
+            if not line.strip().startswith(";"):
+                break
+            comment.append(line.strip().lstrip(";").strip())
+        desc = " ".join(comment).split(". ")[0].rstrip(".")
         specs.append(DomainSpec(folder.name, str(dom), str(problem),
                                 str(scene) if scene.is_file() else None, desc))
     return specs

@@ -32,7 +32,3 @@ class InputError(TampkitError):
 
 class UnsupportedFeature(InputError):
     """The problem uses a PDDL feature that no part of the front end supports."""
-
-
-class NoPlan(TampkitError):
-    """No plan within the limits (time, horizon) or the problem is provably unsolvable: exit 1."""

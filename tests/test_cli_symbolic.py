@@ -124,3 +124,27 @@ def test_grounding_prunes_unreachable_actions():
     # every ground action's positive preconditions are reachable atoms (none are trivially dead)
     for a in task.actions:
         assert all(0 <= i < len(task.atoms) for i, _ in a.pre)
+
+
+def test_output_and_override_edge_cases(tampkit_cli, tmp_path):
+    r = tampkit_cli("solve", "blocksworld", "p01", "--json", str(tmp_path))
+    assert r.returncode == 2 and "--json" in r.stderr and "folder" in r.stderr
+    r = tampkit_cli("solve", "blocksworld", "p01", "~seed")
+    assert r.returncode == 2 and "seed" in r.stderr and "Traceback" not in r.stderr
+    r = tampkit_cli("solve", "--help")
+    assert r.returncode == 0 and "usage" in r.stdout
+    out = tmp_path / "deep" / "er" / "plan.json"
+    r = tampkit_cli("solve", "blocksworld", "p01", "--json", str(out))
+    assert r.returncode == 0 and out.is_file()
+    assert oct(out.stat().st_mode & 0o777) != oct(0o600)        # ordinary permissions, not mkstemp's
+
+
+def test_unsupported_domain_feature_names_the_domain(tampkit_cli, tmp_path):
+    dom = tmp_path / "dur.pddl"
+    dom.write_text("(define (domain d) (:requirements :durative-actions)\n (:predicates (p))\n"
+                   " (:durative-action a :parameters () :duration (= ?duration 1)\n"
+                   "  :condition (at start (not (p))) :effect (at end (p))))\n")
+    prob = tmp_path / "p.pddl"
+    prob.write_text("(define (problem q) (:domain d) (:init) (:goal (p)))\n")
+    r = tampkit_cli("solve", str(dom), str(prob))
+    assert r.returncode == 2 and "dur.pddl" in r.stderr and "durative" in r.stderr

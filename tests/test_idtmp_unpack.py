@@ -227,3 +227,44 @@ def test_bad_plan_document(tampkit_cli, tmp_path):
     bad.write_text('{"plan": [}')
     r = tampkit_cli("replay", str(bad))
     assert r.returncode == 2 and "plan.json" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_replay_options_and_documents_are_checked(tampkit_cli, tmp_path, solved01):
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps(solved01.document()))
+    for args, key in ((["--gif", str(tmp_path / "a.gif"), "--fps", "abc"], "--fps"),
+                      (["--gif", str(tmp_path / "a.gif"), "--fps", "0"], "--fps"),
+                      (["--gif", str(tmp_path / "a.gif"), "--size", "10x"], "--size"),
+                      (["--gif", str(tmp_path)], "--gif"),
+                      (["seed=3"], "overrides")):
+        r = tampkit_cli("replay", str(plan), *args)
+        assert r.returncode == 2 and key in r.stderr and "Traceback" not in r.stderr, (args, r.stderr)
+    doc = solved01.document()
+    for edit, key in ((lambda d: d["scene"]["robot"].update(base_position=[0, 0]), "scene.robot.base_position"),
+                      (lambda d: d["scene"]["bodies"][0].update(half_extents="abc"), "scene.bodies[0].half_extents"),
+                      (lambda d: d["plan"][1]["grasp"].update(position=[0, 0, "z"]), "plan[1].grasp.position"),
+                      (lambda d: d["plan"][0]["trajectory"].append([0, 1]), "plan[0].trajectory")):
+        bad = json.loads(json.dumps(doc))
+        edit(bad)
+        plan.write_text(json.dumps(bad))
+        r = tampkit_cli("replay", str(plan))
+        assert r.returncode == 2 and key in r.stderr and "Traceback" not in r.stderr, (key, r.stderr)
+
+
+def test_gui_without_display_is_exit_2(tampkit_cli, tmp_path, solved01):
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps(solved01.document()))
+    r = tampkit_cli("replay", str(plan), "--gui", env={"DISPLAY": "", "WAYLAND_DISPLAY": ""})
+    assert r.returncode == 2 and "display" in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("edit,key", [
+    (lambda d: d["bindings"].update(body_facts=["(in {body} {location})"]), "bindings.body_facts[0]"),
+    (lambda d: d["bindings"].update(location_facts=["(in {location.x} {region})"]), "bindings.location_facts[0]"),
+    (lambda d: d["bindings"].update(objects={"green": ["green"]}), "bindings.objects.green"),
+    (lambda d: d["bindings"].update(body_facts=["(at {body} {location}"]), "bindings.body_facts[0]"),
+])
+def test_bad_bindings_name_the_key(tampkit_cli, tmp_path, edit, key):
+    scene = _scene_variant(tmp_path, edit)
+    r = tampkit_cli("solve", "unpack", "--scene", str(scene), "resolution=0.1")
+    assert r.returncode == 2 and key in r.stderr and "Traceback" not in r.stderr, r.stderr

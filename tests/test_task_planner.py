@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from conftest import CLASSICAL, classical_problems
+from conftest import CLASSICAL, DATA, classical_problems
 from oracle import bfs_plan_length
 from tampkit.pddl.problem import load_problem, validate_plan
 from tampkit.planning.smt import SmtPlanner
@@ -183,3 +183,34 @@ def test_deadline_stops_a_hard_solver_call():
     t0 = time.perf_counter()
     assert planner.next_plan(deadline=t0 + 0.01) is None
     assert planner.timed_out and time.perf_counter() - t0 < 2.0
+
+
+def test_an_add_wins_over_a_delete_even_under_a_condition():
+    """(and (not (p)) (when (q) (p))) keeps p when q holds, as PDDL and the validator say."""
+    task = _task(DATA / "cond_domain.pddl", DATA / "cond_problem.pddl")
+    plan = SmtPlanner(task).plan()
+    assert plan is not None and len(plan) == 1
+    assert validate_plan(task, plan)[0]
+
+
+def test_shorter_plans_after_clearing_need_no_filler_actions():
+    """After the clear at the last horizon, a 1-step plan is found although 4 steps are encoded
+    and nothing is applicable after it (a dead end)."""
+    task = _task(DATA / "dead_domain.pddl", DATA / "dead_problem.pddl")
+    planner = SmtPlanner(task, max_horizon=4)
+    planner.forbid(task.actions[0], [])
+    plan = planner.next_plan()
+    assert plan is not None and len(plan) == 1
+    assert planner.stats.cleared == 1
+    # and a horizon below the encoded depth can be asked for directly
+    assert planner.solve_at(1) is not None
+
+
+def test_timeout_does_not_stick():
+    dom = CLASSICAL / "gripper" / "domain.pddl"
+    task = _task(dom, CLASSICAL / "gripper" / "p02.pddl")
+    planner = SmtPlanner(task)
+    import time
+
+    assert planner.next_plan(deadline=time.perf_counter() + 0.0001) is None and planner.timed_out
+    assert planner.next_plan() is not None and not planner.timed_out

@@ -1,4 +1,4 @@
-; Unpack (IDTMP-NFC, Fig. 1): pick boxes up and put them down at discretised table locations.
+; Unpack, the paper's Fig. 1 problem: pick boxes up and put them down at discretised table locations.
 ; Locations are not listed in the problem: the scene discretises its regions at the run's
 ; resolution into location objects <region>_<i>_<j> and adds their facts to the initial state.
 (define (domain unpack)

@@ -1,8 +1,7 @@
 """Yardsticks: the IDTMP authors' figures (shared/notes/reference-numbers.md), by discretisation step.
 
 Their plain IDTMP (no classifier), measured on a 2-core machine like ours (2026-12-13): medians over
-successful runs. Their paper's own machine's means are kept beside them. Counts compare directly;
-seconds only roughly (their code, our machine).
+successful runs. Counts compare directly; seconds only roughly (their code, our machine).
 """
 
 # step (m) -> (locations, solver calls, task s, motion s, total s, plans refined, MP calls)
@@ -13,16 +12,6 @@ AUTHORS_CODE_HERE = {
     0.04: (74, 85.0, 10.6, 97.3, 107.9, 80.0, 149),
     0.02: (346, 360.0, 202.2, 464.2, 666.7, 355.0, 644.5),
 }
-
-# step (m) -> (solver calls, task s, motion s, total s): means on the authors' machine
-AUTHORS_PAPER_MACHINE = {
-    0.10: (27.5, 1.48, 41.6, 43.1),
-    0.08: (43.8, 2.37, 53.5, 55.9),
-    0.06: (50.1, 3.65, 63.8, 67.5),
-    0.04: (98.7, 17.6, 97.1, 114.7),
-    0.02: (362.8, 328.4, 550.4, 879.2),
-}
-
 
 def authors_here(resolution: float):
     """The authors' plain-IDTMP medians on our machine at this step, or None."""

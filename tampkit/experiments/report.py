@@ -124,6 +124,12 @@ def rebuild(run_dir: str | Path) -> list[Path]:
         for k in ("variant", "resolution", "seed", "solved"):
             if k not in r:
                 raise InputError(f"missing column {k!r}", source=str(results), line=1)
+        if not isinstance(r["solved"], bool):
+            raise InputError(f"solved: expected True or False, got {r['solved']!r}", source=str(results), line=i)
+        for k in ("resolution", "seed", *(c[0] for c in COLUMNS), "plan_length"):
+            v = r.get(k, "")
+            if v not in ("", None) and (isinstance(v, bool) or not isinstance(v, (int, float))):
+                raise InputError(f"{k}: expected a number, got {v!r}", source=str(results), line=i)
     title = str(rows[0].get("experiment", "results"))
     written = [write_atomic(run_dir / "summary.md", summary_markdown(rows, title))]
     if len({r["resolution"] for r in rows}) > 1:

@@ -12,7 +12,7 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 
 from tampkit.config import compose, prepare_config_store
-from tampkit.errors import InputError
+from tampkit.errors import InputError, TampkitError
 from tampkit.io import write_atomic
 
 _status = {"code": 0}
@@ -71,7 +71,7 @@ def main_with_hydra(argv: list[str]) -> int:
     def _task(cfg: DictConfig) -> None:
         try:
             _status["code"] = max(_status["code"], run_job(cfg))
-        except InputError as exc:
+        except TampkitError as exc:
             print(f"tampkit: error: {exc}", file=sys.stderr)
             raise SystemExit(2) from None
 

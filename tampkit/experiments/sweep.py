@@ -173,12 +173,11 @@ def run_sweep(cfg: DictConfig, out: Path) -> int:
 
 def run_single(cfg: DictConfig, out: Path) -> int:
     """`tampkit run` without an experiment: solve the configured problem once."""
-    from tampkit.cli import _print_result
     from tampkit.experiments.report import rebuild
     from tampkit.tamp.solve import solve
 
     result = solve(cfg)
-    _print_result(result)
+    print(result.text())
     write_json(out / "plan.json", result.document())
     write_rows(out / "results.csv", [result_row("solve", "default", result)])
     for p in rebuild(out):

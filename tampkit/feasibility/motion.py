@@ -59,29 +59,25 @@ DEFAULTS: dict[str, Any] = {
 def _validate(settings: Mapping[str, Any]) -> dict[str, Any]:
     unknown = sorted(set(settings) - set(DEFAULTS))
     if unknown:
-        raise InputError(f"feasibility.motion.{unknown[0]}: unknown setting "
-                         f"(expected one of: {', '.join(DEFAULTS)})", source="motion checker settings")
+        raise InputError(f"unknown setting (expected one of: {', '.join(DEFAULTS)})",
+                         source=f"checkers.motion.{unknown[0]}")
     s = {**DEFAULTS, **settings}
     for key, default in DEFAULTS.items():
         v = s[key]
         if isinstance(default, bool):
             if not isinstance(v, bool):
-                raise InputError(f"feasibility.motion.{key}: expected true or false, got {v!r}",
-                                 source="motion checker settings")
+                raise InputError(f"expected true or false, got {v!r}", source=f"checkers.motion.{key}")
         elif isinstance(default, (int, float)):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0 or (
                     v == 0 and key not in ("interpolation", "grasp_offset", "retreat_distance")):
-                raise InputError(f"feasibility.motion.{key}: expected a positive number, got {v!r}",
-                                 source="motion checker settings")
+                raise InputError(f"expected a positive number, got {v!r}", source=f"checkers.motion.{key}")
             if isinstance(default, int):
                 if int(v) != v:
-                    raise InputError(f"feasibility.motion.{key}: expected a whole number, got {v!r}",
-                                     source="motion checker settings")
+                    raise InputError(f"expected a whole number, got {v!r}", source=f"checkers.motion.{key}")
                 s[key] = int(v)
     if not isinstance(s["planner"], str):
-        raise InputError(f"feasibility.motion.planner: expected a planner name, got {s['planner']!r}",
-                         source="motion checker settings")
-    planner_class(s["planner"])      # an unknown name fails here, before any query
+        raise InputError(f"expected a planner name, got {s['planner']!r}", source="checkers.motion.planner")
+    planner_class(s["planner"], key="checkers.motion.planner")   # an unknown name fails before any query
     return s
 
 

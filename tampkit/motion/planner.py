@@ -52,12 +52,11 @@ def available_planners() -> tuple[str, ...]:
                         and issubclass(getattr(og, n), ob.Planner)))
 
 
-def planner_class(name: str) -> type:
-    """The OMPL planner class called name; InputError listing the valid names otherwise."""
+def planner_class(name: str, key: str = "planner") -> type:
+    """The OMPL planner class called name; InputError (naming key) listing the valid names otherwise."""
     names = available_planners()
     if name not in names:
-        raise InputError(f"unknown OMPL planner {name!r} (available: {', '.join(names)})",
-                         source="planner")
+        raise InputError(f"unknown OMPL planner {name!r} (available: {', '.join(names)})", source=key)
     return getattr(og, name)
 
 

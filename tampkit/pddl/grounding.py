@@ -77,10 +77,6 @@ class GroundTask:
             return self._by_text[key]
         raise KeyError(text)
 
-    def find_action(self, name: str, args: tuple[str, ...]) -> GroundAction | None:
-        """The ground action name(args), or None if it was pruned as unreachable."""
-        return self._by_text.get("(" + " ".join((name, *args)) + ")")
-
     def applicable(self, action: GroundAction, state: frozenset[int]) -> bool:
         """Whether action's precondition holds in state (a set of true atoms)."""
         return all((i in state) == v for i, v in action.pre) and evaluate(action.pre_rest, state)
@@ -383,7 +379,7 @@ class Grounder:
 
     # -- the fixpoint ------------------------------------------------------------------------
     def run(self) -> GroundTask:
-        """Ground the problem; raises NoPlan-worthy facts through task.goal being False."""
+        """Ground the problem; an unreachable goal comes back as task.goal False."""
         reachable: set[Atom] = set(self.init_dynamic)
         facts: dict[str, list] = {}
         index: dict[tuple, list] = {}

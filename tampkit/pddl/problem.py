@@ -62,7 +62,10 @@ class PddlProblem:
                 if not up.has_object(a):
                     raise InputError(f"fact {text}: no object {a!r}", source=source)
                 objs.append(env.expression_manager.ObjectExp(up.object(a)))
-            up.set_initial_value(env.expression_manager.FluentExp(fl, objs), True)
+            try:
+                up.set_initial_value(env.expression_manager.FluentExp(fl, objs), True)
+            except Exception as exc:       # unified-planning's type errors: wrong argument types
+                raise InputError(f"fact {text}: {exc}", source=source) from None
 
     def ground(self) -> GroundTask:
         """Ground with reachability pruning."""
@@ -74,7 +77,14 @@ class PddlProblem:
 def load_problem(domain_file: str | Path, problem_file: str | Path) -> PddlProblem:
     """Parse and check a domain and problem; faults are InputErrors naming file and line."""
     up = read_problem(domain_file, problem_file)
-    notes = check_supported(up, source=str(problem_file))
+    try:
+        notes = check_supported(up, source=str(problem_file))
+    except InputError:
+        # name the domain file when the domain alone already uses the feature
+        from unified_planning.io import PDDLReader
+
+        check_supported(PDDLReader().parse_problem(str(domain_file)), source=str(domain_file))
+        raise
     return PddlProblem(str(domain_file), str(problem_file), up, notes)
 
 

@@ -1,18 +1,21 @@
 """Incremental SMT task planning (the task layer of IDTMP; Dantam et al. 2018), pysmt over z3.
 
-The formula for horizon k has state variables s[t][f] (t = 0..k) for every ground atom f and one
-action choice per step: a bit-vector op[t] whose value is the index of the action taken at step t,
-so "at most one action per step" costs nothing and "exactly one" is op[t] < |actions|. For each
-step t:
+The formula has state variables s[t][f] for every ground atom f and one action choice per step:
+a bit-vector op[t] whose value is the index of the action taken at step t, or "none" (a no-op,
+allowed only after the plan's last action), so "at most one action per step" costs nothing.
+For each step t:
 
-    (op[t] = a)  ->  pre(a)@t  and  eff(a)@t+1                  (preconditions, effects)
+    (op[t] = a)  ->  pre(a)@t  and  eff(a)@t+1                  (preconditions, effects; an add
+                                                                  wins over a delete, as in PDDL)
     s[t+1][f] and not s[t][f]  ->  OR{op[t] = a : a adds f}      (explanatory frame axioms)
     not s[t+1][f] and s[t][f]  ->  OR{op[t] = a : a deletes f}
+    op[t] = none  ->  op[t+1] = none
 
-The horizon deepens one step at a time in the same solver: the transition for step k is added
-permanently and the goal at k is asked for through an assumption literal, so nothing is rebuilt
-and z3 keeps what it learned. Since each step takes exactly one action and horizons are tried
-in increasing order, the first plan found is a shortest one.
+plus, when they are cheap to find, h^2 mutex invariants (tampkit/planning/mutex.py). The horizon
+deepens one step at a time in the same solver: the transition for step k is added permanently
+and "a plan of exactly k actions" (goal at k, an action at k-1, no-ops from k on) is asked for
+through an assumption literal, so nothing is rebuilt and z3 keeps what it learned. Horizons are
+tried in increasing order, so the first plan found is a shortest one.
 
 Learned constraints (from a motion planner, or a user) are guarded by one activation literal, so
 that they can all be cleared at the last horizon (IDTMP's completeness argument; the search then
@@ -60,7 +63,7 @@ class PlannerStats:
     solver_calls: int = 0
     solve_time: float = 0.0
     encode_time: float = 0.0
-    horizon: int = 0
+    steps_encoded: int = 0
     learned: int = 0
     cleared: int = 0
     invariant_groups: int = 0
@@ -94,8 +97,8 @@ class SmtPlanner:
         self.env = Environment()
         self.mgr = self.env.formula_manager
         self.solver = _solver_in_own_context(self.env, seed)
-        n = max(1, len(task.actions))
-        self.width = max(1, math.ceil(math.log2(n + 1)))
+        # op[t] in 0..n: an action's index, or n for "no action" (only after the plan's last step)
+        self.width = max(1, math.ceil(math.log2(len(task.actions) + 2)))
         self.states: list[list] = []       # states[t][atom] -> Bool symbol
         self._negated: list[list] = []     # _negated[t][atom] -> Not(states[t][atom])
         self.ops: list = []                # ops[t] -> BV symbol
@@ -167,31 +170,55 @@ class SmtPlanner:
         op = m.Symbol(f"op{t}", self.env.type_manager.BVType(self.width))
         self.ops.append(op)
         acts = self.task.actions
-        clauses = [m.BVULT(op, m.BV(len(acts), self.width))] if len(acts) < 2 ** self.width else []
-        if not acts:
-            clauses = [m.FALSE()]
+        noop = len(acts)
+        clauses = []
+        if noop + 1 < 2 ** self.width:
+            clauses.append(m.BVULE(op, m.BV(noop, self.width)))
+        if t > 0:   # no-ops only as a suffix, so a blocked prefix cannot reappear shifted
+            clauses.append(m.Implies(self._op(t - 1, noop), self._op(t, noop)))
         for a in acts:
-            sel = self._op(t, a.index)
             body = [self._lit(t, i, v) for i, v in a.pre]
             if a.pre_rest is not True:
                 body.append(self._formula(t, a.pre_rest))
-            body.extend(self._lit(t + 1, i, True) for i in a.add)
-            body.extend(self._lit(t + 1, i, False) for i in a.delete)
-            for ce in a.conditional:
-                cond = self._formula(t, ce.cond)
-                eff = [self._lit(t + 1, i, True) for i in ce.add] + \
-                      [self._lit(t + 1, i, False) for i in ce.delete]
-                body.append(m.Implies(cond, m.And(eff)))
-            clauses.append(m.Implies(sel, m.And(body)))
+            body.extend(self._effects(t, a))
+            clauses.append(m.Implies(self._op(t, a.index), m.And(body)))
         for i in range(len(self.task.atoms)):
             now, nxt = self.states[t][i], self.states[t + 1][i]
             clauses.append(m.Implies(m.And(nxt, m.Not(now)), self._cause(t, self._adders[i], i, True)))
             clauses.append(m.Implies(m.And(now, m.Not(nxt)), self._cause(t, self._deleters[i], i, False)))
         clauses.extend(self._invariant_clauses(t + 1))
         self.solver.add_assertion(m.And(clauses))
+        if t in self._goal_guards:      # a plan of t actions idles from step t on
+            self.solver.add_assertion(m.Implies(self._goal_guards[t], self._op(t, noop)))
         for fb in self._learned.forbids:
             self._assert_forbid(fb, t)
-        self.stats.horizon = len(self.ops)
+        self.stats.steps_encoded = len(self.ops)
+
+    def _effects(self, t: int, a: GroundAction) -> list:
+        """What action a at step t makes of state t+1 (delete first, then add: an add wins)."""
+        m = self.mgr
+        out = [self._lit(t + 1, i, True) for i in a.add]
+        cond_add: dict[int, list] = {}
+        cond_del: dict[int, list] = {}
+        for ce in a.conditional:
+            c = self._formula(t, ce.cond)
+            for i in ce.add:
+                cond_add.setdefault(i, []).append(c)
+            for i in ce.delete:
+                cond_del.setdefault(i, []).append(c)
+        added = set(a.add)
+        for i in sorted((set(a.delete) | set(cond_add) | set(cond_del)) - added):
+            adds = m.Or(cond_add[i]) if i in cond_add else None
+            if i in a.delete:
+                dels = m.TRUE()
+            else:
+                dels = m.Or(cond_del[i]) if i in cond_del else None
+            if adds is not None:
+                out.append(m.Implies(adds, self._lit(t + 1, i, True)))
+            if dels is not None:
+                when = dels if adds is None else m.And(dels, m.Not(adds))
+                out.append(m.Implies(when, self._lit(t + 1, i, False)))
+        return out
 
     def _find_invariants(self) -> None:
         from tampkit.planning.mutex import h2_mutexes, mutex_groups
@@ -245,10 +272,18 @@ class SmtPlanner:
         self.stats.encode_time += time.perf_counter() - t0
 
     def _goal_guard(self, k: int):
+        """The assumption "a plan of exactly k actions": goal at k, an action at k-1, no-ops from k."""
         g = self._goal_guards.get(k)
         if g is None:
-            g = self.mgr.Symbol(f"goal_{k}")
-            self.solver.add_assertion(self.mgr.Implies(g, self._formula(k, self.task.goal)))
+            m = self.mgr
+            g = m.Symbol(f"goal_{k}")
+            noop = len(self.task.actions)
+            parts = [self._formula(k, self.task.goal)]
+            if k > 0:
+                parts.append(m.Not(self._op(k - 1, noop)))
+            if k < len(self.ops):
+                parts.append(self._op(k, noop))
+            self.solver.add_assertion(m.Implies(g, m.And(parts)))
             self._goal_guards[k] = g
         return g
 
@@ -304,6 +339,7 @@ class SmtPlanner:
         """
         from pysmt.exceptions import SolverReturnedUnknownResultError
 
+        self.timed_out = False
         self._ensure_steps(k)
         assumptions = [self._goal_guard(k), self._learned.guard]
         ms = 0 if deadline is None else max(1, int((deadline - time.perf_counter()) * 1000))
@@ -359,5 +395,5 @@ class SmtPlanner:
             self.k += 1
 
     def plan(self, deadline: float | None = None) -> list[GroundAction] | None:
-        """A shortest plan (no learned constraints involved), or None within the limits."""
+        """A shortest plan under the constraints learned so far, or None within the limits."""
         return self.next_plan(deadline)

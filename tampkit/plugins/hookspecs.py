@@ -31,7 +31,7 @@ def tampkit_register_checkers() -> list:
 
 @hookspec
 def tampkit_register_domains() -> list:
-    """Return DomainSpec objects (tampkit.domains_registry): PDDL domains loadable by name."""
+    """Return DomainSpec objects (tampkit.domain_pack): PDDL domains loadable by name."""
 
 
 @hookspec

@@ -9,7 +9,7 @@
             plan:     this prefix never again starts a plan
             state:    this action is never taken in exactly this symbolic state
             relevant: this action is never taken while the target and the culprit bodies are
-                      where they were (sound for the checker's verdict, far fewer solver calls)
+                      where they were (far fewer solver calls; see the note below)
         a plan whose every step is feasible is verified (unified-planning's validator and a dense
             geometric replay) and returned
     when the last horizon is exhausted, the learned constraints are cleared once and the search
@@ -17,6 +17,13 @@
     rejected is lost for good (completeness).
 
 Without a scene (a purely symbolic problem) every plan is feasible and IDTMP is the SMT planner.
+
+On soundness: a premise speaks of symbolic locations only. A `relevant` (or `state`) constraint
+is exact when the failure does not depend on what the premise leaves out: the robot's
+configuration before the step (a path, not IK, failed), the grasp in hand (a place), or the exact
+pose of a box that stands at its start pose, which the grid location it is snapped to only
+approximates. Otherwise the constraint may prune a feasible step; the clear at the last horizon is
+what keeps the search complete.
 """
 
 from __future__ import annotations
@@ -25,6 +32,7 @@ import time
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
+from tampkit.config import Generalisation
 from tampkit.errors import InputError
 from tampkit.feasibility.protocol import FeasibilityQuery, FeasibilityResult
 from tampkit.pddl.grounding import GroundAction
@@ -35,7 +43,7 @@ from tampkit.tamp.problem import TampProblem
 from tampkit.tamp.result import PlanStep, SolveResult, SolveStats
 from tampkit.tamp.strategy import StrategySpec
 
-GENERALISATIONS = ("plan", "state", "relevant")
+GENERALISATIONS = tuple(g.value for g in Generalisation)
 
 DEFAULTS: dict[str, Any] = {
     "generalisation": "relevant",
@@ -69,9 +77,9 @@ class Idtmp:
         s = {**DEFAULTS, **dict(settings)}
         if s["generalisation"] not in GENERALISATIONS:
             raise InputError(f"expected one of {', '.join(GENERALISATIONS)}, got {s['generalisation']!r}",
-                             source="generalisation")
+                             source="strategy.generalisation")
         if int(s["max_horizon"]) < 0:
-            raise InputError(f"must be >= 0, got {s['max_horizon']}", source="max_horizon")
+            raise InputError(f"must be >= 0, got {s['max_horizon']}", source="strategy.max_horizon")
         self.settings = s
         self.seed = seed
 
@@ -104,9 +112,10 @@ class Idtmp:
                 break
             stats.plans_tried += 1
             if planner.stats.cleared != cleared_seen:
-                # Constraints were cleared at the last horizon: failed steps get another chance,
-                # and what the screens rejected is now left to the refiner alone (a learned
-                # screen may prune, never make a solvable problem unsolvable).
+                # Constraints were cleared at the last horizon: plans excluded by an over-general
+                # premise or a blocked prefix come back, failed steps are asked again, and what the
+                # screens rejected is left to the refiner alone (a learned screen may prune, never
+                # make a solvable problem unsolvable).
                 cleared_seen = planner.stats.cleared
                 cache = {k: v for k, v in cache.items() if v.after is not None}
                 if pipeline is not None and pipeline.screens and screens_on:
@@ -117,7 +126,10 @@ class Idtmp:
                 steps = [PlanStep(a.name, a.args) for a in plan]
                 failure = None
             else:
-                outcome = self._check(problem, pipeline, plan, cache, stats, screens_on)
+                outcome = self._check(problem, pipeline, plan, cache, stats, screens_on, deadline)
+                if outcome is None:
+                    reason = f"time limit reached while refining a plan at horizon {planner.k}"
+                    break
                 if isinstance(outcome, _Failure):
                     failure, steps = outcome, None
                 else:
@@ -147,7 +159,7 @@ class Idtmp:
         ps = planner.stats
         stats.solver_calls = ps.solver_calls
         stats.task_time = ps.solve_time + ps.encode_time
-        stats.horizon = planner.k if steps is None else len(steps)
+        stats.horizon = planner.k if steps is None else len(steps)   # the deepest horizon searched
         stats.learned_constraints = ps.learned
         stats.cleared_constraints = ps.cleared
         if pipeline is not None:
@@ -161,13 +173,15 @@ class Idtmp:
                 stats.motion_calls = st.calls
                 stats.motion_time = st.time
                 stats.feasibility_time += st.time
-        stats.total_time = time.perf_counter() - t_start + problem.parse_time + problem.ground_time
+        stats.total_time = time.perf_counter() - t_start   # solve() adds loading and set-up
         solved = steps is not None
         return SolveResult(solved, steps or [], stats, {}, "" if solved else reason, notes=notes)
 
     # -- checking one plan -------------------------------------------------------------------
     def _check(self, problem: TampProblem, pipeline: FeasibilityPipeline, plan: list[GroundAction],
-               cache: dict, stats: SolveStats, screens_on: bool = True) -> _Failure | list[PlanStep]:
+               cache: dict, stats: SolveStats, screens_on: bool = True,
+               deadline: float | None = None) -> _Failure | list[PlanStep] | None:
+        """The first failed step, or the refined steps; None when the deadline passes."""
         task, iface = problem.task, problem.interface
         assert iface is not None
         atoms = [task.init]
@@ -191,6 +205,8 @@ class Idtmp:
             key = tuple(x.index for x in plan[: i + 1])
             entry = cache.get(key) if reuse else None
             if entry is None:
+                if deadline is not None and time.perf_counter() > deadline:
+                    return None
                 q = iface.query(a, state)
                 res = pipeline.refine(q) if q is not None else None
                 after = state if q is None else (iface.advance(q, state, res) if res.feasible else None)

@@ -8,8 +8,6 @@ orientation it had when picked.
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 from tampkit.errors import InputError
 from tampkit.feasibility.protocol import FeasibilityQuery, FeasibilityResult, WorldState
 from tampkit.pddl.grounding import GroundAction, GroundTask
@@ -141,7 +139,3 @@ class TaskMotionInterface:
         """The exact symbolic state: every atom with its value."""
         return [(i, i in atoms_true) for i in range(len(self.task.atoms))]
 
-
-def with_configuration(state: WorldState, q) -> WorldState:
-    """The same state with another robot configuration."""
-    return replace(state, configuration=tuple(q))

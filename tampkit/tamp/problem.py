@@ -41,7 +41,8 @@ def build_problem(name: str, domain_file: str, problem_file: str, scene_file: st
         disc = discretise(scene, resolution if resolution is not None else 0.04)
         pddl.add_objects(sorted(disc.locations), scene.bindings.location_type,
                          source=f"{scene.path}: bindings.location_type")
-        pddl.add_facts(initial_facts(scene, disc), source=f"{scene.path}: bindings")
+        for key, facts in initial_facts(scene, disc).items():
+            pddl.add_facts(facts, source=f"{scene.path}: {key}")
     t1 = time.perf_counter()
     task = pddl.ground()
     t2 = time.perf_counter()

@@ -74,7 +74,42 @@ class SolveResult:
     reason: str = ""
     scene: dict[str, Any] | None = None       # the plan document's scene section
     notes: list[str] = field(default_factory=list)
-    verification: list[str] = field(default_factory=list)   # what the final checks found
+    checkers: dict[str, dict] = field(default_factory=dict)   # per checker: calls, rejected, time
+
+    def text(self) -> str:
+        """The plan and statistics as `tampkit solve` prints them."""
+        p, s = self.problem, self.stats
+        head = f"{p['domain']}"
+        if p.get("resolution"):
+            head += (f" (resolution {p['resolution']} m, seed {p['seed']}, {p['strategy']} + "
+                     f"{'/'.join(p['pipeline'])}, {p.get('generalisation')} generalisation)")
+        else:
+            head += f" (seed {p['seed']}, {p['strategy']}, symbolic)"
+        lines = [f"note: {n}" for n in self.notes]
+        if self.solved:
+            lines.append(f"solved {head} in {s.total_time:.2f} s")
+            lines.append(f"plan ({len(self.steps)} actions):")
+            for i, st in enumerate(self.steps, 1):
+                extra = ""
+                if st.kind != "other":
+                    extra = f"   [{st.kind} {st.body} {st.direction}, {len(st.trajectory)} waypoints]"
+                lines.append(f"  {i:3d}. {st.text}{extra}")
+        else:
+            lines.append(f"no plan for {head}: {self.reason}")
+        lines.append("statistics:")
+        rows = [("total_time", f"{s.total_time:.3f} s"), ("task_time", f"{s.task_time:.3f} s"),
+                ("motion_time", f"{s.motion_time:.3f} s"), ("feasibility_time", f"{s.feasibility_time:.3f} s"),
+                ("solver_calls", s.solver_calls), ("motion_calls", s.motion_calls),
+                ("classifier_calls", s.classifier_calls), ("plans_tried", s.plans_tried),
+                ("plans_refined", s.plans_refined), ("horizon", s.horizon),
+                ("parse+ground", f"{s.parse_time:.3f} + {s.ground_time:.3f} s"),
+                ("atoms / ground actions", f"{s.atoms} / {s.ground_actions}")]
+        if s.locations:
+            rows.append(("locations", s.locations))
+        for name, c in sorted(self.checkers.items()):
+            rows.append((f"checker {name}", f"{c['calls']} calls, {c['rejected']} rejected, {c['time']:.3f} s"))
+        lines.extend(f"  {k:24s} {v}" for k, v in rows)
+        return "\n".join(lines)
 
     def document(self) -> dict:
         """The plan document of design.md."""
@@ -84,6 +119,8 @@ class SolveResult:
             doc["reason"] = self.reason
         if self.scene is not None:
             doc["scene"] = self.scene
+        if self.checkers:
+            doc["stats"]["checkers"] = self.checkers
         if self.notes:
             doc["notes"] = list(self.notes)
         return doc

@@ -52,6 +52,7 @@ def solve(cfg: DictConfig, progress: Callable[[dict], None] | None = None,
     reg = registry()
     strat_settings = plain(cfg.strategy)
     strat_spec = reg.get("strategies", strat_settings.pop("name"), key="strategy")
+    preloaded = problem is not None
     if problem is None:
         problem = load(cfg)
     deadline = t0 + float(cfg.time_limit)
@@ -70,6 +71,9 @@ def solve(cfg: DictConfig, progress: Callable[[dict], None] | None = None,
     finally:
         if pipeline is not None:
             pipeline.close()
+    if pipeline is not None:
+        result.checkers = {n: {"calls": c.calls, "rejected": c.rejected, "time": round(c.time, 6)}
+                           for n, c in pipeline.stats.items()}
     result.problem = {
         "domain": problem.name,
         "problem_file": problem.pddl.problem_file,
@@ -80,6 +84,10 @@ def solve(cfg: DictConfig, progress: Callable[[dict], None] | None = None,
         "pipeline": pipeline.names if pipeline is not None else [],
         "generalisation": strat_settings.get("generalisation"),
     }
+    # total: from the call to the answer, set-up of checkers included; a problem loaded earlier
+    # (and shared by the runs of a sweep) is charged its parse and ground time
+    result.stats.total_time = time.perf_counter() - t0 + (
+        problem.parse_time + problem.ground_time if preloaded else 0.0)
     result.notes = notes + result.notes
     if problem.scene is not None:
         from tampkit.world.replay import scene_document

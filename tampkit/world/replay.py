@@ -11,11 +11,11 @@ never collides with the hand (the end-effector link and the links rigidly attach
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 from typing import Any, Sequence
@@ -24,6 +24,7 @@ import numpy as np
 from tampkit.world.bullet import pb
 
 from tampkit.errors import InputError, TampkitError
+from tampkit.io import write_atomic
 from tampkit.world.pose import Pose
 
 _JOINT_TOLERANCE = 1e-6      # radians: continuity and limits of waypoints
@@ -61,27 +62,78 @@ def load_plan_document(path: str | os.PathLike) -> dict:
         doc = json.loads(p.read_text())
     except json.JSONDecodeError as exc:
         raise InputError(f"not valid JSON: {exc.msg}", source=src, line=exc.lineno, column=exc.colno) from None
+    validate_plan_document(doc, src)
+    return doc
+
+
+def _numbers(value: Any, n: int | None, key: str, src: str, positive: bool = False) -> None:
+    ok = (isinstance(value, list) and (n is None or len(value) == n)
+          and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value))
+    if ok and positive:
+        ok = all(v > 0 for v in value)
+    if not ok:
+        what = f"{n} " if n is not None else ""
+        raise InputError(f"{key}: expected a list of {what}{'positive ' if positive else ''}numbers, got {value!r}",
+                         source=src)
+
+
+def validate_plan_document(doc: Any, src: str = "plan document") -> None:
+    """Check the shape of a plan document (scene and plan); InputError naming the key otherwise."""
     if not isinstance(doc, dict):
         raise InputError("expected a JSON object with 'scene' and 'plan'", source=src)
     for key, kind in (("scene", dict), ("plan", list)):
         if not isinstance(doc.get(key), kind):
             raise InputError(f"{key}: missing or not a{'n object' if kind is dict else ' list'}", source=src)
-    for key in ("robot", "bodies"):
-        if key not in doc["scene"]:
-            raise InputError(f"scene.{key}: missing", source=src)
+    scene = doc["scene"]
+    robot = scene.get("robot")
+    if not isinstance(robot, dict):
+        raise InputError("scene.robot: missing or not an object", source=src)
+    for key in ("urdf", "end_effector_link"):
+        if not isinstance(robot.get(key), str) or not robot.get(key):
+            raise InputError(f"scene.robot.{key}: expected a string", source=src)
+    _numbers(robot.get("base_position"), 3, "scene.robot.base_position", src)
+    _numbers(robot.get("base_orientation"), 4, "scene.robot.base_orientation", src)
+    joints = robot.get("joints")
+    if not isinstance(joints, list) or not joints or not all(isinstance(j, str) for j in joints):
+        raise InputError("scene.robot.joints: expected a list of joint names", source=src)
+    n = len(joints)
+    _numbers(robot.get("initial_configuration"), n, "scene.robot.initial_configuration", src)
+    bodies = scene.get("bodies")
+    if not isinstance(bodies, list):
+        raise InputError("scene.bodies: missing or not a list", source=src)
+    for k, body in enumerate(bodies):
+        where = f"scene.bodies[{k}]"
+        if not isinstance(body, dict):
+            raise InputError(f"{where}: expected an object", source=src)
+        if not isinstance(body.get("name"), str) or not body["name"]:
+            raise InputError(f"{where}.name: expected a string", source=src)
+        _numbers(body.get("half_extents"), 3, f"{where}.half_extents", src, positive=True)
+        _numbers(body.get("position"), 3, f"{where}.position", src)
+        if "orientation" in body:
+            _numbers(body["orientation"], 4, f"{where}.orientation", src)
+        if body.get("color") is not None:
+            _numbers(body["color"], None, f"{where}.color", src)
+    names = {b["name"] for b in bodies}
     for i, step in enumerate(doc["plan"]):
+        where = f"plan[{i}]"
         if not isinstance(step, dict):
-            raise InputError(f"plan[{i}]: expected an object", source=src)
+            raise InputError(f"{where}: expected an object", source=src)
         traj = step.get("trajectory") or []
-        if not isinstance(traj, list) or not all(
-                isinstance(q, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in q)
-                for q in traj):
-            raise InputError(f"plan[{i}].trajectory: expected a list of lists of numbers", source=src)
+        if not isinstance(traj, list):
+            raise InputError(f"{where}.trajectory: expected a list of configurations", source=src)
+        for j, q in enumerate(traj):
+            _numbers(q, n, f"{where}.trajectory[{j}]", src)
+        held = step.get("attached")
+        if held is not None and held not in names:
+            raise InputError(f"{where}.attached: no body called {held!r}", source=src)
         grasp = step.get("grasp")
-        if grasp is not None and not (isinstance(grasp, dict) and len(grasp.get("position", ())) == 3
-                                      and len(grasp.get("orientation", ())) == 4):
-            raise InputError(f"plan[{i}].grasp: expected {{position: [3], orientation: [4]}}", source=src)
-    return doc
+        if grasp is not None:
+            if not isinstance(grasp, dict):
+                raise InputError(f"{where}.grasp: expected {{position: [3], orientation: [4]}}", source=src)
+            _numbers(grasp.get("position"), 3, f"{where}.grasp.position", src)
+            _numbers(grasp.get("orientation"), 4, f"{where}.grasp.orientation", src)
+        elif held is not None:
+            raise InputError(f"{where}.grasp: a step that carries {held} needs its grasp", source=src)
 
 
 class _Rebuilt:
@@ -366,20 +418,10 @@ def render_gif(doc: dict, out_path: str | os.PathLike, size: tuple[int, int] = (
             images.append(Image.fromarray(pixels[:, :, :3]))
     finally:
         world.close()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=out.name + ".", suffix=".tmp", dir=out.parent)
-    os.close(fd)
-    try:
-        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
-                       duration=max(1, round(1000 / fps)), loop=0)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)   # mkstemp makes 0600; give the file the usual permissions
-        os.replace(tmp, out)            # readers never see a half-written file
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return out
+    buf = io.BytesIO()
+    images[0].save(buf, format="GIF", save_all=True, append_images=images[1:],
+                   duration=max(1, round(1000 / fps)), loop=0)
+    return write_atomic(out, buf.getvalue())        # readers never see a half-written file
 
 
 def show_gui(doc: dict, fps: int = 30, max_step: float = 0.02, loop: bool = True) -> None:

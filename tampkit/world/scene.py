@@ -193,17 +193,17 @@ def _region_containing(scene: Scene, body: BodySpec) -> RegionSpec | None:
     return None
 
 
-def initial_facts(scene: Scene, disc: Discretisation) -> list[str]:
-    """The PDDL facts the discretisation adds to the problem's initial state, as "(pred a b)"."""
+def initial_facts(scene: Scene, disc: Discretisation) -> dict[str, list[str]]:
+    """The PDDL facts the discretisation adds to the initial state, "(pred a b)", by template key."""
     b = scene.bindings
-    facts: list[str] = []
-    for loc in disc.locations.values():
-        for t in b.location_facts:
-            facts.append(t.format(location=loc.name, region=loc.region))
-    for body, lname in sorted(disc.initial_locations.items()):
-        loc = disc.locations[lname]
-        for t in b.body_facts:
-            facts.append(t.format(body=b.object_of(body), location=lname, region=loc.region))
+    facts: dict[str, list[str]] = {}
+    for k, t in enumerate(b.location_facts):
+        facts[f"bindings.location_facts[{k}]"] = [t.format(location=loc.name, region=loc.region)
+                                                   for loc in disc.locations.values()]
+    for k, t in enumerate(b.body_facts):
+        facts[f"bindings.body_facts[{k}]"] = [
+            t.format(body=b.object_of(body), location=lname, region=disc.locations[lname].region)
+            for body, lname in sorted(disc.initial_locations.items())]
     return facts
 
 
@@ -386,6 +386,8 @@ def _load_bindings(rd: _Reader, data: dict, bodies: tuple[BodySpec, ...]) -> Bin
     rd.mapping(objects_raw, "bindings.objects")
     objects: dict[str, str] = {}
     for obj, body in objects_raw.items():
+        if not isinstance(body, str):
+            raise rd.fail(f"bindings.objects.{obj}", f"expected a body name, got {body!r}")
         if body not in body_names:
             raise rd.fail(f"bindings.objects.{obj}", f"no body called {body!r}")
         objects[str(obj)] = str(body)
@@ -393,7 +395,7 @@ def _load_bindings(rd: _Reader, data: dict, bodies: tuple[BodySpec, ...]) -> Bin
     rd.mapping(directions_raw, "bindings.directions")
     directions: dict[str, str] = {}
     for obj, d in directions_raw.items():
-        if d not in DIRECTIONS:
+        if not isinstance(d, str) or d not in DIRECTIONS:
             raise rd.fail(f"bindings.directions.{obj}",
                           f"unknown direction {d!r} (expected one of {', '.join(DIRECTIONS)})")
         directions[str(obj)] = d
@@ -408,7 +410,7 @@ def _load_bindings(rd: _Reader, data: dict, bodies: tuple[BodySpec, ...]) -> Bin
         spec = rd.mapping(spec, key)
         rd.unknown(spec, {"kind", "body", "location", "direction"}, key)
         kind = spec.get("kind")
-        if kind not in ACTION_KINDS:
+        if not isinstance(kind, str) or kind not in ACTION_KINDS:
             raise rd.fail(f"{key}.kind", f"expected one of {', '.join(ACTION_KINDS)}, got {kind!r}")
         idx = {}
         for part in ("body", "location", "direction"):
@@ -428,9 +430,11 @@ def _load_bindings(rd: _Reader, data: dict, bodies: tuple[BodySpec, ...]) -> Bin
         if not isinstance(raw, list) or not all(isinstance(t, str) for t in raw):
             raise rd.fail(f"bindings.{key}", "expected a list of fact templates like \"(at {body} {location})\"")
         for i, t in enumerate(raw):
+            if not (t.strip().startswith("(") and t.strip().endswith(")")) or t.count("(") != t.count(")"):
+                raise rd.fail(f"bindings.{key}[{i}]", f"expected one fact in parentheses, got {t!r}")
             try:
                 t.format(**{k: "x" for k in allowed})
-            except (KeyError, IndexError, ValueError) as exc:
+            except (KeyError, IndexError, ValueError, AttributeError) as exc:
                 raise rd.fail(f"bindings.{key}[{i}]",
                               f"bad template {t!r} ({exc}); placeholders: {', '.join(sorted(allowed))}") from None
         return tuple(raw)

@@ -1,0 +1,3 @@
+(define (problem conflict1) (:domain conflict)
+  (:init (p) (q))
+  (:goal (and (g) (p))))

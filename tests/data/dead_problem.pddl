@@ -1,0 +1,1 @@
+(define (problem dead1) (:domain dead) (:init) (:goal (done)))
