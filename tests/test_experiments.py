@@ -54,3 +54,13 @@ def test_report_on_bad_input(tampkit_cli, tmp_path):
     (tmp_path / "results.csv").write_text("variant,resolution\nx\n")
     r = tampkit_cli("report", str(tmp_path))
     assert r.returncode == 2 and "results.csv" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_multirun_exit_status_covers_every_job(tampkit_cli, tmp_path):
+    r = tampkit_cli("run", "-m", "domain=blocksworld", "domain.problem=unsolvable", "max_horizon=4", "seed=0,1",
+                    "hydra/launcher=joblib", f"hydra.sweep.dir={tmp_path}/m")
+    assert r.returncode == 1, r.stderr[-2000:]
+    r = tampkit_cli("run", "-m", "domain=blocksworld", "seed=0,1", "hydra/launcher=joblib",
+                    f"hydra.sweep.dir={tmp_path}/n")
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert (tmp_path / "n" / "0" / "plan.json").is_file() and (tmp_path / "n" / "1" / "plan.json").is_file()

@@ -6,7 +6,9 @@ wrong key or value is an exit-2 error naming the key, as for every other command
 
 from __future__ import annotations
 
+import os
 import sys
+import tempfile
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
@@ -15,7 +17,7 @@ from tampkit.config import compose, prepare_config_store
 from tampkit.errors import InputError, TampkitError
 from tampkit.io import write_atomic
 
-_status = {"code": 0}
+_STATUS_ENV = "TAMPKIT_JOB_STATUS_FILE"
 
 
 def _prevalidate(argv: list[str]) -> None:
@@ -67,13 +69,20 @@ def main_with_hydra(argv: list[str]) -> int:
     if not any(a in ("--help", "-h", "--hydra-help", "--info") or a.startswith("--cfg") for a in argv):
         _prevalidate(argv)
 
+    # Jobs may run in other processes (joblib, submitit): each appends its exit status to a file.
+    fd, status_file = tempfile.mkstemp(prefix="tampkit-status-", suffix=".txt")
+    os.close(fd)
+    os.environ[_STATUS_ENV] = status_file
+
     @hydra.main(config_path="pkg://tampkit.conf", config_name="config", version_base="1.3")
     def _task(cfg: DictConfig) -> None:
         try:
-            _status["code"] = max(_status["code"], run_job(cfg))
+            code = run_job(cfg)
         except TampkitError as exc:
             print(f"tampkit: error: {exc}", file=sys.stderr)
+            _record(2)
             raise SystemExit(2) from None
+        _record(code)
 
     saved = sys.argv
     sys.argv = ["tampkit run", *argv]
@@ -81,4 +90,14 @@ def main_with_hydra(argv: list[str]) -> int:
         _task()
     finally:
         sys.argv = saved
-    return _status["code"]
+        codes = [int(x) for x in Path(status_file).read_text().split() if x.strip().isdigit()]
+        os.unlink(status_file)
+        os.environ.pop(_STATUS_ENV, None)
+    return max(codes, default=0)
+
+
+def _record(code: int) -> None:
+    path = os.environ.get(_STATUS_ENV)
+    if path:
+        with open(path, "a") as f:
+            f.write(f"{int(code)}\n")
