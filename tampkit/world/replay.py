@@ -62,6 +62,8 @@ def load_plan_document(path: str | os.PathLike) -> dict:
         doc = json.loads(p.read_text())
     except json.JSONDecodeError as exc:
         raise InputError(f"not valid JSON: {exc.msg}", source=src, line=exc.lineno, column=exc.colno) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read the plan document ({exc})", source=src) from None
     validate_plan_document(doc, src)
     return doc
 

@@ -272,6 +272,8 @@ def load_scene(path: str | Path) -> Scene:
         raise InputError("scene file not found", source=src)
     try:
         data = yaml.safe_load(path.read_text())
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read the scene file ({exc})", source=src) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         raise InputError(f"YAML syntax error: {getattr(exc, 'problem', exc)}", source=src,
