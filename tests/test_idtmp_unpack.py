@@ -93,7 +93,7 @@ def _plain_pybullet_replay(doc: dict) -> list[str]:
             traj, held = step["trajectory"], step["attached"]
             g = step["grasp"]
             for a, b in zip(traj, traj[1:]):
-                n = max(1, int(math.ceil(max(abs(x - y) for x, y in zip(a, b)) / 0.02)))
+                n = max(1, int(math.ceil(max(abs(x - y) for x, y in zip(a, b)) / 0.01)))
                 for k in range(n + 1):
                     q = [x + (y - x) * k / n for x, y in zip(a, b)]
                     set_q(q)
@@ -105,11 +105,11 @@ def _plain_pybullet_replay(doc: dict) -> list[str]:
                         if name == held:
                             continue
                         for c in p.getClosestPoints(robot, bid, 0.0, physicsClientId=cid):
-                            if c[8] < -2e-3:
+                            if c[8] < -1e-6:
                                 problems.append(f"step {i}: robot link {c[3]} in {name} ({c[8]:.4f} m)")
                         if held:
                             for c in p.getClosestPoints(bodies[held], bid, 0.0, physicsClientId=cid):
-                                if c[8] < -2e-3:
+                                if c[8] < -1e-6:
                                     problems.append(f"step {i}: carried {held} in {name} ({c[8]:.4f} m)")
             if held is None and step["kind"] == "pick":
                 continue

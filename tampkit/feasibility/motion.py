@@ -42,7 +42,7 @@ DEFAULTS: dict[str, Any] = {
     "planner": "RRTConnect",        # any OMPL geometric planner by name
     "planning_time": 1.0,           # seconds of path planning per query (all grasp candidates together)
     "ik_attempts": 8,               # IK tries per grasp candidate: the current configuration, then random
-    "collision_tolerance": 0.001,   # metres of penetration that still count as contact, not collision
+    "collision_tolerance": 1e-5,    # metres of penetration that still count as contact, not collision
     "check_resolution": 0.01,       # radians per joint between densely re-checked configurations
     "interpolation": 0.05,          # radians per joint between returned waypoints; 0 keeps planner vertices
     "simplify": True,               # shortcut planner paths (deterministic)
@@ -298,8 +298,11 @@ class MotionChecker:
                 fails.first_path = fails.first_path or (prefix[-1], approach[0])
                 continue
             traj = prefix + res.path[1:] + approach[1:]
+            # the grasp as achieved (IK is exact to ~1e-6 m, not 0): carrying the box from this
+            # configuration then starts exactly where it stands, not microns inside its support
+            held = Grasp(cand.grasp.direction, w.end_effector_pose(traj[-1]).inverse() * query.target_pose)
             return FeasibilityResult(True, self.name, probability=1.0, trajectory=traj, attached=None,
-                                     grasp=cand.grasp, reason="",
+                                     grasp=held, reason="",
                                      details={"grasp_candidate": cand.name, "path_status": res.status,
                                               "path_time": res.time})
         if fails.first_path and s["culprit_analysis"]:

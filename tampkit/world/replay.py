@@ -278,7 +278,7 @@ def _dense(a: Sequence[float], b: Sequence[float], max_step: float):
         yield [x + t * (y - x) for x, y in zip(a, b)]
 
 
-def check_plan_document(doc: dict, tolerance: float = 1e-3, max_step: float = 0.01) -> list[str]:
+def check_plan_document(doc: dict, tolerance: float = 1e-5, max_step: float = 0.01) -> list[str]:
     """Problems found by a dense geometric replay of a plan document (empty: the plan is geometrically valid)."""
     world = _Rebuilt(doc)
     problems: list[str] = []

@@ -22,6 +22,9 @@ from tampkit.errors import InputError
 from tampkit.world.pose import Pose, quat_from_euler
 
 DIRECTIONS = ("+x", "-x", "+y", "-y", "+z")
+# A placed box is released this far above its support: IK reaches its target to ~1e-6 m, and a
+# replay that counts any penetration (however small) as a collision should find none.
+PLACE_CLEARANCE = 1e-4
 ACTION_KINDS = ("pick", "place")
 
 
@@ -143,10 +146,11 @@ class Discretisation:
     initial_locations: dict[str, str] = field(default_factory=dict)   # body -> location name
 
     def placed_pose(self, scene: Scene, body: str, location: str, orientation) -> Pose:
-        """The pose of body resting at location with the given orientation."""
+        """The pose of body released at location with the given orientation (PLACE_CLEARANCE above it)."""
         loc = self.locations[location]
         hz = scene.body(body).half_extents[2]
-        return Pose((loc.position[0], loc.position[1], loc.position[2] + hz), tuple(orientation))
+        return Pose((loc.position[0], loc.position[1], loc.position[2] + hz + PLACE_CLEARANCE),
+                    tuple(orientation))
 
 
 def region_grid(region: RegionSpec, resolution: float) -> list[Location]:

@@ -6,7 +6,7 @@ everything back where a `WorldState` says.
 
 Collision semantics (used by IK, the motion planner's validity checks and the motion checker):
 
-* Two shapes collide when they penetrate deeper than `tolerance` (1 mm by default). A box
+* Two shapes collide when they penetrate deeper than `tolerance` (10 micrometres by default). A box
   resting on the table, a finger just touching a box, or a held box that still touches its
   support at the moment of lifting are contacts, not collisions.
 * `collisions()` reports the names of the bodies that the robot, or the body it carries, penetrates;
@@ -39,7 +39,9 @@ from tampkit.world.pose import Pose
 from tampkit.world.scene import BodySpec, Scene
 
 SELF = "robot"   # the name collisions() reports for self-collision
-DEFAULT_TOLERANCE = 1e-3
+# 10 um: contacts (a box on its support, a box released just above it) are not collisions, while
+# a replay that counts any visible penetration as a collision finds none in our trajectories.
+DEFAULT_TOLERANCE = 1e-5
 
 
 class World:
