@@ -109,6 +109,8 @@ def validate_plan_document(doc: Any, src: str = "plan document") -> None:
             raise InputError(f"{where}: expected an object", source=src)
         if not isinstance(body.get("name"), str) or not body["name"]:
             raise InputError(f"{where}.name: expected a string", source=src)
+        if body.get("shape", "box") != "box":
+            raise InputError(f"{where}.shape: only boxes are supported", source=src)
         _numbers(body.get("half_extents"), 3, f"{where}.half_extents", src, positive=True)
         _numbers(body.get("position"), 3, f"{where}.position", src)
         if "orientation" in body:
@@ -142,19 +144,19 @@ class _Rebuilt:
     """A plan document's scene rebuilt in a fresh pybullet client."""
 
     def __init__(self, doc: dict, mode: int = pb.DIRECT):
-        scene = _get(doc, "scene", "")
-        robot = _get(scene, "robot", "scene")
+        validate_plan_document(doc)        # every key used below is then present and well-typed
+        scene = doc["scene"]
+        robot = scene["robot"]
         self.client = pb.connect(mode)
         if self.client < 0:
             raise TampkitError("pybullet could not open a physics client"
                                + (" with a GUI window" if mode == pb.GUI else ""))
         c = self.client
         try:
-            urdf = _get(robot, "urdf", "scene.robot")
+            urdf = robot["urdf"]
             if not Path(urdf).is_file():
                 raise InputError(f"scene.robot.urdf: no file {urdf!r}", source="plan document")
-            self.robot = pb.loadURDF(urdf, _get(robot, "base_position", "scene.robot"),
-                                     _get(robot, "base_orientation", "scene.robot"), useFixedBase=True,
+            self.robot = pb.loadURDF(urdf, robot["base_position"], robot["base_orientation"], useFixedBase=True,
                                      physicsClientId=c)
             joints, links, parent, fixed, lower, upper = {}, {}, {}, {}, {}, {}
             links[pb.getBodyInfo(self.robot, physicsClientId=c)[0].decode()] = -1
@@ -164,11 +166,11 @@ class _Rebuilt:
                 links[info[12].decode()] = j
                 parent[j], fixed[j] = info[16], info[2] == pb.JOINT_FIXED
                 lower[j], upper[j] = (info[8], info[9]) if info[9] >= info[8] else (-math.inf, math.inf)
-            names = _get(robot, "joints", "scene.robot")
+            names = robot["joints"]
             for n in names:
                 if n not in joints:
                     raise InputError(f"scene.robot.joints: the URDF has no joint {n!r}", source="plan document")
-            ee = _get(robot, "end_effector_link", "scene.robot")
+            ee = robot["end_effector_link"]
             if ee not in links:
                 raise InputError(f"scene.robot.end_effector_link: the URDF has no link {ee!r}",
                                  source="plan document")
@@ -177,7 +179,7 @@ class _Rebuilt:
             self.upper = [upper[j] for j in self.joint_indices]
             self.ee = links[ee]
             self.link_names = {i: n for n, i in links.items()}
-            self.initial = [float(v) for v in _get(robot, "initial_configuration", "scene.robot")]
+            self.initial = [float(v) for v in robot["initial_configuration"]]
 
             def root(link: int) -> int:
                 while link != -1 and fixed[link]:
@@ -193,16 +195,13 @@ class _Rebuilt:
             self.bodies: dict[str, int] = {}
             self.movable: set[str] = set()
             self.initial_poses: dict[str, Pose] = {}
-            for k, body in enumerate(_get(scene, "bodies", "scene")):
-                where = f"scene.bodies[{k}]"
-                name = _get(body, "name", where)
-                if body.get("shape", "box") != "box":
-                    raise InputError(f"{where}.shape: only boxes are supported", source="plan document")
-                he = _get(body, "half_extents", where)
+            for body in scene["bodies"]:
+                name = body["name"]
+                he = body["half_extents"]
                 color = body.get("color") or ([0.8, 0.5, 0.2, 1] if body.get("movable") else [0.6, 0.6, 0.6, 1])
                 col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=he, physicsClientId=c)
                 vis = pb.createVisualShape(pb.GEOM_BOX, halfExtents=he, rgbaColor=color, physicsClientId=c)
-                pose = Pose(tuple(_get(body, "position", where)), tuple(body.get("orientation", (0, 0, 0, 1))))
+                pose = Pose(tuple(body["position"]), tuple(body.get("orientation", (0, 0, 0, 1))))
                 self.bodies[name] = pb.createMultiBody(0.0, col, vis, pose.position, pose.orientation,
                                                        physicsClientId=c)
                 self.initial_poses[name] = pose
@@ -260,12 +259,6 @@ class _Rebuilt:
         return out
 
 
-def _get(data: Any, key: str, where: str) -> Any:
-    if not isinstance(data, dict) or key not in data:
-        raise InputError(f"{where + '.' if where else ''}{key}: missing", source="plan document")
-    return data[key]
-
-
 def _pose_gap(a: Pose, b: Pose) -> tuple[float, float]:
     dot = abs(sum(x * y for x, y in zip(a.orientation, b.orientation)))
     return math.dist(a.position, b.position), 2.0 * math.asin(min(1.0, math.sqrt(max(0.0, 1.0 - dot * dot))))
@@ -288,17 +281,13 @@ def check_plan_document(doc: dict, tolerance: float = 1e-5, max_step: float = 0.
             world.set_pose(name, pose)
         held: str | None = None
         q_prev = world.initial
-        n = len(world.joint_indices)
-        for i, step in enumerate(_get(doc, "plan", "")):
+        for i, step in enumerate(doc["plan"]):
             kind, body = step.get("kind", "other"), step.get("body")
             label = f"step {i} ({step.get('action') or kind} {body or ''})".replace(" )", ")")
             traj = step.get("trajectory") or []
             if not traj:
                 if kind in ("pick", "place"):
                     problems.append(f"{label}: no trajectory")
-                continue
-            if any(len(q) != n for q in traj):
-                problems.append(f"{label}: waypoints must have {n} joint values")
                 continue
             gap = max(abs(a - b) for a, b in zip(traj[0], q_prev))
             if gap > _JOINT_TOLERANCE:
