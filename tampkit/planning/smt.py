@@ -235,12 +235,12 @@ class SmtPlanner:
     def _invariant_clauses(self, t: int) -> list:
         """At most one atom of each mutex group (sequential counter), and the other mutex pairs, at state t."""
         m = self.mgr
-        s = self.states[t]
+        s, neg = self.states[t], self._negated[t]
         out = []
         for g, group in enumerate(self._groups):
             xs = [s[i] for i in group]
             if len(xs) <= 4:
-                out.extend(m.Or(m.Not(a), m.Not(b)) for k, a in enumerate(xs) for b in xs[k + 1:])
+                out.extend(m.Or(neg[i], neg[j]) for k, i in enumerate(group) for j in group[k + 1:])
                 continue
             aux = [m.Symbol(f"amo{t}_{g}_{k}") for k in range(len(xs) - 1)]
             out.append(m.Implies(xs[0], aux[0]))
@@ -249,7 +249,7 @@ class SmtPlanner:
                 out.append(m.Implies(aux[k - 1], aux[k]))
                 out.append(m.Implies(xs[k], m.Not(aux[k - 1])))
             out.append(m.Implies(xs[-1], m.Not(aux[-1])))
-        out.extend(m.Or(m.Not(s[i]), m.Not(s[j])) for i, j in self._pairs)
+        out.extend(m.Or(neg[i], neg[j]) for i, j in self._pairs)
         return out
 
     def _cause(self, t: int, actions: list[GroundAction], atom: int, adds: bool):
