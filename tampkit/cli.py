@@ -112,18 +112,10 @@ def _problem_overrides(domain: str, problem: str | None, scene: str | None):
 
 
 def _compose_for(domain: str, problem: str | None, scene: str | None, overrides: list[str]):
-    from omegaconf import open_dict
-
-    from tampkit.config import compose, validate
+    from tampkit.config import compose
 
     extra, values = _problem_overrides(domain, problem, scene)
-    cfg = compose(extra + overrides)
-    if values:
-        with open_dict(cfg):
-            for k, v in values.items():
-                cfg.domain[k] = v
-        validate(cfg)
-    return cfg
+    return compose(extra + overrides, domain=values)
 
 
 def cmd_solve(argv: list[str]) -> int:

@@ -147,8 +147,9 @@ def group_options(group: str) -> list[str]:
     return sorted(names)
 
 
-def compose(overrides: list[str]) -> DictConfig:
-    """Compose conf/config.yaml with overrides and validate the result."""
+def compose(overrides: list[str], domain: dict[str, Any] | None = None) -> DictConfig:
+    """Compose conf/config.yaml with overrides, set domain fields (paths need no override
+    quoting), and validate the result."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
@@ -163,6 +164,12 @@ def compose(overrides: list[str]) -> DictConfig:
         raise
     except Exception as exc:  # hydra and omegaconf raise several kinds for bad overrides
         raise _explain(exc) from None
+    if domain:
+        from omegaconf import open_dict
+
+        with open_dict(cfg):
+            for key, value in domain.items():
+                cfg.domain[key] = value
     validate(cfg)
     return cfg
 
