@@ -113,14 +113,16 @@ def _problem_overrides(domain: str, problem: str | None, scene: str | None):
 
 def _compose_for(domain: str, problem: str | None, scene: str | None, overrides: list[str]):
     from tampkit.config import compose
+    from tampkit.plugins.manager import registry
 
     extra, values = _problem_overrides(domain, problem, scene)
-    return compose(extra + overrides, domain=values)
+    return compose(extra + overrides, registry(), domain=values)
 
 
 def cmd_solve(argv: list[str]) -> int:
     """tampkit solve DOMAIN [PROBLEM] [--scene S] [--json OUT] [OVERRIDES]."""
     from tampkit.io import write_json
+    from tampkit.plugins.manager import registry
     from tampkit.tamp.solve import solve
 
     pos, opts, overrides = _split(argv, {"json": True, "scene": True, "quiet": False})
@@ -142,7 +144,7 @@ def cmd_solve(argv: list[str]) -> int:
             print(f"\r  plans tried {ev['plans_tried']}, horizon {ev['horizon']}, solver calls "
                   f"{ev['solver_calls']} ... ", end="", file=sys.stderr, flush=True)
 
-    result = solve(cfg, progress)
+    result = solve(cfg, registry(), progress)
     if live:
         print("\r\033[K", end="", file=sys.stderr, flush=True)
     if not opts.get("quiet"):
@@ -166,7 +168,7 @@ def cmd_check(argv: list[str]) -> int:
     if len(pos) != 2:
         raise InputError('usage: tampkit check DOMAIN "(action arg ...)"', source="command line")
     cfg = _compose_for(pos[0], opts.get("problem"), opts.get("scene"), overrides)  # type: ignore[arg-type]
-    problem = load(cfg)
+    problem = load(cfg, registry())
     if problem.interface is None:
         raise InputError(f"domain {problem.name!r} has no scene: nothing geometric to check", source="DOMAIN")
     try:
@@ -276,7 +278,7 @@ def cmd_plugins(argv: list[str]) -> int:
     from tampkit.config import group_options
 
     print("experiment configs (+experiment=NAME, conf/experiment/):")
-    for name in group_options("experiment"):
+    for name in group_options("experiment", reg):
         print(f"  {name}")
     return 0
 

@@ -6,6 +6,10 @@ names the key; the settings of strategies and checkers are checked against the d
 plugins declare. Strategies, checkers and domains registered by plugins without a YAML file of
 their own become group options through Hydra's ConfigStore, so `feasibility=their_name` works
 with no change to tampkit.
+
+This module does not load plugins: the functions that need them take the registry as an argument
+(`tampkit.plugins.manager.registry()`), so that plugins, which import this module, never import the
+module that loads them.
 """
 
 from __future__ import annotations
@@ -77,16 +81,13 @@ def _has_yaml(group: str, name: str) -> bool:
 _prepared = False
 
 
-def prepare_config_store() -> None:
-    """Register the schema and the plugins' group options with Hydra's ConfigStore (once)."""
+def prepare_config_store(reg) -> None:
+    """Register the schema and the plugins' group options (of registry reg) with Hydra's ConfigStore (once)."""
     global _prepared
     if _prepared:
         return
     from hydra.core.config_store import ConfigStore
 
-    from tampkit.plugins.manager import registry
-
-    reg = registry()
     cs = ConfigStore.instance()
     schema = OmegaConf.structured(TampkitConfig)
     # Every registered checker's settings, so checkers.NAME.KEY=VALUE needs no "+".
@@ -105,7 +106,7 @@ def prepare_config_store() -> None:
     _prepared = True
 
 
-def _explain(exc: BaseException) -> InputError:
+def _explain(exc: BaseException, reg) -> InputError:
     """A Hydra / OmegaConf composition error as an InputError naming the key."""
     cause = exc
     while cause.__cause__ is not None and not hasattr(cause, "full_key"):
@@ -125,15 +126,13 @@ def _explain(exc: BaseException) -> InputError:
     m = re.search(r"Could not (?:find|load) '([\w/]+)/([^']+)'", text)
     if m:
         group, option = m.group(1).split("/")[-1], m.group(2)
-        return InputError(f"no option {option!r} (options: {', '.join(group_options(group)) or 'none'})",
+        return InputError(f"no option {option!r} (options: {', '.join(group_options(group, reg)) or 'none'})",
                           source=group)
     return InputError(msg, source=str(key) if key else "overrides")
 
 
-def group_options(group: str) -> list[str]:
-    """The options of a config group: its YAML files and what plugins registered."""
-    from tampkit.plugins.manager import registry
-
+def group_options(group: str, reg) -> list[str]:
+    """The options of a config group: its YAML files and what the plugins of registry reg registered."""
     names = set()
     try:
         for f in resources.files(CONFIG_MODULE).joinpath(group).iterdir():
@@ -141,20 +140,19 @@ def group_options(group: str) -> list[str]:
                 names.add(f.name[:-5])
     except (FileNotFoundError, NotADirectoryError):
         pass
-    reg = registry()
     names |= set({"strategy": reg.strategies, "feasibility": reg.checkers,
                   "domain": reg.domains}.get(group, {}))
     return sorted(names)
 
 
-def compose(overrides: list[str], domain: dict[str, Any] | None = None) -> DictConfig:
+def compose(overrides: list[str], reg, domain: dict[str, Any] | None = None) -> DictConfig:
     """Compose conf/config.yaml with overrides, set domain fields (paths need no override
-    quoting), and validate the result."""
+    quoting), and validate the result against the plugins of registry reg."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
 
-    prepare_config_store()
+    prepare_config_store(reg)
     if GlobalHydra.instance().is_initialized():
         GlobalHydra.instance().clear()
     try:
@@ -163,14 +161,14 @@ def compose(overrides: list[str], domain: dict[str, Any] | None = None) -> DictC
     except InputError:
         raise
     except Exception as exc:  # hydra and omegaconf raise several kinds for bad overrides
-        raise _explain(exc) from None
+        raise _explain(exc, reg) from None
     if domain:
         from omegaconf import open_dict
 
         with open_dict(cfg):
             for key, value in domain.items():
                 cfg.domain[key] = value
-    validate(cfg)
+    validate(cfg, reg)
     return cfg
 
 
@@ -209,11 +207,8 @@ def _check_settings(values: dict, defaults: dict, where: str) -> None:
             raise InputError(f"expected {type(d).__name__}, got {value!r}", source=f"{where}.{key}")
 
 
-def validate(cfg: DictConfig) -> None:
-    """Check the composed settings against the registered plugins; InputError names the key."""
-    from tampkit.plugins.manager import registry
-
-    reg = registry()
+def validate(cfg: DictConfig, reg) -> None:
+    """Check the composed settings against the plugins of registry reg; InputError names the key."""
     for f in TampkitConfig.__dataclass_fields__:
         if f not in cfg:
             raise InputError("this setting cannot be removed", source=f)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import csv
 
-from tampkit.experiments.sweep import FIELDS
+from tampkit.experiments.results import FIELDS
 
 
 def test_quick_unpack_sweep_and_report(tampkit_cli, tmp_path):

@@ -9,8 +9,21 @@ from pathlib import Path
 import pytest
 
 from conftest import DOMAINS
-from tampkit.config import compose
-from tampkit.tamp.solve import load, solve
+from tampkit import config
+from tampkit.plugins.manager import registry
+from tampkit.tamp import solve as _solve
+
+
+def compose(overrides):
+    return config.compose(overrides, registry())
+
+
+def load(cfg):
+    return _solve.load(cfg, registry())
+
+
+def solve(cfg, problem=None):
+    return _solve.solve(cfg, registry(), problem=problem)
 
 
 def _cfg(*overrides):

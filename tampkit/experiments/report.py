@@ -111,7 +111,7 @@ def plot_sweep(rows: list[dict], path: Path, title: str) -> Path:
 
 def rebuild(run_dir: str | Path) -> list[Path]:
     """Write summary.md (and sweep.png when several resolutions were run) from results.csv."""
-    from tampkit.experiments.sweep import read_rows
+    from tampkit.experiments.results import read_rows
 
     run_dir = Path(run_dir)
     results = run_dir / "results.csv"

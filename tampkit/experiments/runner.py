@@ -15,7 +15,9 @@ from omegaconf import DictConfig, OmegaConf
 
 from tampkit.config import compose, prepare_config_store
 from tampkit.errors import InputError, TampkitError
+from tampkit.experiments import RunContext
 from tampkit.io import write_atomic
+from tampkit.plugins.manager import registry
 
 _STATUS_ENV = "TAMPKIT_JOB_STATUS_FILE"
 
@@ -40,32 +42,31 @@ def _prevalidate(argv: list[str]) -> None:
             check.append(f"{key}={first}")
         else:
             check.append(text)
-    compose(check)
+    compose(check, registry())
 
 
 def run_job(cfg: DictConfig) -> int:
     """One Hydra job: write the composed config, then solve once or run the experiment."""
     from hydra.core.hydra_config import HydraConfig
 
-    from tampkit.plugins.manager import registry
-
     out = Path(HydraConfig.get().runtime.output_dir)
     out.mkdir(parents=True, exist_ok=True)
     write_atomic(out / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
+    ctx = RunContext(cfg, out, registry())
     if cfg.experiment is None:
         from tampkit.experiments.sweep import run_single
 
-        return run_single(cfg, out)
+        return run_single(ctx)
     runner = cfg.experiment.get("runner") or cfg.experiment.get("name")
-    spec = registry().get("experiments", runner, key="experiment.runner")
-    return int(spec.run(cfg, out) or 0)
+    spec = ctx.registry.get("experiments", runner, key="experiment.runner")
+    return int(spec.run(ctx) or 0)
 
 
 def main_with_hydra(argv: list[str]) -> int:
     """Validate the overrides, then hand the command line to hydra.main."""
     import hydra
 
-    prepare_config_store()
+    prepare_config_store(registry())
     if not any(a in ("--help", "-h", "--hydra-help", "--info") or a.startswith("--cfg") for a in argv):
         _prevalidate(argv)
 

@@ -20,72 +20,17 @@ the runs DIR/results.csv already holds.
 
 from __future__ import annotations
 
-import csv
-import io
 import sys
 import time
 from pathlib import Path
 
 from omegaconf import DictConfig
 
-from tampkit.config import compose, plain
+from tampkit.config import plain
 from tampkit.errors import InputError
-from tampkit.experiments import ExperimentSpec
-from tampkit.io import write_atomic, write_json
-from tampkit.tamp.result import SolveResult, SolveStats
-
-STAT_FIELDS = list(SolveStats().to_json())
-FIELDS = ["experiment", "variant", "domain", "resolution", "seed", "strategy", "feasibility",
-          "generalisation", "solved", "plan_length", "reason", *STAT_FIELDS]
-
-
-def result_row(experiment: str, variant: str, result: SolveResult) -> dict:
-    """One results.csv row for a solve."""
-    p = result.problem
-    row = {"experiment": experiment, "variant": variant, "domain": p.get("domain"),
-           "resolution": p.get("resolution"), "seed": p.get("seed"), "strategy": p.get("strategy"),
-           "feasibility": p.get("feasibility"), "generalisation": p.get("generalisation"),
-           "solved": result.solved, "plan_length": len(result.steps) if result.solved else "",
-           "reason": result.reason}
-    row.update(result.stats.to_json())
-    return row
-
-
-def write_rows(path: Path, rows: list[dict]) -> None:
-    """Write results.csv atomically."""
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=FIELDS, extrasaction="ignore")
-    w.writeheader()
-    for r in rows:
-        w.writerow(r)
-    write_atomic(path, buf.getvalue())
-
-
-def read_rows(path: Path) -> list[dict]:
-    """Rows of a results.csv, with numbers and booleans parsed."""
-    if not path.is_file():
-        return []
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    out = []
-    for i, r in enumerate(rows, start=2):
-        if None in r or any(v is None for v in r.values()):
-            raise InputError("malformed row (wrong number of fields)", source=str(path), line=i)
-        parsed = {}
-        for k, v in r.items():
-            if v in ("True", "False"):
-                parsed[k] = v == "True"
-            else:
-                try:
-                    parsed[k] = int(v)
-                except ValueError:
-                    try:
-                        parsed[k] = float(v)
-                    except ValueError:
-                        parsed[k] = v
-        out.append(parsed)
-    return out
-
+from tampkit.experiments import ExperimentSpec, RunContext
+from tampkit.experiments.results import read_rows, result_row, write_rows
+from tampkit.io import write_json
 
 def _base_overrides() -> list[str]:
     from hydra.core.hydra_config import HydraConfig
@@ -121,7 +66,7 @@ def _grid(cfg: DictConfig) -> tuple[list[float], list[int], dict[str, list[str]]
     return [float(r) for r in resolutions], [int(s) for s in seeds], variants
 
 
-def run_sweep(cfg: DictConfig, out: Path) -> int:
+def run_sweep(ctx: RunContext) -> int:
     """Run every (variant, resolution, seed), append rows, then write summary.md and figures."""
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -129,6 +74,7 @@ def run_sweep(cfg: DictConfig, out: Path) -> int:
     from tampkit.experiments.report import rebuild
     from tampkit.tamp.solve import load, solve
 
+    cfg, out = ctx.cfg, ctx.out_dir
     name = str(cfg.experiment.get("name", "sweep"))
     resolutions, seeds, variants = _grid(cfg)
     base = _base_overrides()
@@ -146,14 +92,14 @@ def run_sweep(cfg: DictConfig, out: Path) -> int:
                   TimeElapsedColumn(), console=console, transient=False) as progress:
         bar = progress.add_task(name, total=len(runs), completed=len(runs) - len(todo))
         for variant, res, seed in todo:
-            run_cfg = compose([*base, *variants[variant], f"resolution={res}", f"seed={seed}"])
+            run_cfg = ctx.compose([*base, *variants[variant], f"resolution={res}", f"seed={seed}"])
             progress.update(bar, description=f"{name}: {variant} r={res:g} seed={seed}")
             key = (str(run_cfg.domain.name), run_cfg.domain.file, run_cfg.domain.problem,
                    run_cfg.domain.scene, res)
             if key not in problems:
-                problems[key] = load(run_cfg)
+                problems[key] = load(run_cfg, ctx.registry)
             t0 = time.perf_counter()
-            result = solve(run_cfg, problem=problems[key])  # type: ignore[arg-type]
+            result = solve(run_cfg, ctx.registry, problem=problems[key])  # type: ignore[arg-type]
             row = result_row(name, variant, result)
             rows.append(row)
             write_rows(results_path, rows)
@@ -171,12 +117,13 @@ def run_sweep(cfg: DictConfig, out: Path) -> int:
     return 0 if all(r["solved"] for r in rows) else 1
 
 
-def run_single(cfg: DictConfig, out: Path) -> int:
+def run_single(ctx: RunContext) -> int:
     """`tampkit run` without an experiment: solve the configured problem once."""
     from tampkit.experiments.report import rebuild
     from tampkit.tamp.solve import solve
 
-    result = solve(cfg)
+    out = ctx.out_dir
+    result = solve(ctx.cfg, ctx.registry)
     print(result.text())
     write_json(out / "plan.json", result.document())
     write_rows(out / "results.csv", [result_row("solve", "default", result)])

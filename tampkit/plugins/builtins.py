@@ -31,7 +31,7 @@ def tampkit_register_domains() -> list:
 
 @hookimpl
 def tampkit_register_experiments() -> list:
-    """The experiments of conf/experiment/."""
-    from tampkit.experiments import BUILTIN_EXPERIMENTS
+    """The experiment runners (conf/experiment/*.yaml select them with experiment.runner)."""
+    from tampkit.experiments.sweep import SPECS
 
-    return list(BUILTIN_EXPERIMENTS)
+    return list(SPECS)

@@ -9,7 +9,7 @@ from functools import lru_cache
 import pluggy
 
 from tampkit.errors import InputError
-from tampkit.plugins import hookspecs
+import tampkit.plugins.hookspecs as hookspecs
 
 KINDS = ("strategies", "checkers", "domains", "experiments")
 

@@ -1,4 +1,8 @@
-"""One solve, from composed settings to a verified result (what `tampkit solve` and experiments call)."""
+"""One solve, from composed settings to a verified result (what `tampkit solve` and experiments call).
+
+The plugin registry (strategies, checkers, domains) is an argument, not an import: experiments are
+plugins and call these functions, so this module must not import the module that loads plugins.
+"""
 
 from __future__ import annotations
 
@@ -12,14 +16,13 @@ from omegaconf import DictConfig
 from tampkit.config import plain
 from tampkit.domain_pack import DomainSpec, resolve_problem_file
 from tampkit.errors import InputError
-from tampkit.plugins.manager import registry
 from tampkit.tamp.pipeline import build_pipeline
 from tampkit.tamp.problem import TampProblem, build_problem
 from tampkit.tamp.result import SolveResult
 
 
-def resolve_domain(cfg: DictConfig) -> tuple[DomainSpec, str, str | None]:
-    """(domain spec, problem file, scene file) named by the domain settings."""
+def resolve_domain(cfg: DictConfig, reg) -> tuple[DomainSpec, str, str | None]:
+    """(domain spec, problem file, scene file) named by the domain settings (registry reg)."""
     d = cfg.domain
     if d.file is not None:
         path = Path(d.file)
@@ -29,7 +32,7 @@ def resolve_domain(cfg: DictConfig) -> tuple[DomainSpec, str, str | None]:
         if d.problem is None:
             raise InputError("a domain file needs a problem file", source="domain.problem")
     else:
-        spec = registry().get("domains", d.name, key="domain")
+        spec = reg.get("domains", d.name, key="domain")
     problem = resolve_problem_file(spec, d.problem)
     scene = d.scene if d.scene is not None else spec.scene
     if d.scene is not None and not Path(d.scene).is_file():
@@ -37,24 +40,23 @@ def resolve_domain(cfg: DictConfig) -> tuple[DomainSpec, str, str | None]:
     return spec, problem, scene
 
 
-def load(cfg: DictConfig) -> TampProblem:
+def load(cfg: DictConfig, reg) -> TampProblem:
     """The problem the settings name, parsed, discretised and grounded."""
-    spec, problem_file, scene_file = resolve_domain(cfg)
+    spec, problem_file, scene_file = resolve_domain(cfg, reg)
     return build_problem(spec.name, spec.domain, problem_file, scene_file, float(cfg.resolution))
 
 
-def solve(cfg: DictConfig, progress: Callable[[dict], None] | None = None,
+def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
           problem: TampProblem | None = None) -> SolveResult:
-    """Solve the problem the settings name with the chosen strategy and feasibility pipeline."""
+    """Solve the problem the settings name with the strategy and feasibility pipeline of registry reg."""
     t0 = time.perf_counter()
     seed = int(cfg.seed)
     random.seed(seed)
-    reg = registry()
     strat_settings = plain(cfg.strategy)
     strat_spec = reg.get("strategies", strat_settings.pop("name"), key="strategy")
     preloaded = problem is not None
     if problem is None:
-        problem = load(cfg)
+        problem = load(cfg, reg)
     deadline = t0 + float(cfg.time_limit)
     strategy = strat_spec.factory(strat_settings, seed)
     pipeline = None
