@@ -18,6 +18,37 @@ verbose: false              # print every rejected plan while solving
 # checkers.NAME.KEY: settings of each registered checker, filled with their defaults
 # (e.g. checkers.motion.planner=RRTstar checkers.motion.planning_time=0.5).
 
+# Feasibility datasets (the training data of learned checkers; docs/datasets.md):
+#   tampkit run +experiment=make_dataset dataset.size=20000 dataset.seed=1 dataset.path=data/ds1
+dataset:
+  path: null                # the dataset folder (default: dataset/ in the run directory)
+  size: 1000                # scenes; each is labelled in the 5 grasp directions
+  seed: 0                   # same seed, same scenes, same labels, byte-identical shards
+  shard_size: 250           # scenes per shard file (the unit of parallel work and of resuming)
+  workers: 0                # local processes (0: one per core)
+  part: 0                   # cluster jobs: this job makes the shards with index % parts == part
+  parts: 1
+  robot:                    # the robot set-up every scene shares (a checker is trained for one)
+    urdf: iiwa_gripper
+    base_position: [0.0, 0.0, 0.6]
+    mount_size: [0.2, 0.2, 0.6]     # a static box under the base, standing on the floor; [] for none
+  sampler:                  # [low, high] ranges, sampled uniformly; metres; positions relative to the base
+    target_xy: [-0.85, 0.85]        # the target's x and y: the robot's whole workspace and beyond
+    support_height: [-0.45, 0.4]    # the table top's height
+    support_size: [0.5, 1.2]        # each side of the table top
+    target_size: [0.03, 0.055]      # each side of the target's footprint (the fingers open 6 cm)
+    target_height: [0.05, 0.2]
+    neighbour_weights: [0.25, 0.25, 0.25, 0.25]   # relative frequency of 0, 1, 2, 3 neighbours
+    neighbour_size: [0.03, 0.1]
+    neighbour_height: [0.03, 0.3]
+    close_fraction: 0.6             # share of neighbours placed close to the target ...
+    close_gap: [0.002, 0.03]        # ... with this gap between the footprints; the others with far_gap
+    far_gap: [0.03, 0.2]
+    window: 0.5                     # neighbours lie inside this target-centred square (the NFC image)
+    desk_window: [0.8, 0.6]         # the target lies inside this table-centred window (the small DVH image)
+    mount_clearance: 0.02           # the table keeps this far from the robot's mount
+    max_tries: 50                   # placement tries per body before it is left out
+
 hydra:
   job:
     chdir: false

@@ -54,6 +54,51 @@ class FeasibilityConfig:
 
 
 @dataclass
+class RobotSetupConfig:
+    """The robot of a dataset's scenes: a learned checker is trained for one robot set-up."""
+
+    urdf: str = "iiwa_gripper"                   # a shipped robot by name, or a URDF path
+    base_position: List[float] = field(default_factory=lambda: [0.0, 0.0, 0.6])
+    mount_size: List[float] = field(default_factory=lambda: [0.2, 0.2, 0.6])   # static box under the base; [] for none
+
+
+@dataclass
+class SamplerConfig:
+    """Ranges of the scene sampler (metres; [low, high] ranges are sampled uniformly)."""
+
+    target_xy: List[float] = field(default_factory=lambda: [-0.85, 0.85])
+    support_height: List[float] = field(default_factory=lambda: [-0.45, 0.4])
+    support_size: List[float] = field(default_factory=lambda: [0.5, 1.2])
+    target_size: List[float] = field(default_factory=lambda: [0.03, 0.055])
+    target_height: List[float] = field(default_factory=lambda: [0.05, 0.2])
+    neighbour_weights: List[float] = field(default_factory=lambda: [0.25, 0.25, 0.25, 0.25])
+    neighbour_size: List[float] = field(default_factory=lambda: [0.03, 0.1])
+    neighbour_height: List[float] = field(default_factory=lambda: [0.03, 0.3])
+    close_fraction: float = 0.6
+    close_gap: List[float] = field(default_factory=lambda: [0.002, 0.03])
+    far_gap: List[float] = field(default_factory=lambda: [0.03, 0.2])
+    window: float = 0.5
+    desk_window: List[float] = field(default_factory=lambda: [0.8, 0.6])
+    mount_clearance: float = 0.02
+    max_tries: int = 50
+
+
+@dataclass
+class DatasetConfig:
+    """A feasibility dataset: where, how big, which seed, how it is split into shards and jobs."""
+
+    path: Optional[str] = None
+    size: int = 1000
+    seed: int = 0
+    shard_size: int = 250
+    workers: int = 0
+    part: int = 0
+    parts: int = 1
+    robot: RobotSetupConfig = field(default_factory=RobotSetupConfig)
+    sampler: SamplerConfig = field(default_factory=SamplerConfig)
+
+
+@dataclass
 class TampkitConfig:
     """The top-level settings (see conf/config.yaml for what each means)."""
 
@@ -68,6 +113,7 @@ class TampkitConfig:
     feasibility: FeasibilityConfig = field(default_factory=FeasibilityConfig)
     domain: DomainConfig = field(default_factory=DomainConfig)
     checkers: Dict[str, Any] = field(default_factory=dict)
+    dataset: DatasetConfig = field(default_factory=DatasetConfig)
     experiment: Optional[Dict[str, Any]] = None
 
 

@@ -18,13 +18,25 @@ sound. A place whose target pose intersects a box fails at once with that box as
 
 Every answer is deterministic per (run seed, query): the query's random numbers (IK restarts,
 OMPL's seed) come from a generator seeded by the run seed and a stable hash of the query, so the
-answer does not depend on which queries came before it.
+answer does not depend on which queries came before it. Path planning is budgeted in validity
+checks (`planning_checks`, all grasp candidates together), so the answer does not depend on the
+machine's load either; `planning_time` is only an outer wall-clock limit, and an answer it decided
+says so (`details["wall_clock_limited"]`).
+
+Every failure names its kind in `details["failure"]` (the furthest stage any alternative
+reached): "reach" (the target is beyond the arm's reach bound: no IK tried), "ik" (no IK answer
+within the joint limits), "collision" (every in-limit IK answer collides; `details["collisions"]`
+names with what, static bodies included), "approach" (the straight approach or descent is blocked
+or leaves the workspace), "path" (no path within the budget), "occupied" (a place's target pose
+intersects a body), "start" (the start configuration is invalid) and "hand" (holding the wrong
+thing).
 """
 
 from __future__ import annotations
 
 import hashlib
 import time
+from dataclasses import dataclass
 from typing import Any, Iterable, Mapping
 
 import numpy as np
@@ -40,7 +52,8 @@ from tampkit.world.world import SELF, World
 
 DEFAULTS: dict[str, Any] = {
     "planner": "RRTConnect",        # any OMPL geometric planner by name
-    "planning_time": 1.0,           # seconds of path planning per query (all grasp candidates together)
+    "planning_checks": 25000,       # validity checks of path planning per query (all grasp candidates together)
+    "planning_time": 5.0,           # outer wall-clock limit of path planning per query, seconds
     "ik_attempts": 8,               # IK tries per grasp candidate: the current configuration, then random
     "collision_tolerance": 1e-5,    # metres of penetration that still count as contact, not collision
     "check_resolution": 0.01,       # radians per joint between densely re-checked configurations
@@ -103,6 +116,7 @@ class _Failures:
     def __init__(self, movable: Iterable[str], exclude: Iterable[str]):
         self.movable = set(movable) - set(exclude)
         self.ik_collisions: set[str] = set()
+        self.ik_attempted = 0
         self.ik_in_limit = 0
         self.ik_free = 0
         self.approach: set[str] = set()
@@ -112,6 +126,24 @@ class _Failures:
         self.path_messages: list[str] = []
         self.path_blockers: set[str] = set()
         self.first_path: tuple[Configuration, Configuration] | None = None   # for culprit analysis
+        self.out_of_reach = 0       # candidates rejected by the reach bound (no IK tried)
+        self.wall_clock = False     # a path search was cut short by wall time, not the check budget
+
+    def kind(self) -> str:
+        """The failure kind (see the module docstring): the furthest stage an alternative reached."""
+        if self.path_failed:
+            return "path"
+        if self.approach_failed or self.approach_unreachable:
+            return "approach"
+        if self.ik_free == 0 and self.ik_in_limit > 0:
+            return "collision"
+        if self.ik_in_limit == 0 and self.out_of_reach and not self.ik_tried:
+            return "reach"
+        return "ik"
+
+    @property
+    def ik_tried(self) -> bool:
+        return self.ik_attempted > 0
 
     def culprits(self) -> tuple[str, ...]:
         every = self.ik_collisions | self.approach | self.path_blockers
@@ -120,6 +152,8 @@ class _Failures:
     def reason(self) -> str:
         if self.ik_free == 0:
             if self.ik_in_limit == 0:
+                if self.out_of_reach and not self.ik_tried:
+                    return "target beyond the arm's reach"
                 return "no IK solution within the joint limits"
             return "IK solutions collide with " + _names(self.ik_collisions)
         parts = []
@@ -144,6 +178,17 @@ def _names(bodies: Iterable[str]) -> str:
     """Body names for a reason, self-collision last and spelled out."""
     names = sorted(b for b in bodies if b != SELF)
     return ", ".join(names + (["the robot itself"] if SELF in bodies else []))
+
+
+@dataclass
+class _Budget:
+    """What path planning may still spend on one query: validity checks, and the wall-clock deadline."""
+
+    checks: int
+    deadline: float
+
+    def seconds_left(self) -> float:
+        return max(self.deadline - time.perf_counter(), 1e-3)
 
 
 class _Validity:
@@ -176,6 +221,13 @@ class MotionChecker:
         """Release the pybullet client."""
         self.world.close()
 
+    def use_scene(self, scene, seed: int | None = None) -> None:
+        """Answer queries about another scene with the same robot (and run seed), without reloading the robot."""
+        self.world.replace_bodies(scene)
+        self.scene = scene
+        if seed is not None:
+            self.seed = int(seed)
+
     # -- entry point ----------------------------------------------------------------------------
 
     def check(self, query: FeasibilityQuery) -> FeasibilityResult:
@@ -207,6 +259,11 @@ class MotionChecker:
         return FeasibilityResult(False, self.name, probability=0.0, culprits=tuple(sorted(culprits)),
                                  reason=reason, details=details)
 
+    def _failed(self, fails: "_Failures") -> FeasibilityResult:
+        return self._fail(fails.reason(), fails.culprits(), failure=fails.kind(),
+                          collisions=sorted(fails.ik_collisions | fails.approach),
+                          wall_clock_limited=fails.wall_clock)
+
     def _line(self, start: Configuration, target: Pose, valid: "_Validity"
               ) -> tuple[list[Configuration] | None, frozenset[str] | None]:
         """A collision-free straight-line segment from start to the tool pose target, or (None, what it hit).
@@ -221,20 +278,25 @@ class MotionChecker:
             return None, valid.hits(bad[1])
         return path, frozenset()
 
-    def _plan(self, start: Configuration, goal: Configuration, valid, budget: float,
+    def _plan(self, start: Configuration, goal: Configuration, valid, budget: "_Budget",
               rng: np.random.Generator):
         s = self.settings
         lo, hi = self.world.joint_limits
-        return plan_path(start, goal, valid, lo, hi, planner=s["planner"], time_limit=max(budget, 1e-3),
-                         seed=int(rng.integers(1, 2**31 - 1)), simplify=s["simplify"],
-                         max_step=s["interpolation"] or None, check_step=s["check_resolution"])
+        res = plan_path(start, goal, valid, lo, hi, planner=s["planner"], time_limit=budget.seconds_left(),
+                        seed=int(rng.integers(1, 2**31 - 1)), simplify=s["simplify"],
+                        max_step=s["interpolation"] or None, check_step=s["check_resolution"],
+                        max_checks=max(1, budget.checks))
+        budget.checks -= res.checks
+        return res
+
+    def _budget(self) -> "_Budget":
+        return _Budget(self.settings["planning_checks"], time.perf_counter() + self.settings["planning_time"])
 
     def _path_blockers(self, start: Configuration, goal: Configuration, attached: str | None,
                        grasp: Grasp | None, keep: Iterable[str], rng: np.random.Generator) -> set[str]:
         """Movable bodies crossed by a path planned as if they were absent (bodies in keep stay)."""
         absent = [b for b in self.world.movable_names if b not in set(keep) and b != attached]
-        res = self._plan(start, goal, _Validity(self.world, attached, grasp, absent),
-                         self.settings["planning_time"], rng)
+        res = self._plan(start, goal, _Validity(self.world, attached, grasp, absent), self._budget(), rng)
         if not res.ok:
             return set()
         blockers: set[str] = set()
@@ -248,11 +310,11 @@ class MotionChecker:
             raise InputError(f"motion checker: configuration has {len(q0)} values, the robot "
                              f"{len(self.world.joint_indices)} joints")
         if not self.world.within_limits(q0, slack=1e-6):
-            return self._fail("start configuration outside the joint limits")
+            return self._fail("start configuration outside the joint limits", failure="start")
         hits = self.world.collisions(q0, attached=attached, grasp=grasp)
         if hits:
             return self._fail("start configuration collides with " + _names(hits),
-                              hits & set(self.world.movable_names))
+                              hits & set(self.world.movable_names), failure="start", collisions=sorted(hits))
         return None
 
     # -- pick -----------------------------------------------------------------------------------
@@ -260,7 +322,7 @@ class MotionChecker:
     def _pick(self, query: FeasibilityQuery, rng: np.random.Generator) -> FeasibilityResult:
         s, w, st = self.settings, self.world, query.state
         if st.held is not None:
-            return self._fail(f"the hand already holds {st.held}")
+            return self._fail(f"the hand already holds {st.held}", failure="hand")
         w.set_state(st)
         w.set_pose(query.body, query.target_pose)
         q0 = tuple(float(v) for v in st.configuration)
@@ -276,10 +338,14 @@ class MotionChecker:
                 prefix = out
         body = self.scene.body(query.body)
         fails = _Failures(w.movable_names, exclude=[query.body])
-        deadline = time.perf_counter() + s["planning_time"]
+        budget = self._budget()
         for cand in grasp_candidates(body.half_extents, query.direction, depth=s["grasp_depth"],
                                      offset=s["grasp_offset"], approach=s["approach_distance"]):
             tool = cand.tool_pose(query.target_pose)
+            if not w.may_reach(tool):
+                fails.out_of_reach += 1
+                continue
+            fails.ik_attempted += 1
             ik = solve_ik(w, tool, rng, seeds=[q0], attempts=s["ik_attempts"])
             fails.ik_in_limit += ik.in_limit
             fails.ik_collisions |= ik.blocking
@@ -291,10 +357,11 @@ class MotionChecker:
                 fails.approach_blocked(hit)
                 continue
             approach = back[::-1]                 # pre-grasp ... grasp
-            res = self._plan(prefix[-1], approach[0], free, deadline - time.perf_counter(), rng)
+            res = self._plan(prefix[-1], approach[0], free, budget, rng)
             if not res.ok:
                 fails.path_failed += 1
                 fails.path_messages.append(res.message)
+                fails.wall_clock |= res.wall_clock_limited
                 fails.first_path = fails.first_path or (prefix[-1], approach[0])
                 continue
             traj = prefix + res.path[1:] + approach[1:]
@@ -304,10 +371,10 @@ class MotionChecker:
             return FeasibilityResult(True, self.name, probability=1.0, trajectory=traj, attached=None,
                                      grasp=held, reason="",
                                      details={"grasp_candidate": cand.name, "path_status": res.status,
-                                              "path_time": res.time})
+                                              "path_time": res.time, "path_checks": res.checks})
         if fails.first_path and s["culprit_analysis"]:
             fails.path_blockers = self._path_blockers(*fails.first_path, None, None, [query.body], rng)
-        return self._fail(fails.reason(), fails.culprits())
+        return self._failed(fails)
 
     # -- place ----------------------------------------------------------------------------------
 
@@ -315,13 +382,14 @@ class MotionChecker:
         s, w, st = self.settings, self.world, query.state
         body = query.body
         if st.held != body or st.grasp is None:
-            return self._fail(f"placing {body} needs it in hand (the hand holds {st.held or 'nothing'})")
+            return self._fail(f"placing {body} needs it in hand (the hand holds {st.held or 'nothing'})",
+                              failure="hand")
         grasp = st.grasp
         w.set_state(st)
         blocked = w.body_collisions(body, query.target_pose)
         if blocked:
             return self._fail(f"target pose of {body} intersects " + ", ".join(sorted(blocked)),
-                              blocked & set(w.movable_names))
+                              blocked & set(w.movable_names), failure="occupied", collisions=sorted(blocked))
         q0 = tuple(float(v) for v in st.configuration)
         problem = self._start_problem(q0, body, grasp)
         if problem is not None:
@@ -335,9 +403,13 @@ class MotionChecker:
             prefix = lifted
         tool = query.target_pose * grasp.body_in_hand.inverse()
         fails = _Failures(w.movable_names, exclude=[body])
-        deadline = time.perf_counter() + s["planning_time"]
+        budget = self._budget()
         seeds = [q0]
         attempts_left = s["ik_attempts"]
+        if not w.may_reach(tool):
+            fails.out_of_reach += 1
+            attempts_left = 0
+        fails.ik_attempted += attempts_left > 0
         while attempts_left > 0:
             ik = solve_ik(w, tool, rng, seeds=seeds, attempts=attempts_left, attached=body, grasp=grasp)
             attempts_left -= ik.attempts
@@ -352,18 +424,20 @@ class MotionChecker:
                 fails.approach_blocked(hit)
                 continue
             descent = back[::-1]
-            res = self._plan(prefix[-1], descent[0], carry, deadline - time.perf_counter(), rng)
+            res = self._plan(prefix[-1], descent[0], carry, budget, rng)
             if not res.ok:
                 fails.path_failed += 1
                 fails.path_messages.append(res.message)
+                fails.wall_clock |= res.wall_clock_limited
                 fails.first_path = (prefix[-1], descent[0])
                 break      # another IK answer for the same pose rarely makes a path appear
             traj = prefix + res.path[1:] + descent[1:]
             return FeasibilityResult(True, self.name, probability=1.0, trajectory=traj, attached=body,
-                                     grasp=grasp, details={"path_status": res.status, "path_time": res.time})
+                                     grasp=grasp, details={"path_status": res.status, "path_time": res.time,
+                                                           "path_checks": res.checks})
         if fails.first_path and s["culprit_analysis"]:
             fails.path_blockers = self._path_blockers(*fails.first_path, body, grasp, [], rng)
-        return self._fail(fails.reason(), fails.culprits())
+        return self._failed(fails)
 
 
 SPEC = CheckerSpec(

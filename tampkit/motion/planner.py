@@ -17,6 +17,11 @@ single-threaded planners that stop at their first solution (RRTConnect, RRT, KPI
 LBKPIECE1). PRM grows its roadmap while a second thread looks for a solution, and the optimising
 planners (RRTstar, BITstar, PRMstar, FMT, ...) refine until the time limit: their answers depend on
 timing. Simplification is OMPL's rope shortcutting, which has no time budget (deterministic).
+
+Budgets. `max_checks` bounds the validity checks of one call (the direct try, planning and
+shortcutting together): a count, so the answer does not depend on the machine's load. `time_limit`
+is the outer safety limit in seconds; a result it cut short has status "timeout" (not "budget"),
+so callers can say that wall time, not the deterministic budget, decided it.
 """
 from __future__ import annotations
 
@@ -65,10 +70,16 @@ class PathResult:
     """A planning outcome: the path (first = start, last = goal) or why there is none."""
 
     path: list[Configuration] | None
-    status: str             # "exact" | "direct" | "invalid start" | "invalid goal" | "timeout" | "recheck failed"
+    status: str             # "exact" | "direct" | "invalid start" | "invalid goal" | "budget" | "timeout" | "recheck failed"
     planner: str
     time: float
     message: str = ""
+    checks: int = 0         # validity checks spent
+
+    @property
+    def wall_clock_limited(self) -> bool:
+        """Whether wall time, not the check budget, ended the search (the answer may depend on load)."""
+        return self.status == "timeout"
 
     @property
     def ok(self) -> bool:
@@ -111,7 +122,7 @@ def plan_path(start: Sequence[float], goal: Sequence[float], is_valid: Validity,
               lower: Sequence[float], upper: Sequence[float], *, planner: str = "RRTConnect",
               time_limit: float = 1.0, seed: int = 1, simplify: bool = True,
               max_step: float | None = None, check_step: float = 0.01,
-              try_direct: bool = True) -> PathResult:
+              try_direct: bool = True, max_checks: int | None = None) -> PathResult:
     """Plan a collision-free joint-space path from start to goal.
 
     is_valid: the only coupling with the world. planner: an OMPL geometric planner by name.
@@ -120,15 +131,26 @@ def plan_path(start: Sequence[float], goal: Sequence[float], is_valid: Validity,
     that no joint moves more than max_step between waypoints; otherwise the planner's vertices.
     check_step: resolution (radians per joint) of every motion check, OMPL's included.
     try_direct: first try the straight segment, which needs no planner at all.
+    max_checks: the deterministic budget, in validity checks (None: time_limit alone).
     """
     cls = planner_class(planner)
     t0 = time.perf_counter()
     start = tuple(float(v) for v in start)
     goal = tuple(float(v) for v in goal)
     n = len(start)
+    spent = [0]
+    budget = float("inf") if max_checks is None else int(max_checks)
+    user_valid = is_valid
+
+    def is_valid(q) -> bool:   # noqa: F811 - the caller's test, counted
+        spent[0] += 1
+        return user_valid(q)
 
     def done(path: list[Configuration] | None, status: str, message: str = "") -> PathResult:
-        return PathResult(path, status, planner, time.perf_counter() - t0, message)
+        return PathResult(path, status, planner, time.perf_counter() - t0, message, spent[0])
+
+    def out_of_budget() -> bool:
+        return spent[0] >= budget or time.perf_counter() - t0 >= time_limit
 
     def output(vertices: list[Configuration]) -> list[Configuration]:
         # the re-check runs on the waypoints returned, so that a replay which interpolates between
@@ -166,12 +188,16 @@ def plan_path(start: Sequence[float], goal: Sequence[float], is_valid: Validity,
             errors.append(exc)
             return False
 
+    def stopped() -> PathResult:
+        if spent[0] >= budget:
+            return done(None, "budget", message or f"no path within {max_checks} validity checks ({planner})")
+        return done(None, "timeout", message or f"no path within the {time_limit:g} s wall-clock limit ({planner})")
+
     message = ""
     with _LOCK:
         for attempt in range(_ATTEMPTS):
-            remaining = time_limit - (time.perf_counter() - t0)
-            if remaining <= 0:
-                return done(None, "timeout", message or f"no path within {time_limit:g} s")
+            if out_of_budget():
+                return stopped()
             level = ou.getLogLevel()
             ou.setLogLevel(ou.LOG_NONE)          # silence "random number generation already started"
             ou.RNG.setSeed(max(1, (int(seed) + 7919 * attempt) & 0x7FFFFFFF))
@@ -193,11 +219,11 @@ def plan_path(start: Sequence[float], goal: Sequence[float], is_valid: Validity,
             ss = og.SimpleSetup(si)
             ss.setStartAndGoalStates(a, b)
             ss.setPlanner(cls(si))
-            status = ss.solve(remaining)
+            status = ss.solve(ob.PlannerTerminationCondition(out_of_budget))
             if errors:
                 raise errors[0]
             if status.getStatus() != ob.PlannerStatus.PlannerStatusType.EXACT_SOLUTION:
-                return done(None, "timeout", f"no path within {time_limit:g} s ({planner})")
+                return stopped()
             path = ss.getSolutionPath()
             if simplify:
                 # rope shortcutting (twice) shortens about as well as simplifyMax here at a fifth of

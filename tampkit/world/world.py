@@ -29,6 +29,7 @@ Nothing ever moves by itself because the simulation is never stepped.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Iterable, Sequence
 
 from tampkit.world.bullet import pb
@@ -67,9 +68,30 @@ class World:
         except Exception:
             self.close()
             raise
-        self.movable_names: tuple[str, ...] = tuple(b.name for b in scene.bodies if b.movable)
-        self.static_names: tuple[str, ...] = tuple(b.name for b in scene.bodies if not b.movable)
+        self._index_bodies()
+        self.reach: Reach = _reach_bound(self)
         self.set_configuration(scene.robot.initial_configuration)
+
+    def replace_bodies(self, scene: Scene) -> None:
+        """Take another scene's bodies, keeping the loaded robot (same robot spec): fast, no URDF reload."""
+        if scene.robot != self.scene.robot:
+            raise ValueError("replace_bodies needs a scene with the same robot")
+        if any(b.name == SELF for b in scene.bodies):
+            raise InputError(f"bodies: {SELF!r} is reserved for the robot; rename that body", source=scene.path)
+        for body_id in self._ids.values():
+            pb.removeBody(body_id, physicsClientId=self.client)
+        self.scene = scene
+        self._ids = {}
+        self._names = {self.robot: SELF}
+        for spec in scene.bodies:
+            self._ids[spec.name] = create_box(self.client, spec)
+            self._names[self._ids[spec.name]] = spec.name
+        self._index_bodies()
+        self.set_configuration(scene.robot.initial_configuration)
+
+    def _index_bodies(self) -> None:
+        self.movable_names: tuple[str, ...] = tuple(b.name for b in self.scene.bodies if b.movable)
+        self.static_names: tuple[str, ...] = tuple(b.name for b in self.scene.bodies if not b.movable)
 
     # -- construction ---------------------------------------------------------------------------
 
@@ -209,6 +231,10 @@ class World:
                             physicsClientId=self.client)
         return Pose(tuple(s[4]), tuple(s[5]))
 
+    def may_reach(self, tool: Pose, slack: float = 1e-3) -> bool:
+        """False only if no configuration can put the end effector at tool (see Reach); True is no promise."""
+        return self.reach.may_reach(tool, slack)
+
     def within_limits(self, q: Sequence[float], slack: float = 1e-9) -> bool:
         """Whether every joint value lies within its limits."""
         return all(lo - slack <= v <= hi + slack for v, lo, hi in zip(q, self.lower_limits, self.upper_limits))
@@ -298,6 +324,68 @@ class World:
                 if name not in skip:
                     hits.add(name)
         return frozenset(hits)
+
+
+@dataclass(frozen=True)
+class Reach:
+    """An exact outer bound of the arm's reach, for rejecting IK targets without solving IK.
+
+    The last controlled joint's origin (the wrist) sits at a fixed offset in the end-effector frame,
+    whatever that joint's angle: tool * wrist_in_tool. Consecutive joint origins of a serial chain
+    are a fixed distance apart, so by the triangle inequality the wrist is never farther than
+    `radius` (the sum of those distances) from `centre`, the deepest joint origin that no joint
+    moves. A tool pose whose wrist point lies beyond that has no IK solution at all.
+    """
+
+    centre: tuple[float, float, float]
+    radius: float                                # inf: no bound (not a serial chain)
+    wrist_in_tool: tuple[float, float, float]
+
+    def may_reach(self, tool: Pose, slack: float = 1e-3) -> bool:
+        """Whether the wrist point of tool pose lies within the bound (slack metres of margin)."""
+        if not math.isfinite(self.radius):
+            return True
+        wrist = (tool * Pose(self.wrist_in_tool)).position
+        return math.dist(wrist, self.centre) <= self.radius + slack
+
+
+def _reach_bound(world: World) -> Reach:
+    """The Reach of a world's robot, measured from its kinematics at a few configurations."""
+    c, robot = world.client, world.robot
+    chain = list(world.joint_indices)
+    unbounded = Reach((0.0, 0.0, 0.0), math.inf, (0.0, 0.0, 0.0))
+    # serial: each controlled joint's child link is an ancestor of the next one's (and of the hand)
+    parent = {j: pb.getJointInfo(robot, j, physicsClientId=c)[16] for j in range(pb.getNumJoints(robot, physicsClientId=c))}
+
+    def ancestors(link: int) -> set[int]:
+        out = set()
+        while link != -1:
+            out.add(link)
+            link = parent[link]
+        return out
+
+    hand = ancestors(world.end_effector_link)
+    if any(chain[k] not in ancestors(chain[k + 1]) for k in range(len(chain) - 1)) or chain[-1] not in hand:
+        return unbounded
+    saved = world.configuration()
+    lo, hi = world.joint_limits
+    origins, wrist_offsets = [], []
+    for k in range(4):
+        q = [l + (h - l) * ((0.17 + 0.29 * k + 0.13 * i) % 1.0) for i, (l, h) in enumerate(zip(lo, hi))]
+        world.set_configuration(q)
+        states = pb.getLinkStates(robot, chain, computeForwardKinematics=True, physicsClientId=c)
+        origins.append([tuple(st[4]) for st in states])
+        wrist_offsets.append((world.end_effector_pose().inverse() * Pose(origins[-1][-1])).position)
+    world.set_configuration(saved)
+    still = [i for i in range(len(chain)) if max(math.dist(o[i], origins[0][i]) for o in origins) < 1e-5]   # float32 kinematics
+    if not still:
+        return unbounded
+    first = still[-1] if still == list(range(len(still))) else still[0]
+    radius = sum(max(math.dist(o[i], o[i + 1]) for o in origins) for i in range(first, len(chain) - 1))
+    wrist = wrist_offsets[0]
+    if any(math.dist(w, wrist) > 1e-5 for w in wrist_offsets):
+        return unbounded
+    return Reach(tuple(origins[0][first]), radius, tuple(wrist))   # type: ignore[arg-type]
 
 
 def create_box(client: int, spec: BodySpec) -> int:

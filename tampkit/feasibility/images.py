@@ -1,0 +1,321 @@
+"""Depth images of box scenes for the learned checkers: one code path for training and for planning.
+
+A scene view is a set of boxes, as rows [x, y, z, hx, hy, hz, yaw] with a role code (sampler.ROLES:
+static, support, target, neighbour): `view_of_scene` builds it from a dataset scene or from a
+planning query (the target at its pick or place pose, the other bodies where the world state puts
+them), and the renderers turn a batch of views into images. The training data and the checker plugins
+call the same functions.
+
+Image conventions (every ImageSpec):
+* a top-down orthographic view of a `size` (metres, x by y) window at `pixels` (columns by rows);
+  row i, column j is the point x = x0 + (j + 0.5) * size_x / columns, y = y0 + (i + 0.5) * size_y / rows
+  (x0, y0: the window's low corner), so row 0 is the window's -y edge;
+* two channels, heights relative to the target's bottom face (its support's top), divided by
+  `height_scale`: channel 0 the target alone (0 where it is not), channel 1 every other body seen from
+  above with the target removed (the support under it reads 0; where nothing is, or anything lies more
+  than `floor_clip` below, it reads -floor_clip / height_scale);
+* the NFC image (`OBJECT_IMAGE`) is centred on the target; the desktop images of the DVH baseline
+  (`DESK_IMAGE`, `WIDE_DESK_IMAGE`) on the support's centre, moved just enough to keep the whole
+  target in view.
+The feature vector is the target's bottom centre in the robot base's frame (x, y, z).
+
+Two renderers: `render` rasterises boxes analytically (exact for this camera: one ray per pixel
+centre; boxes may turn about z) and is batched in numpy; `BulletRenderer` uses pybullet's camera with
+an orthographic projection (the general path, for any shape pybullet draws). They agree to a pixel at
+edges and to micrometres in height (tests/test_datasets.py).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from tampkit.feasibility.sampler import EMPTY, NEIGHBOUR, STATIC, SUPPORT, TARGET
+from tampkit.world.pose import Pose
+
+_SUPPORT_TOLERANCE = 0.005    # metres between a body's top and the target's bottom for it to be the support
+
+
+@dataclass(frozen=True)
+class ImageSpec:
+    """What an image shows: window size (m), pixels (columns, rows), centring, height encoding."""
+
+    name: str
+    size: tuple[float, float]
+    pixels: tuple[int, int]
+    centre: str = "target"          # "target" | "support"
+    height_scale: float = 0.5       # metres per unit of pixel value
+    floor_clip: float = 0.1         # metres below the target's bottom that still read as height
+
+    def to_json(self) -> dict:
+        """Plain form (checkpoints record it; a mismatch is an error)."""
+        d = asdict(self)
+        d["size"], d["pixels"] = list(self.size), list(self.pixels)
+        return d
+
+    @staticmethod
+    def from_json(data: Mapping) -> "ImageSpec":
+        """Inverse of to_json."""
+        return ImageSpec(str(data["name"]), tuple(float(v) for v in data["size"]),  # type: ignore[arg-type]
+                         tuple(int(v) for v in data["pixels"]), str(data.get("centre", "target")),  # type: ignore[arg-type]
+                         float(data.get("height_scale", 0.5)), float(data.get("floor_clip", 0.1)))
+
+
+OBJECT_IMAGE = ImageSpec("object", (0.5, 0.5), (100, 100), "target")          # the NFC's
+DESK_IMAGE = ImageSpec("desk", (0.8, 0.6), (160, 120), "support")              # DVH, Table I
+WIDE_DESK_IMAGE = ImageSpec("wide_desk", (1.6, 1.2), (320, 240), "support")    # DVH, Table I
+IMAGES = {s.name: s for s in (OBJECT_IMAGE, DESK_IMAGE, WIDE_DESK_IMAGE)}
+
+
+# ---------------------------------------------------------------------------------------------
+# Views: boxes with roles
+
+
+def view_of_scene(scene, target: str, target_pose: Pose, poses: Mapping[str, Pose] | None = None,
+                  exclude: Sequence[str] = ()) -> tuple[np.ndarray, np.ndarray]:
+    """The view (boxes (K, 7), roles (K,)) of target at target_pose among the scene's other bodies.
+
+    poses: where the movable bodies stand (default: the scene's poses); bodies in exclude (the
+    held body, for instance) are left out. The support is the static body whose top is within
+    5 mm below the target's bottom under its centre.
+    """
+    rows, roles = [], []
+    poses = dict(poses) if poses is not None else {b.name: b.pose for b in scene.movable}
+    for b in scene.bodies:
+        if b.name in exclude and b.name != target:
+            continue
+        if b.name == target:
+            pose = target_pose
+        elif b.movable:
+            if b.name not in poses:
+                continue                      # held, or not in the world state
+            pose = poses[b.name]
+        else:
+            pose = b.pose
+        rows.append(_row(pose, b.half_extents))
+        roles.append(TARGET if b.name == target else NEIGHBOUR if b.movable else STATIC)
+    boxes = np.asarray(rows, np.float64).reshape(-1, 7)
+    role = np.asarray(roles, np.int8)
+    t = int(np.flatnonzero(role == TARGET)[0])
+    s = _support_index(boxes, role, t)
+    if s is not None:
+        role[s] = SUPPORT
+    return boxes, role
+
+
+def _row(pose: Pose, he) -> list[float]:
+    x, y, z, w = pose.orientation
+    tilt = 1.0 - 2.0 * (x * x + y * y)        # cosine of the angle between the body's z axis and the world's
+    if tilt < 1.0 - 1e-9:
+        raise ValueError("images: boxes must stand upright (rotated about z only)")
+    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return [*pose.position, *he, yaw]
+
+
+def _support_index(boxes: np.ndarray, roles: np.ndarray, t: int) -> int | None:
+    bottom = boxes[t, 2] - boxes[t, 5]
+    best = None
+    for k in range(len(boxes)):
+        if k == t or roles[k] != STATIC:
+            continue
+        top = boxes[k, 2] + boxes[k, 5]
+        if not (bottom - _SUPPORT_TOLERANCE <= top <= bottom + _SUPPORT_TOLERANCE):
+            continue
+        lx, ly = _local(boxes[t, 0] - boxes[k, 0], boxes[t, 1] - boxes[k, 1], boxes[k, 6])
+        if abs(lx) <= boxes[k, 3] and abs(ly) <= boxes[k, 4] and (best is None or top > boxes[best, 2] + boxes[best, 5]):
+            best = k
+    return best
+
+
+def _local(dx, dy, yaw):
+    c, s = np.cos(yaw), np.sin(yaw)
+    return c * dx + s * dy, -s * dx + c * dy
+
+
+def stack_views(views: Sequence[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """Views of different sizes as one batch (boxes (N, K, 7), roles (N, K)), padded with EMPTY rows."""
+    k = max(len(r) for _, r in views)
+    boxes = np.zeros((len(views), k, 7), np.float64)
+    roles = np.zeros((len(views), k), np.int8)
+    for n, (b, r) in enumerate(views):
+        boxes[n, :len(r)] = b
+        roles[n, :len(r)] = r
+    return boxes, roles
+
+
+def _batch(boxes, roles) -> tuple[np.ndarray, np.ndarray, bool]:
+    boxes = np.asarray(boxes, np.float64)
+    roles = np.asarray(roles)
+    single = boxes.ndim == 2
+    if single:
+        boxes, roles = boxes[None], roles[None]
+    count = (roles == TARGET).sum(axis=1)
+    if np.any(count != 1):
+        raise ValueError("images: every view needs exactly one target")
+    return boxes, roles, single
+
+
+def features(boxes, roles, base: Pose) -> np.ndarray:
+    """The feature vectors (N, 3) float32: each target's bottom centre in the robot base frame."""
+    boxes, roles, single = _batch(boxes, roles)
+    t = boxes[np.arange(len(boxes)), np.argmax(roles == TARGET, axis=1)]
+    inv = base.inverse()
+    # the base stands upright: its inverse is a turn about z and a shift
+    _, _, qz, qw = inv.orientation
+    yaw = 2.0 * math.atan2(qz, qw)
+    c, s = math.cos(yaw), math.sin(yaw)
+    px, py, pz = t[:, 0], t[:, 1], t[:, 2] - t[:, 5]
+    out = np.stack([c * px - s * py + inv.position[0], s * px + c * py + inv.position[1],
+                    pz + inv.position[2]], axis=1).astype(np.float32)
+    return out[0] if single else out
+
+
+def window_centres(boxes, roles, spec: ImageSpec) -> np.ndarray:
+    """The window centre (N, 2) of each view: the target, or the support moved to keep the target in view."""
+    boxes, roles, _ = _batch(boxes, roles)
+    n = np.arange(len(boxes))
+    t = boxes[n, np.argmax(roles == TARGET, axis=1)]
+    if spec.centre == "target":
+        return t[:, :2].copy()
+    has = (roles == SUPPORT).any(axis=1)
+    s = boxes[n, np.argmax(roles == SUPPORT, axis=1)]
+    centre = np.where(has[:, None], s[:, :2], t[:, :2])
+    # the target's footprint (its bounding square when it is turned) must lie inside the window
+    reach = np.abs(np.cos(t[:, 6]))[:, None] * t[:, 3:5] + np.abs(np.sin(t[:, 6]))[:, None] * t[:, 4:2:-1]
+    slack = np.maximum(np.asarray(spec.size)[None, :] / 2 - reach, 0.0)
+    return np.clip(centre, t[:, :2] - slack, t[:, :2] + slack)
+
+
+# ---------------------------------------------------------------------------------------------
+# The analytic renderer
+
+
+def render(boxes, roles, spec: ImageSpec = OBJECT_IMAGE) -> np.ndarray:
+    """Images (N, 2, rows, columns) float32 of a batch of views (or (2, rows, columns) of one view)."""
+    boxes, roles, single = _batch(boxes, roles)
+    n_views = len(boxes)
+    cols, rows = spec.pixels
+    px, py = spec.size[0] / cols, spec.size[1] / rows
+    centre = window_centres(boxes, roles, spec)
+    x0 = centre[:, 0] - spec.size[0] / 2
+    y0 = centre[:, 1] - spec.size[1] / 2
+    t = np.argmax(roles == TARGET, axis=1)
+    ref = boxes[np.arange(n_views), t, 2] - boxes[np.arange(n_views), t, 5]
+    # pixel values: heights above the target's bottom, in units of height_scale
+    value = (boxes[:, :, 2] + boxes[:, :, 5] - ref[:, None]) / spec.height_scale
+    out = np.empty((n_views, 2, rows, cols), np.float32)
+    out[:, 0] = 0.0
+    out[:, 1] = -spec.floor_clip / spec.height_scale      # nothing there, or far below: the floor
+    # the pixel centres x0 + (j + 0.5) px inside [cx - hx, cx + hx] are the columns j0 <= j < j1
+    j0 = np.ceil((boxes[:, :, 0] - boxes[:, :, 3] - x0[:, None]) / px - 0.5 - 1e-9)
+    j1 = np.floor((boxes[:, :, 0] + boxes[:, :, 3] - x0[:, None]) / px - 0.5 + 1e-9) + 1
+    i0 = np.ceil((boxes[:, :, 1] - boxes[:, :, 4] - y0[:, None]) / py - 0.5 - 1e-9)
+    i1 = np.floor((boxes[:, :, 1] + boxes[:, :, 4] - y0[:, None]) / py - 0.5 + 1e-9) + 1
+    ranges = np.stack([np.clip(i0, 0, rows), np.clip(i1, 0, rows), np.clip(j0, 0, cols), np.clip(j1, 0, cols)],
+                      axis=-1).astype(np.int64).tolist()
+    turned = (np.abs(np.sin(boxes[:, :, 6])) > 1e-9).tolist()
+    roles_l, value_l = roles.tolist(), value.tolist()
+    for v in range(n_views):
+        for k, role in enumerate(roles_l[v]):
+            if role == EMPTY:
+                continue
+            img = out[v, 0] if role == TARGET else out[v, 1]
+            if turned[v][k]:
+                _paint_turned(img, boxes[v, k], value_l[v][k], x0[v], y0[v], px, py)
+                continue
+            a, b, c, d = ranges[v][k]
+            if a < b and c < d:
+                patch = img[a:b, c:d]
+                np.maximum(patch, value_l[v][k], out=patch)
+    return out[0] if single else out
+
+
+def _paint_turned(img: np.ndarray, box: np.ndarray, h: float, x0: float, y0: float, px: float, py: float) -> None:
+    rows, cols = img.shape
+    xs = x0 + (np.arange(cols) + 0.5) * px - box[0]
+    ys = y0 + (np.arange(rows) + 0.5) * py - box[1]
+    lx, ly = _local(xs[None, :], ys[:, None], box[6])
+    inside = (np.abs(lx) <= box[3] + 1e-12) & (np.abs(ly) <= box[4] + 1e-12)
+    img[inside] = np.maximum(img[inside], h)
+
+
+# ---------------------------------------------------------------------------------------------
+# pybullet's camera
+
+
+class BulletRenderer:
+    """The same images from pybullet's camera, straight down, depth buffer to heights.
+
+    pybullet's camera takes no orthographic projection (it derives near and far from a perspective
+    matrix), so the camera stands `CAMERA_DISTANCE` (200 m) above the target's bottom with a frustum
+    that spans the window there: within the window's half diagonal (0.35 m for the NFC image) a
+    surface 0.3 m above or below that plane is seen less than 0.6 mm from where an orthographic
+    camera sees it, a tenth of a pixel. Depth comes back as the perspective depth buffer, converted
+    to metres along the (vertical) optical axis. One DIRECT client; each view's bodies are created for
+    its two passes (the target alone, then everything else) and removed afterwards.
+    """
+
+    CAMERA_DISTANCE = 200.0
+    DEPTH_RANGE = 5.0       # metres above and below the target's bottom that the camera sees
+
+    def __init__(self):
+        from tampkit.world.bullet import pb
+
+        self.pb = pb
+        self.client = pb.connect(pb.DIRECT)
+
+    def close(self) -> None:
+        """Disconnect the pybullet client."""
+        if self.client >= 0:
+            self.pb.disconnect(physicsClientId=self.client)
+            self.client = -1
+
+    def __enter__(self) -> "BulletRenderer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def render(self, boxes, roles, spec: ImageSpec = OBJECT_IMAGE) -> np.ndarray:
+        """Images like `render`'s, from the camera."""
+        boxes, roles, single = _batch(boxes, roles)
+        centres = window_centres(boxes, roles, spec)
+        out = np.zeros((len(boxes), 2, spec.pixels[1], spec.pixels[0]), np.float32)
+        for v in range(len(boxes)):
+            t = int(np.argmax(roles[v] == TARGET))
+            ref = boxes[v, t, 2] - boxes[v, t, 5]
+            keep = [k for k in range(len(roles[v])) if roles[v, k] != EMPTY]
+            target = self._heights([boxes[v, t]], centres[v], ref, spec)
+            others = self._heights([boxes[v, k] for k in keep if k != t], centres[v], ref, spec)
+            out[v, 0] = np.where(target > -spec.floor_clip, target, 0.0) / spec.height_scale
+            out[v, 1] = np.maximum(others, -spec.floor_clip) / spec.height_scale
+        return out[0] if single else out
+
+    def _heights(self, rows, centre, ref: float, spec: ImageSpec) -> np.ndarray:
+        """Heights above ref of the top-most surface under each pixel centre (far below where nothing is)."""
+        pb, c = self.pb, self.client
+        ids = []
+        for row in rows:
+            vis = pb.createVisualShape(pb.GEOM_BOX, halfExtents=[float(v) for v in row[3:6]], physicsClientId=c)
+            q = pb.getQuaternionFromEuler([0.0, 0.0, float(row[6])])
+            ids.append(pb.createMultiBody(0.0, -1, vis, [float(v) for v in row[:3]], q, physicsClientId=c))
+        cols, nrows = spec.pixels
+        dist = self.CAMERA_DISTANCE
+        near, far = dist - self.DEPTH_RANGE, dist + self.DEPTH_RANGE
+        eye_z = ref + dist
+        view = pb.computeViewMatrix([float(centre[0]), float(centre[1]), eye_z],
+                                    [float(centre[0]), float(centre[1]), ref], [0.0, 1.0, 0.0])
+        # the frustum spans the window at the target's bottom, dist below the eye
+        hw, hh = spec.size[0] / 2 * near / dist, spec.size[1] / 2 * near / dist
+        proj = pb.computeProjectionMatrix(-hw, hw, -hh, hh, near, far)
+        _, _, _, depth, _ = pb.getCameraImage(cols, nrows, view, proj, renderer=pb.ER_TINY_RENDERER,
+                                              physicsClientId=c)
+        for i in ids:
+            pb.removeBody(i, physicsClientId=c)
+        d = np.asarray(depth, np.float64).reshape(nrows, cols)
+        metres = far * near / (far - (far - near) * d)       # the perspective depth buffer, linearised
+        # image row 0 is the window's +y edge
+        return (eye_z - metres - ref)[::-1]

@@ -1,0 +1,278 @@
+"""Random training scenes for learned feasibility checkers (the paper's "Collecting Data").
+
+A scene is the shared robot set-up (the robot on its mount) and, somewhere in or out of its
+reach, a table (the support) at a random position and height with a target box on it and up to
+three neighbouring boxes inside the target's window, placed preferentially a few millimetres from
+it (the critical cases). Every scene is an ordinary tampkit `Scene`: it can be written as
+scene.yaml (with a one-location region under the target and pick bindings for the five grasp
+directions), opened with `tampkit check`, solved and replayed.
+
+Ranges come from the `dataset.sampler` settings (conf/config.yaml, docs/datasets.md). Every sampled
+number is rounded to float32 so that a scene stored in a shard's float32 arrays is exactly the
+scene that was labelled. A scene is a function of its random generator alone.
+
+Body names and roles are fixed: `mount` (static, under the robot), `table` (the support), `target`
+(movable), `neighbour1` ... `neighbour3` (movable). `scene_arrays` / `scene_from_arrays` convert
+between a Scene and the compact rows a shard stores: one row per body, [x, y, z, hx, hy, hz, yaw]
+with a role code.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from tampkit.errors import InputError
+from tampkit.world.pose import Pose, quat_from_euler
+from tampkit.world.scene import (PLACE_CLEARANCE, ActionBinding, Bindings, BodySpec, RegionSpec, RobotSpec,
+                                 Scene)
+
+MAX_NEIGHBOURS = 3
+MAX_BODIES = 3 + MAX_NEIGHBOURS            # mount, table, target, neighbours
+# role codes of the rows of a shard's `boxes` array
+EMPTY, STATIC, SUPPORT, TARGET, NEIGHBOUR = 0, 1, 2, 3, 4
+ROLES = ("empty", "static", "support", "target", "neighbour")
+MIN_GAP = 0.001                            # neighbours never touch the target or each other
+DIRECTION_OBJECTS = {"px": "+x", "nx": "-x", "py": "+y", "ny": "-y", "pz": "+z"}
+_COLORS = {STATIC: (0.35, 0.35, 0.38, 1.0), SUPPORT: (0.76, 0.6, 0.42, 1.0), TARGET: (0.1, 0.75, 0.2, 1.0),
+           NEIGHBOUR: (0.15, 0.35, 0.9, 1.0)}
+_RANGES = ("target_xy", "support_height", "support_size", "target_size", "target_height", "neighbour_size",
+           "neighbour_height", "close_gap", "far_gap")
+
+
+@dataclass(frozen=True)
+class RobotSetup:
+    """The robot every scene of a dataset shares: its spec and the static mount under its base."""
+
+    robot: RobotSpec
+    mount_half_extents: tuple[float, float, float] | None
+
+    def to_json(self) -> dict:
+        """The manifest's form (the robot's URDF by file name, base pose, joints, home, mount)."""
+        r = self.robot
+        return {"urdf": r.urdf, "base_position": list(r.base_pose.position),
+                "base_orientation": list(r.base_pose.orientation), "joints": list(r.joints),
+                "end_effector_link": r.end_effector_link,
+                "initial_configuration": list(r.initial_configuration),
+                "mount_size": [2 * v for v in self.mount_half_extents] if self.mount_half_extents else []}
+
+
+def robot_setup(settings: Mapping[str, Any], key: str = "dataset.robot") -> RobotSetup:
+    """The RobotSetup of `dataset.robot` settings (urdf, base_position, mount_size)."""
+    from tampkit.world import robots
+
+    name = str(settings.get("urdf", "iiwa_gripper"))
+    model = robots.known_robot(name)
+    if model is None:
+        raise InputError(f"no shipped robot called {name!r} (shipped: {', '.join(robots.ROBOTS)})",
+                         source=f"{key}.urdf")
+    base = _numbers(settings.get("base_position", [0.0, 0.0, 0.6]), 3, f"{key}.base_position")
+    mount = settings.get("mount_size", [])
+    mount_he = None
+    if mount:
+        m = _numbers(mount, 3, f"{key}.mount_size")
+        if min(m) <= 0:
+            raise InputError(f"expected positive sizes, got {list(m)}", source=f"{key}.mount_size")
+        mount_he = tuple(v / 2 for v in m)
+    spec = RobotSpec(model.urdf, Pose(tuple(base)), model.joints, model.end_effector_link,  # type: ignore[arg-type]
+                     model.home_configuration)
+    return RobotSetup(spec, mount_he)  # type: ignore[arg-type]
+
+
+def check_sampler(settings: Mapping[str, Any], key: str = "dataset.sampler") -> dict:
+    """The sampler settings as plain values, every range and share checked (InputError naming the key)."""
+    s = dict(settings)
+    for name in _RANGES:
+        lo, hi = _numbers(s[name], 2, f"{key}.{name}")
+        if lo > hi:
+            raise InputError(f"expected [low, high] with low <= high, got {[lo, hi]}", source=f"{key}.{name}")
+        if name not in ("target_xy", "support_height") and lo <= 0:
+            raise InputError(f"expected positive values, got {[lo, hi]}", source=f"{key}.{name}")
+        s[name] = (lo, hi)
+    w = _numbers(s["neighbour_weights"], MAX_NEIGHBOURS + 1, f"{key}.neighbour_weights")
+    if min(w) < 0 or sum(w) <= 0:
+        raise InputError(f"expected {MAX_NEIGHBOURS + 1} non-negative weights, not all zero, got {list(w)}",
+                         source=f"{key}.neighbour_weights")
+    s["neighbour_weights"] = tuple(v / sum(w) for v in w)
+    if not 0 <= float(s["close_fraction"]) <= 1:
+        raise InputError(f"expected a share from 0 to 1, got {s['close_fraction']}", source=f"{key}.close_fraction")
+    for name in ("window", "mount_clearance"):
+        if float(s[name]) < 0 or (name == "window" and float(s[name]) <= 0):
+            raise InputError(f"expected a positive length, got {s[name]}", source=f"{key}.{name}")
+    s["desk_window"] = _numbers(s["desk_window"], 2, f"{key}.desk_window")
+    if min(s["desk_window"]) <= 0:
+        raise InputError(f"expected positive sizes, got {list(s['desk_window'])}", source=f"{key}.desk_window")
+    if int(s["max_tries"]) < 1:
+        raise InputError(f"expected at least 1, got {s['max_tries']}", source=f"{key}.max_tries")
+    if s["target_size"][1] / 2 >= min(s["desk_window"]) / 2:
+        raise InputError("targets this large do not fit inside desk_window", source=f"{key}.target_size")
+    return s
+
+
+def _numbers(value: Any, n: int, key: str) -> tuple[float, ...]:
+    values = list(value) if isinstance(value, (list, tuple)) else None
+    if values is None or len(values) != n or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in values):
+        raise InputError(f"expected a list of {n} numbers, got {value!r}", source=key)
+    return tuple(float(v) for v in values)
+
+
+def _f32(v: float) -> float:
+    return float(np.float32(v))
+
+
+# ---------------------------------------------------------------------------------------------
+# Sampling
+
+
+def sample_scene(rng: np.random.Generator, settings: Mapping[str, Any], setup: RobotSetup) -> Scene:
+    """One random scene (see the module docstring); settings as check_sampler returns them."""
+    s = settings
+    base = setup.robot.base_pose.position
+    desk_half = (s["desk_window"][0] / 2, s["desk_window"][1] / 2)
+    for _ in range(int(s["max_tries"])):
+        tx, ty = (base[0] + rng.uniform(*s["target_xy"]), base[1] + rng.uniform(*s["target_xy"]))
+        top = base[2] + rng.uniform(*s["support_height"])
+        table_half = (rng.uniform(*s["support_size"]) / 2, rng.uniform(*s["support_size"]) / 2)
+        target_he = (rng.uniform(*s["target_size"]) / 2, rng.uniform(*s["target_size"]) / 2,
+                     rng.uniform(*s["target_height"]) / 2)
+        # the target somewhere on the table top, inside the desk window around the table's centre
+        reach = [max(0.0, min(table_half[a] - target_he[a], desk_half[a] - target_he[a])) for a in (0, 1)]
+        cx, cy = tx - rng.uniform(-reach[0], reach[0]), ty - rng.uniform(-reach[1], reach[1])
+        if top <= 0.01 or _overlaps_mount((cx, cy), table_half, setup, base, s["mount_clearance"]):
+            continue
+        break
+    else:
+        raise InputError(f"no table placement found in {s['max_tries']} tries: the ranges leave no room beside "
+                         "the robot's mount", source="dataset.sampler")
+    table = (_f32(cx), _f32(cy), _f32(top / 2), _f32(table_half[0]), _f32(table_half[1]), _f32(top / 2), 0.0)
+    top = table[2] + table[5]
+    he = tuple(_f32(v) for v in target_he)
+    target = (_f32(tx), _f32(ty), _f32(top + he[2] + PLACE_CLEARANCE), *he, 0.0)
+    rows: list[tuple[int, tuple[float, ...]]] = []
+    if setup.mount_half_extents is not None:
+        m = setup.mount_half_extents
+        rows.append((STATIC, (_f32(base[0]), _f32(base[1]), _f32(m[2]), *(_f32(v) for v in m), 0.0)))
+    rows += [(SUPPORT, table), (TARGET, target)]
+    count = int(rng.choice(MAX_NEIGHBOURS + 1, p=s["neighbour_weights"]))
+    placed: list[tuple[float, ...]] = [target]
+    for _ in range(count):
+        box = _neighbour(rng, s, target, table, placed)
+        if box is not None:
+            placed.append(box)
+            rows.append((NEIGHBOUR, box))
+    return scene_from_rows(rows, setup)
+
+
+def _overlaps_mount(centre, half, setup: RobotSetup, base, clearance: float) -> bool:
+    m = setup.mount_half_extents
+    if m is None:
+        return False
+    return (abs(centre[0] - base[0]) < half[0] + m[0] + clearance
+            and abs(centre[1] - base[1]) < half[1] + m[1] + clearance)
+
+
+def _neighbour(rng: np.random.Generator, s: Mapping[str, Any], target, table, placed) -> tuple[float, ...] | None:
+    """A neighbour box beside the target, on the table, inside the window, touching nothing; None if none fits."""
+    window = s["window"] / 2
+    for _ in range(int(s["max_tries"])):
+        he = (rng.uniform(*s["neighbour_size"]) / 2, rng.uniform(*s["neighbour_size"]) / 2,
+              rng.uniform(*s["neighbour_height"]) / 2)
+        gap = rng.uniform(*(s["close_gap"] if rng.uniform() < s["close_fraction"] else s["far_gap"]))
+        axis = int(rng.integers(2))           # the side: along x or y, towards + or -
+        sign = 1.0 if rng.uniform() < 0.5 else -1.0
+        # facing the target across the gap, shifted sideways (past its corner at most by its own size)
+        along = target[3 + axis] + gap + he[axis]
+        side = rng.uniform(-1.0, 1.0) * (target[4 - axis] + he[1 - axis] + 0.02)
+        offset = [0.0, 0.0]
+        offset[axis], offset[1 - axis] = sign * along, side
+        x, y = target[0] + offset[0], target[1] + offset[1]
+        if abs(x - target[0]) + he[0] > window or abs(y - target[1]) + he[1] > window:
+            continue
+        if abs(x - table[0]) + he[0] > table[3] or abs(y - table[1]) + he[1] > table[4]:
+            continue                          # it must stand on the table
+        box = (_f32(x), _f32(y), _f32(table[2] + table[5] + he[2] + PLACE_CLEARANCE), *(_f32(v) for v in he), 0.0)
+        if any(_footprint_gap(box, other) < MIN_GAP for other in placed):
+            continue
+        return box
+    return None
+
+
+def _footprint_gap(a, b) -> float:
+    """The distance between two axis-aligned footprints (negative when they overlap)."""
+    dx = abs(a[0] - b[0]) - a[3] - b[3]
+    dy = abs(a[1] - b[1]) - a[4] - b[4]
+    if dx < 0 and dy < 0:
+        return max(dx, dy)
+    return math.hypot(max(dx, 0.0), max(dy, 0.0))
+
+
+# ---------------------------------------------------------------------------------------------
+# Scenes <-> rows
+
+
+def scene_from_rows(rows: list[tuple[int, tuple[float, ...]]], setup: RobotSetup) -> Scene:
+    """A tampkit Scene from (role, [x, y, z, hx, hy, hz, yaw]) rows (names by role, in order)."""
+    bodies = []
+    count = 0
+    target = support = None
+    for role, row in rows:
+        if role == EMPTY:
+            continue
+        if role == STATIC:
+            name = "mount" if not any(b.name == "mount" for b in bodies) else f"static{len(bodies)}"
+        elif role == SUPPORT:
+            name = "table"
+        elif role == TARGET:
+            name = "target"
+        elif role == NEIGHBOUR:
+            count += 1
+            name = f"neighbour{count}"
+        else:
+            raise ValueError(f"unknown role {role}")
+        x, y, z, hx, hy, hz, yaw = (float(v) for v in row)
+        orientation = (0.0, 0.0, 0.0, 1.0) if yaw == 0.0 else quat_from_euler(0.0, 0.0, yaw)
+        spec = BodySpec(name, (hx, hy, hz), Pose((x, y, z), orientation), role in (TARGET, NEIGHBOUR),
+                        _COLORS[role])
+        bodies.append(spec)
+        if role == TARGET:
+            target = spec
+        elif role == SUPPORT:
+            support = spec
+    regions: tuple[RegionSpec, ...] = ()
+    if target is not None and support is not None:
+        top = support.pose.position[2] + support.half_extents[2]
+        regions = (RegionSpec("spot", "table", (target.pose.position[0], target.pose.position[1], top),
+                              (0.001, 0.001)),)
+    bindings = Bindings({}, dict(DIRECTION_OBJECTS), "+z",
+                        {"pick-up": ActionBinding("pick-up", "pick", "b", "l", "d"),
+                         "put-down": ActionBinding("put-down", "place", "b", "l", "d")},
+                        "location", ("(in {location} {region})",), ("(at {body} {location})",))
+    return Scene("sampled scene", setup.robot, tuple(bodies), regions, bindings,
+                 "a sampled feasibility-dataset scene: pick the target in one of five directions")
+
+
+def scene_arrays(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """The shard rows of a sampled scene: boxes (MAX_BODIES, 7) float32 and roles (MAX_BODIES,) int8."""
+    boxes = np.zeros((MAX_BODIES, 7), np.float32)
+    roles = np.zeros(MAX_BODIES, np.int8)
+    for k, b in enumerate(scene.bodies):
+        if k >= MAX_BODIES:
+            raise ValueError(f"a sampled scene has at most {MAX_BODIES} bodies")
+        roles[k] = (TARGET if b.name == "target" else NEIGHBOUR if b.movable
+                    else SUPPORT if b.name == "table" else STATIC)
+        boxes[k] = (*b.pose.position, *b.half_extents, _yaw(b.pose.orientation))
+    return boxes, roles
+
+
+def scene_from_arrays(boxes: np.ndarray, roles: np.ndarray, setup: RobotSetup) -> Scene:
+    """Inverse of scene_arrays."""
+    return scene_from_rows([(int(r), tuple(float(v) for v in row)) for r, row in zip(roles, boxes)], setup)
+
+
+def _yaw(q) -> float:
+    x, y, z, w = q
+    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
