@@ -24,6 +24,10 @@ commands:
   replay PLAN.json [--gif OUT.gif] [--gui] [--check]
                                       re-check and render a plan document
   report RUN_DIR                      rebuild summary.md and figures from RUN_DIR/results.csv
+  dataset info DIR                    a feasibility dataset's size, label rates and failure reasons
+  dataset verify DIR                  check every shard (checksums, contents); exit 2 on any fault
+  dataset show DIR INDEX [--png OUT.png] [--pack OUT_DIR]
+                                      one sample: labels, images as PNG, the scene as a domain pack
   plugins                             list registered strategies, checkers, domains, experiments
 
 overrides: key=value, e.g. resolution=0.02 seed=3 feasibility=motion generalisation=state time_limit=60
@@ -94,9 +98,12 @@ def _problem_overrides(domain: str, problem: str | None, scene: str | None):
             raise InputError(f"no registered domain and no file called {domain!r} "
                              f"(domains: {', '.join(sorted(reg.domains))})", source="DOMAIN")
         if p.is_dir():
+            folder = p
             p = p / "domain.pddl"
             if not p.is_file():
                 raise InputError("folder has no domain.pddl", source=str(domain))
+            if problem is None and (folder / "problem.pddl").is_file():
+                problem = str(folder / "problem.pddl")      # a pack folder: its own problem
         values["file"] = str(p.resolve())
         values["name"] = p.parent.name if p.name == "domain.pddl" else p.stem
         if problem is None:
@@ -302,8 +309,81 @@ def cmd_report(argv: list[str]) -> int:
     return 0
 
 
+def cmd_dataset(argv: list[str]) -> int:
+    """tampkit dataset info|verify|show DIR ..."""
+    from tampkit.feasibility import dataset as ds
+
+    sub = argv[0] if argv else ""
+    if sub not in ("info", "verify", "show"):
+        raise InputError("usage: tampkit dataset info|verify|show DIR [INDEX --png OUT.png --pack OUT_DIR]",
+                         source="command line")
+    pos, opts, overrides = _split(argv[1:], {"png": True, "pack": True} if sub == "show" else {})
+    if overrides:
+        raise InputError(f"dataset {sub} takes no overrides (got {' '.join(overrides)})", source="command line")
+    if sub in ("info", "verify"):
+        if len(pos) != 1:
+            raise InputError(f"usage: tampkit dataset {sub} DIR", source="command line")
+        if sub == "info":
+            print(ds.info_text(pos[0]))
+            return 0
+        problems = ds.verify(pos[0])
+        if problems:
+            for p in problems:
+                _err(p)
+            _err(f"{pos[0]}: {len(problems)} problem(s)")
+            return 2
+        m = ds.read_manifest(pos[0])
+        print(f"{pos[0]}: {m['size']} scenes in {len(m['shards'])} shards verified (checksums, arrays, labels)")
+        return 0
+    if len(pos) != 2:
+        raise InputError("usage: tampkit dataset show DIR INDEX [--png OUT.png] [--pack OUT_DIR]",
+                         source="command line")
+    return _dataset_show(pos[0], pos[1], opts)
+
+
+def _dataset_show(folder: str, index_text: str, opts: dict) -> int:
+    from tampkit.feasibility import dataset as ds
+    from tampkit.feasibility.labels import FAILURE_TEXT, FAILURES
+    from tampkit.world.scene import DIRECTIONS
+
+    if "png" in opts:
+        _output_path(str(opts["png"]), "--png")
+    data = ds.FeasibilityDataset.open(folder)
+    try:
+        index = int(index_text)
+        if not 0 <= index < len(data):
+            raise ValueError
+    except ValueError:
+        raise InputError(f"expected a scene index from 0 to {len(data) - 1}, got {index_text!r}",
+                         source="INDEX") from None
+    a = data.arrays
+    scene = data.scene(index)
+    seed = int(a["seed"][index])
+    print(f"scene {index} of {folder} (motion checker seed {seed}):")
+    for b in scene.bodies:
+        size = " x ".join(f"{2 * v:.3f}" for v in b.half_extents)
+        pos = ", ".join(f"{v:.3f}" for v in b.pose.position)
+        print(f"  {b.name:11s} {size} m at ({pos})")
+    for k, d in enumerate(DIRECTIONS):
+        ok = bool(a["feasible"][index, k])
+        print(f"  pick {d}: {'feasible' if ok else 'infeasible: ' + FAILURE_TEXT[FAILURES[a['failure'][index, k]]]}")
+    if "png" in opts:
+        from tampkit.feasibility.plots import sample_figure
+
+        out = sample_figure(a["boxes"][index], a["roles"][index], a["feasible"][index], a["failure"][index],
+                            scene.robot.base_pose, f"{folder}: scene {index}", str(opts["png"]))
+        print(f"figure: {out}")
+    if "pack" in opts:
+        from tampkit.feasibility.export import export_pack
+
+        out = export_pack(scene, str(opts["pack"]), seed=seed, index=index, source=folder,
+                          feasible=a["feasible"][index], failure=a["failure"][index])
+        print(f"domain pack: {out} (its README.md has the commands that reproduce the labels)")
+    return 0
+
+
 COMMANDS = {"run": cmd_run, "solve": cmd_solve, "check": cmd_check, "replay": cmd_replay,
-            "report": cmd_report, "plugins": cmd_plugins}
+            "report": cmd_report, "plugins": cmd_plugins, "dataset": cmd_dataset}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -178,7 +178,7 @@ def existing_summary(folder: Path, index: int) -> dict | None:
         return None
 
 
-def _claim(folder: Path, plan: GenerationPlan) -> None:
+def claim(folder: Path, plan: GenerationPlan) -> None:
     """Record the plan in generation.json, or refuse a folder made with other settings."""
     gpath = folder / "generation.json"
     want = plan.to_json()
@@ -200,12 +200,18 @@ def _claim(folder: Path, plan: GenerationPlan) -> None:
 
 
 def _differences(a: Any, b: Any, prefix: str = "") -> list[str]:
+    """The setting keys (as written on the command line) whose values differ between two plans."""
     if isinstance(a, dict) and isinstance(b, dict):
         out = []
         for k in sorted(set(a) | set(b)):
             out += _differences(a.get(k), b.get(k), f"{prefix}{k}.")
         return out
-    return [] if a == b else [prefix.rstrip(".").replace("config.", "dataset.", 1)]
+    if a == b:
+        return []
+    key = prefix.rstrip(".")
+    if key.startswith("config.motion."):
+        return ["checkers.motion." + key[len("config.motion."):]]
+    return ["dataset." + key.removeprefix("config.")]
 
 
 def generate(plan: GenerationPlan, folder: str | Path, *, workers: int = 0, part: int = 0, parts: int = 1,
@@ -215,7 +221,7 @@ def generate(plan: GenerationPlan, folder: str | Path, *, workers: int = 0, part
     progress(done, total) is called as scenes are labelled (done counts the scenes already on disk).
     """
     folder = Path(folder)
-    _claim(folder, plan)
+    claim(folder, plan)
     (folder / ds.SHARDS).mkdir(parents=True, exist_ok=True)
     mine = [i for i in range(plan.shard_count) if i % parts == part]
     summaries: dict[int, dict] = {}

@@ -176,17 +176,22 @@ def features(boxes, roles, base: Pose) -> np.ndarray:
 def window_centres(boxes, roles, spec: ImageSpec) -> np.ndarray:
     """The window centre (N, 2) of each view: the target, or the support moved to keep the target in view."""
     boxes, roles, _ = _batch(boxes, roles)
-    n = np.arange(len(boxes))
-    t = boxes[n, np.argmax(roles == TARGET, axis=1)]
-    if spec.centre == "target":
-        return t[:, :2].copy()
-    has = (roles == SUPPORT).any(axis=1)
-    s = boxes[n, np.argmax(roles == SUPPORT, axis=1)]
-    centre = np.where(has[:, None], s[:, :2], t[:, :2])
+    return np.array([_centre(b, r, spec) for b, r in zip(boxes.tolist(), roles.tolist())], np.float64)
+
+
+def _centre(boxes: list, roles: list, spec: ImageSpec) -> tuple[float, float]:
+    t = boxes[roles.index(TARGET)]
+    if spec.centre == "target" or SUPPORT not in roles:
+        return t[0], t[1]
+    s = boxes[roles.index(SUPPORT)]
     # the target's footprint (its bounding square when it is turned) must lie inside the window
-    reach = np.abs(np.cos(t[:, 6]))[:, None] * t[:, 3:5] + np.abs(np.sin(t[:, 6]))[:, None] * t[:, 4:2:-1]
-    slack = np.maximum(np.asarray(spec.size)[None, :] / 2 - reach, 0.0)
-    return np.clip(centre, t[:, :2] - slack, t[:, :2] + slack)
+    c, sn = abs(math.cos(t[6])), abs(math.sin(t[6]))
+    out = []
+    for axis, half in ((0, spec.size[0] / 2), (1, spec.size[1] / 2)):
+        reach = c * t[3 + axis] + sn * t[4 - axis]
+        slack = max(half - reach, 0.0)
+        out.append(min(max(s[axis], t[axis] - slack), t[axis] + slack))
+    return out[0], out[1]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -196,44 +201,42 @@ def window_centres(boxes, roles, spec: ImageSpec) -> np.ndarray:
 def render(boxes, roles, spec: ImageSpec = OBJECT_IMAGE) -> np.ndarray:
     """Images (N, 2, rows, columns) float32 of a batch of views (or (2, rows, columns) of one view)."""
     boxes, roles, single = _batch(boxes, roles)
-    n_views = len(boxes)
     cols, rows = spec.pixels
-    px, py = spec.size[0] / cols, spec.size[1] / rows
-    centre = window_centres(boxes, roles, spec)
-    x0 = centre[:, 0] - spec.size[0] / 2
-    y0 = centre[:, 1] - spec.size[1] / 2
-    t = np.argmax(roles == TARGET, axis=1)
-    ref = boxes[np.arange(n_views), t, 2] - boxes[np.arange(n_views), t, 5]
-    # pixel values: heights above the target's bottom, in units of height_scale
-    value = (boxes[:, :, 2] + boxes[:, :, 5] - ref[:, None]) / spec.height_scale
-    out = np.empty((n_views, 2, rows, cols), np.float32)
+    out = np.empty((len(boxes), 2, rows, cols), np.float32)
     out[:, 0] = 0.0
     out[:, 1] = -spec.floor_clip / spec.height_scale      # nothing there, or far below: the floor
-    # the pixel centres x0 + (j + 0.5) px inside [cx - hx, cx + hx] are the columns j0 <= j < j1
-    j0 = np.ceil((boxes[:, :, 0] - boxes[:, :, 3] - x0[:, None]) / px - 0.5 - 1e-9)
-    j1 = np.floor((boxes[:, :, 0] + boxes[:, :, 3] - x0[:, None]) / px - 0.5 + 1e-9) + 1
-    i0 = np.ceil((boxes[:, :, 1] - boxes[:, :, 4] - y0[:, None]) / py - 0.5 - 1e-9)
-    i1 = np.floor((boxes[:, :, 1] + boxes[:, :, 4] - y0[:, None]) / py - 0.5 + 1e-9) + 1
-    ranges = np.stack([np.clip(i0, 0, rows), np.clip(i1, 0, rows), np.clip(j0, 0, cols), np.clip(j1, 0, cols)],
-                      axis=-1).astype(np.int64).tolist()
-    turned = (np.abs(np.sin(boxes[:, :, 6])) > 1e-9).tolist()
-    roles_l, value_l = roles.tolist(), value.tolist()
-    for v in range(n_views):
-        for k, role in enumerate(roles_l[v]):
-            if role == EMPTY:
-                continue
-            img = out[v, 0] if role == TARGET else out[v, 1]
-            if turned[v][k]:
-                _paint_turned(img, boxes[v, k], value_l[v][k], x0[v], y0[v], px, py)
-                continue
-            a, b, c, d = ranges[v][k]
-            if a < b and c < d:
-                patch = img[a:b, c:d]
-                np.maximum(patch, value_l[v][k], out=patch)
+    for v, (bl, rl) in enumerate(zip(boxes.tolist(), roles.tolist())):
+        _paint_view(out[v], bl, rl, spec)
     return out[0] if single else out
 
 
-def _paint_turned(img: np.ndarray, box: np.ndarray, h: float, x0: float, y0: float, px: float, py: float) -> None:
+def _paint_view(out: np.ndarray, boxes: list, roles: list, spec: ImageSpec) -> None:
+    """Paint one view's boxes into out (2, rows, columns): a box fills the pixels whose centres it covers."""
+    cols, rows = spec.pixels
+    px, py = spec.size[0] / cols, spec.size[1] / rows
+    cx, cy = _centre(boxes, roles, spec)
+    x0, y0 = cx - spec.size[0] / 2, cy - spec.size[1] / 2
+    t = boxes[roles.index(TARGET)]
+    ref = t[2] - t[5]                                    # heights above the target's bottom
+    for box, role in zip(boxes, roles):
+        if role == EMPTY:
+            continue
+        img = out[0] if role == TARGET else out[1]
+        value = (box[2] + box[5] - ref) / spec.height_scale
+        if abs(math.sin(box[6])) > 1e-9:
+            _paint_turned(img, box, value, x0, y0, px, py)
+            continue
+        # the pixel centres x0 + (j + 0.5) px inside [x - hx, x + hx] are the columns j0 <= j < j1
+        j0 = max(math.ceil((box[0] - box[3] - x0) / px - 0.5 - 1e-9), 0)
+        j1 = min(math.floor((box[0] + box[3] - x0) / px - 0.5 + 1e-9) + 1, cols)
+        i0 = max(math.ceil((box[1] - box[4] - y0) / py - 0.5 - 1e-9), 0)
+        i1 = min(math.floor((box[1] + box[4] - y0) / py - 0.5 + 1e-9) + 1, rows)
+        if i0 < i1 and j0 < j1:
+            patch = img[i0:i1, j0:j1]
+            np.maximum(patch, value, out=patch)
+
+
+def _paint_turned(img: np.ndarray, box, h: float, x0: float, y0: float, px: float, py: float) -> None:
     rows, cols = img.shape
     xs = x0 + (np.arange(cols) + 0.5) * px - box[0]
     ys = y0 + (np.arange(rows) + 0.5) * py - box[1]

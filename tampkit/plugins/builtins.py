@@ -32,6 +32,6 @@ def tampkit_register_domains() -> list:
 @hookimpl
 def tampkit_register_experiments() -> list:
     """The experiment runners (conf/experiment/*.yaml select them with experiment.runner)."""
-    from tampkit.experiments.sweep import SPECS
+    from tampkit.experiments import datasets, sweep
 
-    return list(SPECS)
+    return [*sweep.SPECS, *datasets.SPECS]

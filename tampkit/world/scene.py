@@ -448,3 +448,44 @@ def _load_bindings(rd: _Reader, data: dict, bodies: tuple[BodySpec, ...]) -> Bin
     return Bindings(objects, directions, default_direction, actions, loc_type,
                     templates("location_facts", {"location", "region"}),
                     templates("body_facts", {"body", "location", "region"}))
+
+
+# ---------------------------------------------------------------------------------------------
+# Writing
+
+
+def scene_to_dict(scene: Scene) -> dict[str, Any]:
+    """The scene-file form of a Scene: `load_scene` reads it back to an equal scene."""
+    from tampkit.world import robots
+
+    r = scene.robot
+    shipped = next((name for name, m in robots.ROBOTS.items() if Path(m.urdf) == Path(r.urdf)), None)
+    b = scene.bindings
+
+    def param(v):
+        return v if isinstance(v, (int, str)) or v is None else str(v)
+
+    return {
+        "description": scene.description,
+        "robot": {"urdf": shipped or r.urdf, "base_position": list(r.base_pose.position),
+                  "base_orientation": list(r.base_pose.orientation), "joints": list(r.joints),
+                  "end_effector_link": r.end_effector_link,
+                  "initial_configuration": list(r.initial_configuration)},
+        "bodies": [{"name": x.name, "half_extents": list(x.half_extents), "position": list(x.pose.position),
+                    "orientation": list(x.pose.orientation), "movable": x.movable, "color": list(x.color)}
+                   for x in scene.bodies],
+        "regions": [{"name": g.name, "support": g.support, "center": list(g.center[:2]),
+                     "half_extents": list(g.half_extents)} for g in scene.regions],
+        "bindings": {"objects": dict(b.objects), "directions": dict(b.directions),
+                     "default_direction": b.default_direction,
+                     "actions": {n: {"kind": a.kind, "body": param(a.body), "location": param(a.location),
+                                     **({"direction": param(a.direction)} if a.direction is not None else {})}
+                                 for n, a in b.actions.items()},
+                     "location_type": b.location_type, "location_facts": list(b.location_facts),
+                     "body_facts": list(b.body_facts)},
+    }
+
+
+def scene_yaml(scene: Scene) -> str:
+    """A scene file's text for a Scene (see scene_to_dict)."""
+    return yaml.safe_dump(scene_to_dict(scene), sort_keys=False, default_flow_style=None, width=110)
