@@ -318,3 +318,58 @@ def test_load_plan_document(scene, initial, checker, tmp_path):
     (tmp_path / "nokey.json").write_text('{"plan": []}')
     with pytest.raises(InputError, match="scene"):
         load_plan_document(tmp_path / "nokey.json")
+
+
+# -- the reach bound, failure kinds, the check budget, swapping scenes -----------------------------
+
+
+def test_reach_bound_never_rejects_a_reachable_pose(scene):
+    with World(scene) as w:
+        assert 0.85 < w.reach.radius < 0.95             # the iiwa: 0.2045 + 0.2155 + 0.1845 + 0.2155 + 0.081
+        rng = np.random.default_rng(0)
+        lo, hi = (np.asarray(v) for v in w.joint_limits)
+        for _ in range(500):
+            q = rng.uniform(lo, hi)
+            assert w.may_reach(w.end_effector_pose(q), slack=0.0)
+        far = Pose((1.6, 0.0, 0.9), (1.0, 0.0, 0.0, 0.0))
+        assert not w.may_reach(far)
+
+
+def test_failure_kinds(scene, initial, checker):
+    green = checker.check(pick(scene, initial, "green"))
+    assert green.details["failure"] == "collision" and {"blue", "red"} <= set(green.details["collisions"])
+    far = WorldState({**initial.poses, "red": Pose((1.8, 0.0, 0.7))}, initial.configuration)
+    r = checker.check(FeasibilityQuery("pick", "red", "+z", far.poses["red"], far))
+    assert not r.feasible and r.details["failure"] == "reach" and "reach" in r.reason
+
+
+def test_path_budget_is_counted_in_checks():
+    # a wall the path cannot cross: the check budget, not the clock, ends the search
+    def valid(q):
+        return abs(q[0]) > 0.5
+    res = plan_path((-1.0, 0.0), (1.0, 0.0), valid, (-2.0, -2.0), (2.0, 2.0), time_limit=30.0, max_checks=3000)
+    assert not res.ok and res.status == "budget" and not res.wall_clock_limited
+    assert 3000 <= res.checks < 3100
+    again = plan_path((-1.0, 0.0), (1.0, 0.0), valid, (-2.0, -2.0), (2.0, 2.0), time_limit=30.0, max_checks=3000)
+    assert again.checks == res.checks
+    cut = plan_path((-1.0, 0.0), (1.0, 0.0), valid, (-2.0, -2.0), (2.0, 2.0), time_limit=0.01, max_checks=10**9)
+    assert cut.status == "timeout" and cut.wall_clock_limited
+
+
+def test_use_scene_swaps_bodies_without_reloading_the_robot(scene, initial):
+    from dataclasses import replace
+
+    mc = MotionChecker(CheckerContext(scene, {}, 0))
+    try:
+        before = mc.check(pick(scene, initial, "green"))
+        robot = mc.world.robot
+        bodies = tuple(b for b in scene.bodies if b.name not in ("blue", "red"))
+        alone = replace(scene, bodies=bodies)
+        mc.use_scene(alone)
+        assert mc.world.robot == robot and set(mc.world.movable_names) == {"green"}
+        st = WorldState({"green": initial.poses["green"]}, initial.configuration)
+        assert mc.check(pick(alone, st, "green")).feasible
+        mc.use_scene(scene)
+        assert mc.check(pick(scene, initial, "green")).culprits == before.culprits
+    finally:
+        mc.close()

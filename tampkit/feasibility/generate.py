@@ -165,6 +165,14 @@ def _worker_shard(folder: str, index: int) -> dict:
 # A job: some or all shards, then the manifest when every shard is there
 
 
+def available_cores() -> int:
+    """The cores this process may use (a cluster allocation, not the whole node)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
 def existing_summary(folder: Path, index: int) -> dict | None:
     """The summary of shard index if its file is present and matches the summary's checksum."""
     spath = folder / ds.shard_name(index).replace(".npz", ".json")
@@ -238,7 +246,7 @@ def generate(plan: GenerationPlan, folder: str | Path, *, workers: int = 0, part
     done = total - sum(plan.shard_range(i)[1] for i in todo)
     if progress is not None:
         progress(done, total)
-    workers = workers or (os.cpu_count() or 1)
+    workers = workers or available_cores()
     workers = max(1, min(workers, len(todo)))
     if todo and workers == 1:
         maker = ShardMaker(plan)
