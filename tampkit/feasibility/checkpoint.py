@@ -1,0 +1,178 @@
+"""Checkpoints of the learned checkers: safetensors files (tensors and a JSON card, no pickle) and model cards.
+
+A checkpoint is one `.safetensors` file: the network's state dict, and in its metadata the card:
+architecture (with its image settings), parameter count, the robot set-up and motion settings the
+labels were made with, the training dataset (path, size, seed, manifest checksum), the training
+settings and time, metrics, and the tampkit version. `write_checkpoint` also writes the card as
+Markdown beside it (`NAME.md`), for people. A damaged file, a card that does not describe the
+tensors, or a robot that is not the scene's are InputErrors naming the file and the mismatch.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from tampkit.errors import InputError
+from tampkit.feasibility.models import Architecture, FeasibilityNet, parameter_count
+from tampkit.io import write_atomic
+
+FORMAT = "tampkit-feasibility-checkpoint"
+FORMAT_VERSION = "1"
+
+
+@dataclass
+class Checkpoint:
+    """A loaded checkpoint: its network (in eval mode), architecture and card."""
+
+    path: str
+    model: FeasibilityNet
+    arch: Architecture
+    card: dict[str, Any]
+
+
+def urdf_sha256(urdf: str) -> str:
+    """SHA-256 of a robot's URDF file (what a checkpoint records about its robot)."""
+    try:
+        return hashlib.sha256(Path(urdf).read_bytes()).hexdigest()
+    except OSError:
+        return ""
+
+
+def write_checkpoint(path: str | Path, model: FeasibilityNet, card: dict[str, Any]) -> Path:
+    """Write model and card to path (atomically), and the card as Markdown beside it."""
+    from safetensors.torch import save
+
+    path = Path(path)
+    card = {**card, "architecture": model.arch.to_json(), "parameters": parameter_count(model)}
+    tensors = {k: v.detach().contiguous() for k, v in model.state_dict().items()}
+    blob = save(tensors, metadata={"format": FORMAT, "format_version": FORMAT_VERSION,
+                                   "card": json.dumps(card, sort_keys=True)})
+    write_atomic(path, blob)
+    write_atomic(path.with_suffix(".md"), card_markdown(card, path.name))
+    return path
+
+
+def load_checkpoint(path: str | Path, key: str | None = None) -> Checkpoint:
+    """A checkpoint's network and card; InputError (naming the file, or key) for anything wrong with it."""
+    import torch
+    from safetensors import SafetensorError, safe_open
+
+    src = str(path)
+    where = f"{key} = {src}" if key else src
+    p = Path(path)
+    if not p.is_file():
+        raise InputError("checkpoint file not found", source=where)
+    try:
+        with safe_open(src, framework="pt") as f:
+            meta = f.metadata() or {}
+            tensors = {k: f.get_tensor(k) for k in f.keys()}
+    except (SafetensorError, OSError, ValueError, RuntimeError) as exc:
+        raise InputError(f"not a readable safetensors checkpoint ({exc})", source=where) from None
+    if meta.get("format") != FORMAT:
+        raise InputError(f"not a tampkit feasibility checkpoint (metadata format {meta.get('format')!r})",
+                         source=where)
+    if meta.get("format_version") != FORMAT_VERSION:
+        raise InputError(f"checkpoint format version {meta.get('format_version')!r}; this tampkit reads "
+                         f"{FORMAT_VERSION!r}", source=where)
+    try:
+        card = json.loads(meta.get("card", ""))
+        arch = Architecture.from_json(card["architecture"])
+    except (ValueError, KeyError, TypeError) as exc:
+        raise InputError(f"the checkpoint's card is damaged ({type(exc).__name__}: {exc})", source=where) from None
+    model = FeasibilityNet(arch)
+    expected = model.state_dict()
+    missing = sorted(set(expected) - set(tensors))
+    extra = sorted(set(tensors) - set(expected))
+    if missing or extra:
+        raise InputError(f"the tensors do not match the architecture in its card (missing: {missing[:3]}, "
+                         f"unexpected: {extra[:3]})", source=where)
+    for name, t in expected.items():
+        if tuple(tensors[name].shape) != tuple(t.shape):
+            raise InputError(f"tensor {name} is {tuple(tensors[name].shape)}, the architecture needs "
+                             f"{tuple(t.shape)}", source=where)
+        if not torch.isfinite(tensors[name]).all():
+            raise InputError(f"tensor {name} holds non-finite numbers", source=where)
+    model.load_state_dict(tensors)
+    model.eval()
+    return Checkpoint(src, model, arch, card)
+
+
+def check_robot(ckpt: Checkpoint, scene, key: str) -> None:
+    """InputError naming the mismatch unless the scene's robot is the one the checkpoint was trained for."""
+    robot = ckpt.card.get("robot") or {}
+    r = scene.robot
+    problems = []
+    want = robot.get("urdf_sha256")
+    have = urdf_sha256(r.urdf)
+    if want and have != want:
+        problems.append(f"robot URDF {Path(r.urdf).name} differs from the one it was trained with "
+                        f"({Path(str(robot.get('urdf', '?'))).name})")
+    if robot.get("joints") and list(r.joints) != list(robot["joints"]):
+        problems.append("robot joints differ")
+    if robot.get("end_effector_link") and r.end_effector_link != robot["end_effector_link"]:
+        problems.append(f"end-effector link {r.end_effector_link!r}, trained with {robot['end_effector_link']!r}")
+    q0 = robot.get("initial_configuration")
+    if q0 and (len(q0) != len(r.initial_configuration) or
+               any(abs(a - b) > 1e-6 for a, b in zip(q0, r.initial_configuration))):
+        problems.append("initial configuration differs from the one its labels were made from")
+    x, y, _, _ = r.base_pose.orientation
+    if 1.0 - 2.0 * (x * x + y * y) < 1.0 - 1e-9:
+        problems.append("the robot base is tilted (features assume an upright base)")
+    if problems:
+        raise InputError(f"checkpoint {ckpt.path} does not fit scene {scene.path}: " + "; ".join(problems),
+                         source=key)
+
+
+def card_markdown(card: dict[str, Any], name: str) -> str:
+    """The model card for people."""
+    a = card.get("architecture", {})
+    img = a.get("image", {})
+    ds = card.get("dataset", {})
+    tr = card.get("training", {})
+    m = card.get("metrics", {})
+    lines = [f"# Model card: {name}", "",
+             f"A tampkit learned feasibility checker (`{a.get('name')}`): it predicts, per grasp direction "
+             "(+x -x +y -y +z), whether the motion checker would find a pick of the target feasible; "
+             "place queries are asked as picks at the placing pose.", "",
+             "## Architecture", "",
+             f"- image: {img.get('name')}, {img.get('size')} m at {img.get('pixels')} pixels, centred on the "
+             f"{img.get('centre')}; 2 channels (target; other bodies), heights / {img.get('height_scale')} m",
+             f"- convolutions: filters {a.get('filters')}, kernels {a.get('kernels')}, strides {a.get('strides')}, "
+             f"padding {a.get('padding')}, max-pool {a.get('pool')}",
+             f"- hidden layers {a.get('hidden')} (ReLU), {a.get('outputs')} sigmoid outputs, 3-d feature "
+             "(target bottom centre in the robot base frame)",
+             f"- parameters: {card.get('parameters')}", "",
+             "## Robot", "",
+             f"- {card.get('robot', {}).get('urdf')} (sha256 {str(card.get('robot', {}).get('urdf_sha256'))[:16]}...), "
+             f"mount {card.get('robot', {}).get('mount_size')}",
+             f"- labels by the motion checker with: {json.dumps(card.get('motion', {}), sort_keys=True)}", "",
+             "## Data", "",
+             f"- dataset {ds.get('path')}: {ds.get('size')} scenes, seed {ds.get('seed')}, manifest sha256 "
+             f"{ds.get('manifest_sha256')}",
+             f"- split: {tr.get('split')} train / rest validation (seed {tr.get('seed')})", "",
+             "## Training", "",
+             f"- weighted binary cross-entropy, positive weights per direction {tr.get('pos_weight')}; Adam, "
+             f"lr {tr.get('lr')}, batch {tr.get('batch_size')}",
+             f"- {tr.get('epochs_run')} epochs (best: {tr.get('best_epoch')}, early stopping patience "
+             f"{tr.get('patience')}), {_fmt(tr.get('seconds'))} s, {_fmt(tr.get('seconds_per_10k_per_epoch'))} s "
+             "per 10k samples per epoch", ""]
+    for title, block in (("validation", m.get("validation")), ("held-out evaluation", m.get("held_out"))):
+        if block:
+            o = block.get("overall", block)
+            lines += [f"## Metrics ({title}, threshold {block.get('threshold', 0.5)})", "",
+                      f"- accuracy {100 * o['accuracy']:.2f} %, false feasible {100 * o['false_feasible_rate']:.2f} %, "
+                      f"false infeasible {100 * o['false_infeasible_rate']:.2f} % (fractions of all samples), "
+                      f"ROC AUC {o.get('roc_auc', float('nan')):.4f}",
+                      f"- samples: {o.get('samples')}" + (f", dataset {block.get('dataset')}" if block.get("dataset") else ""),
+                      ""]
+    lines += [f"tampkit {card.get('tampkit_version')}, {card.get('created', '')}", ""]
+    return "\n".join(lines)
+
+
+def _fmt(v) -> str:
+    return f"{v:.1f}" if isinstance(v, (int, float)) and math.isfinite(v) else str(v)
