@@ -99,6 +99,36 @@ class DatasetConfig:
 
 
 @dataclass
+class ModelConfig:
+    """A learned checker's network: a preset by name, any size overridden (null: the preset's)."""
+
+    name: str = "nfc"                         # nfc | dvh | dvh_wide
+    image: Optional[str] = None               # object | desk | wide_desk
+    filters: Optional[List[int]] = None
+    kernels: Optional[List[int]] = None
+    strides: Optional[List[int]] = None
+    padding: Optional[List[int]] = None
+    pool: Optional[int] = None
+    hidden: Optional[List[int]] = None
+
+
+@dataclass
+class TrainConfig:
+    """Training a learned checker (train_nfc, train_dvh)."""
+
+    epochs: int = 40
+    patience: int = 5
+    batch_size: int = 32
+    lr: float = 1e-3
+    split: float = 0.9
+    pos_weight: Any = "balance"
+    seed: int = 0
+    threads: int = 2
+    output: Optional[str] = None              # the checkpoint file (default: NAME.safetensors in the run directory)
+    model: ModelConfig = field(default_factory=ModelConfig)
+
+
+@dataclass
 class TampkitConfig:
     """The top-level settings (see conf/config.yaml for what each means)."""
 
@@ -114,6 +144,7 @@ class TampkitConfig:
     domain: DomainConfig = field(default_factory=DomainConfig)
     checkers: Dict[str, Any] = field(default_factory=dict)
     dataset: DatasetConfig = field(default_factory=DatasetConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)
     experiment: Optional[Dict[str, Any]] = None
 
 

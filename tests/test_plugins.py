@@ -57,11 +57,12 @@ def test_third_party_checker_is_listed_and_usable(tampkit_cli, tmp_path, install
     # its settings are validated like a built-in's
     r = tampkit_cli("solve", "unpack", "feasibility=reach", "checkers.reach.max_reach=far", env=installed_example)
     assert r.returncode == 2 and "checkers.reach.max_reach" in r.stderr
-    # a screen that wrongly rejects everything only prunes: when the last horizon is exhausted
-    # the screens are switched off and the motion planner finds the plan anyway
+    # a screen that wrongly rejects everything only prunes: when the last horizon is exhausted what
+    # it rejected is re-admitted, and the motion planner finds the plan anyway
     r = tampkit_cli("solve", "unpack", "resolution=0.1", "feasibility=reach", "checkers.reach.max_reach=0.1",
                     "max_horizon=6", "--json", str(out), env=installed_example)
     assert r.returncode == 0, r.stdout
     doc = json.loads(out.read_text())
-    assert len(doc["plan"]) == 6 and doc["stats"]["cleared_constraints"] > 0
-    assert any("screens" in n for n in doc["notes"])
+    assert len(doc["plan"]) == 6 and doc["stats"]["readmitted"] > 0
+    assert doc["stats"]["cleared_constraints"] == 0        # the motion planner's constraints were kept
+    assert any("re-admitted" in n for n in doc["notes"])

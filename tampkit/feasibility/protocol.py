@@ -9,7 +9,7 @@ checkers of a pipeline in order and stops at the first "infeasible".
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Protocol, runtime_checkable
+from typing import Any, Callable, Mapping, Protocol, Sequence, runtime_checkable
 
 from tampkit.world.pose import Pose
 
@@ -71,7 +71,13 @@ class FeasibilityResult:
 
 @runtime_checkable
 class FeasibilityChecker(Protocol):
-    """What every checker implements; `refines` says whether it returns trajectories."""
+    """What every checker implements; `refines` says whether it returns trajectories.
+
+    A checker may also define `check_batch(queries) -> list[FeasibilityResult]` to answer many
+    queries at once (the learned screens score a whole plan in one forward pass); `check_all`
+    uses it when it exists and otherwise asks `check` query by query, so a checker without it works
+    unchanged.
+    """
 
     name: str
     refines: bool
@@ -83,6 +89,17 @@ class FeasibilityChecker(Protocol):
     def close(self) -> None:
         """Release resources (physics clients, models)."""
         ...
+
+
+def check_all(checker: FeasibilityChecker, queries: Sequence[FeasibilityQuery]) -> list[FeasibilityResult]:
+    """The checker's answers to queries, in order: its `check_batch` if it has one, else `check` one by one."""
+    batch = getattr(checker, "check_batch", None)
+    if callable(batch):
+        out = list(batch(list(queries)))
+        if len(out) != len(queries):
+            raise RuntimeError(f"checker {checker.name!r}: check_batch answered {len(out)} of {len(queries)} queries")
+        return out
+    return [checker.check(q) for q in queries]
 
 
 @dataclass(frozen=True)

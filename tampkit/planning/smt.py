@@ -66,6 +66,8 @@ class PlannerStats:
     steps_encoded: int = 0
     learned: int = 0
     cleared: int = 0
+    lifted: int = 0              # soft constraints lifted (screens' rejections re-admitted)
+    lifts: int = 0               # times they were lifted
     invariant_groups: int = 0
     invariant_pairs: int = 0
 
@@ -89,10 +91,12 @@ class SmtPlanner:
     """Shortest plans for a ground task by incremental SMT, with learned constraints."""
 
     def __init__(self, task: GroundTask, *, max_horizon: int = 100, seed: int = 0,
-                 clear_at_last_horizon: bool = True, invariants: bool = True):
+                 clear_at_last_horizon: bool = True, invariants: bool = True,
+                 lift_soft_at_last_horizon: bool = True):
         self.task = task
         self.max_horizon = max_horizon
         self.clear_at_last_horizon = clear_at_last_horizon
+        self.lift_soft_at_last_horizon = lift_soft_at_last_horizon
         self.stats = PlannerStats()
         self.env = Environment()
         self.mgr = self.env.formula_manager
@@ -103,6 +107,7 @@ class SmtPlanner:
         self._negated: list[list] = []     # _negated[t][atom] -> Not(states[t][atom])
         self.ops: list = []                # ops[t] -> BV symbol
         self._learned = _Learned(self._new_guard())
+        self._soft = _Learned(self._new_guard())   # learned from screens: lifted before anything is given up
         self._goal_guards: dict[int, object] = {}
         self.k = 0                         # the horizon now being searched
         self._last_horizon_cleared = False
@@ -190,8 +195,9 @@ class SmtPlanner:
         self.solver.add_assertion(m.And(clauses))
         if t in self._goal_guards:      # a plan of t actions idles from step t on
             self.solver.add_assertion(m.Implies(self._goal_guards[t], self._op(t, noop)))
-        for fb in self._learned.forbids:
-            self._assert_forbid(fb, t)
+        for group in (self._learned, self._soft):
+            for fb in group.forbids:
+                self._assert_forbid(fb, t, group)
         self.stats.steps_encoded = len(self.ops)
 
     def _effects(self, t: int, a: GroundAction) -> list:
@@ -288,48 +294,71 @@ class SmtPlanner:
         return g
 
     # -- learned constraints -----------------------------------------------------------------
-    def _assert_forbid(self, fb: Forbid, t: int) -> None:
+    def _assert_forbid(self, fb: Forbid, t: int, group: _Learned) -> None:
         m = self.mgr
-        lits = [m.Not(self._learned.guard), m.Not(self._op(t, fb.action))]
+        lits = [m.Not(group.guard), m.Not(self._op(t, fb.action))]
         lits.extend(self._lit(t, i, not v) for i, v in fb.premise)
         self.solver.add_assertion(m.Or(lits))
 
-    def forbid(self, action: GroundAction | int, premise: Iterable[tuple[int, bool]]) -> Forbid:
-        """Never take action at a step where every (atom, value) of premise holds."""
+    def forbid(self, action: GroundAction | int, premise: Iterable[tuple[int, bool]], *,
+               soft: bool = False) -> Forbid:
+        """Never take action at a step where every (atom, value) of premise holds.
+
+        soft: a screen's verdict, not the refiner's; soft constraints are lifted before the search
+        clears its constraints or gives up (see next_plan).
+        """
         idx = action if isinstance(action, int) else action.index
         fb = Forbid(idx, tuple(sorted(set(premise))))
-        self._learned.forbids.append(fb)
+        group = self._soft if soft else self._learned
+        group.forbids.append(fb)
         t0 = time.perf_counter()
         for t in range(len(self.ops)):
-            self._assert_forbid(fb, t)
+            self._assert_forbid(fb, t, group)
         self.stats.encode_time += time.perf_counter() - t0
         self.stats.learned += 1
         return fb
 
-    def block_plan(self, actions: Sequence[GroundAction | int]) -> None:
-        """Never again propose a plan that starts with this sequence of actions."""
+    def block_plan(self, actions: Sequence[GroundAction | int], *, soft: bool = False) -> None:
+        """Never again propose a plan that starts with this sequence of actions (soft: as in forbid)."""
         seq = tuple(a if isinstance(a, int) else a.index for a in actions)
         if not seq:
             raise ValueError("cannot block the empty plan")
         self._ensure_steps(len(seq))
         m = self.mgr
-        lits = [m.Not(self._learned.guard)] + [m.Not(self._op(t, a)) for t, a in enumerate(seq)]
+        group = self._soft if soft else self._learned
+        lits = [m.Not(group.guard)] + [m.Not(self._op(t, a)) for t, a in enumerate(seq)]
         self.solver.add_assertion(m.Or(lits))
-        self._learned.blocks.append(seq)
+        group.blocks.append(seq)
         self.stats.learned += 1
 
     def clear_learned(self) -> int:
-        """Drop every learned constraint; returns how many were dropped."""
-        n = len(self._learned.forbids) + len(self._learned.blocks)
+        """Drop every learned constraint, soft ones included; returns how many were dropped."""
+        n = self.learned_count
         self.solver.add_assertion(self.mgr.Not(self._learned.guard))
+        self.solver.add_assertion(self.mgr.Not(self._soft.guard))
         self._learned = _Learned(self._new_guard())
+        self._soft = _Learned(self._new_guard())
         self.stats.cleared += n
+        return n
+
+    def lift_soft(self) -> int:
+        """Drop the soft constraints (the screens' verdicts); returns how many were dropped."""
+        n = self.soft_count
+        self.solver.add_assertion(self.mgr.Not(self._soft.guard))
+        self._soft = _Learned(self._new_guard())
+        self.stats.lifted += n
+        self.stats.lifts += 1
         return n
 
     @property
     def learned_count(self) -> int:
-        """Learned constraints now in force."""
-        return len(self._learned.forbids) + len(self._learned.blocks)
+        """Learned constraints now in force (soft ones included)."""
+        return len(self._learned.forbids) + len(self._learned.blocks) + self.soft_count
+
+    @property
+    def soft_count(self) -> int:
+        """Soft (screen-learned) constraints now in force."""
+        return len(self._soft.forbids) + len(self._soft.blocks)
 
     # -- solving -----------------------------------------------------------------------------
     def solve_at(self, k: int, deadline: float | None = None) -> list[GroundAction] | None:
@@ -341,7 +370,7 @@ class SmtPlanner:
 
         self.timed_out = False
         self._ensure_steps(k)
-        assumptions = [self._goal_guard(k), self._learned.guard]
+        assumptions = [self._goal_guard(k), self._learned.guard, self._soft.guard]
         ms = 0 if deadline is None else max(1, int((deadline - time.perf_counter()) * 1000))
         self.solver.z3.set("timeout", ms)         # 0: no limit
         t0 = time.perf_counter()
@@ -368,10 +397,11 @@ class SmtPlanner:
     def next_plan(self, deadline: float | None = None) -> list[GroundAction] | None:
         """The next candidate plan: the current horizon first, deepening while unsat.
 
-        When the last horizon is exhausted under learned constraints, they are cleared (once, if
-        enabled) and the search starts again from the shortest horizon that had a plan, so that
-        plans rejected earlier are reconsidered, shortest first. None when the last horizon is
-        exhausted or the deadline has passed.
+        When the last horizon is exhausted under learned constraints, first the soft ones (a
+        screen's verdicts) are lifted, then, if the horizon is exhausted again, every constraint
+        is cleared (once, if enabled); each time the search starts again from the shortest horizon
+        that had a plan, so that plans rejected earlier are reconsidered, shortest first. None when
+        the last horizon is exhausted or the deadline has passed.
         """
         while True:
             if deadline is not None and time.perf_counter() > deadline:
@@ -385,6 +415,10 @@ class SmtPlanner:
                     self._first_plan_k = self.k
                 return plan
             if self.k >= self.max_horizon:
+                if self.lift_soft_at_last_horizon and self.soft_count:
+                    self.lift_soft()
+                    self.k = self._first_plan_k if self._first_plan_k is not None else 0
+                    continue
                 if (self.clear_at_last_horizon and not self._last_horizon_cleared
                         and self.learned_count):
                     self._last_horizon_cleared = True

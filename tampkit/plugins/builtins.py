@@ -15,10 +15,10 @@ def tampkit_register_strategies() -> list:
 
 @hookimpl
 def tampkit_register_checkers() -> list:
-    """The motion-planning checker."""
-    from tampkit.feasibility.motion import SPEC
+    """The motion-planning checker and the learned screens (NFC, DVH)."""
+    from tampkit.feasibility import learned, motion
 
-    return [SPEC]
+    return [motion.SPEC, learned.NFC_SPEC, learned.DVH_SPEC]
 
 
 @hookimpl
@@ -32,6 +32,6 @@ def tampkit_register_domains() -> list:
 @hookimpl
 def tampkit_register_experiments() -> list:
     """The experiment runners (conf/experiment/*.yaml select them with experiment.runner)."""
-    from tampkit.experiments import datasets, sweep
+    from tampkit.experiments import datasets, learning, sweep
 
-    return [*sweep.SPECS, *datasets.SPECS]
+    return [*sweep.SPECS, *datasets.SPECS, *learning.SPECS]

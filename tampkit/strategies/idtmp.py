@@ -2,7 +2,8 @@
 
     loop:
         the SMT planner proposes a plan at the current horizon (deepening while unsat)
-        screens (e.g. NFC) check every step of it; the first rejected step fails the plan
+        screens (e.g. NFC) check every step of it in one batch; the first rejected step fails the
+            plan, and what is learned from it is a soft constraint
         the refiner (motion planner) checks its steps in order from the state each starts in,
             reusing prefixes refined before
         at the first infeasible step: a constraint goes back to the planner
@@ -12,9 +13,12 @@
                       where they were (far fewer solver calls; see the note below)
         a plan whose every step is feasible is verified (unified-planning's validator and a dense
             geometric replay) and returned
-    when the last horizon is exhausted, the learned constraints are cleared once and the search
-    restarts from the shortest horizon with the screens switched off, so that nothing a screen
-    rejected is lost for good (completeness).
+    when the last horizon is exhausted, the soft constraints (the screens' verdicts) are lifted
+    first: the actions the screens rejected are re-admitted, the refiner alone decides them from
+    then on, and the search restarts from the shortest horizon with the refiner's constraints
+    kept. If the last horizon is exhausted again, every constraint is cleared once and the search
+    restarts with the screens switched off. A learned screen therefore only prunes: a problem it
+    misjudges is still solved (completeness).
 
 Without a scene (a purely symbolic problem) every plan is feasible and IDTMP is the SMT planner.
 
@@ -59,6 +63,7 @@ class _Failure:
     query: FeasibilityQuery
     result: FeasibilityResult
     atoms: frozenset[int]          # the symbolic state before the step
+    screened: bool = False         # a screen's verdict (learned as a soft constraint)
 
 
 @dataclass
@@ -96,8 +101,11 @@ class Idtmp:
                            atoms=len(task.atoms), ground_actions=len(task.actions),
                            locations=len(problem.discretisation.locations) if problem.discretisation else 0)
         cache: dict[tuple[int, ...], _Refined] = {}
-        cleared_seen = 0
+        cleared_seen = lifts_seen = 0
         screens_on = True
+        self._soft: list[tuple] = []          # what the screens rejected, while it is a soft constraint
+        self._readmitted: set[tuple] = set()   # ... and once lifted: the refiner decides these alone
+        self._screen_rejections = 0
         reason = ""
         steps: list[PlanStep] | None = None
         notes: list[str] = []
@@ -111,6 +119,14 @@ class Idtmp:
                           else f"no plan up to the maximum horizon {planner.max_horizon}")
                 break
             stats.plans_tried += 1
+            if planner.stats.lifts != lifts_seen:
+                # The last horizon was exhausted with screens' verdicts in force: the actions they
+                # rejected are re-admitted, and the refiner decides them from now on.
+                lifts_seen = planner.stats.lifts
+                self._readmitted.update(self._soft)
+                notes.append(f"horizon {planner.max_horizon} exhausted: {len(self._soft)} screen rejection(s) "
+                             "re-admitted, the refiner decides them")
+                self._soft = []
             if planner.stats.cleared != cleared_seen:
                 # Constraints were cleared at the last horizon: plans excluded by an over-general
                 # premise or a blocked prefix come back, failed steps are asked again, and what the
@@ -162,6 +178,8 @@ class Idtmp:
         stats.horizon = planner.k if steps is None else len(steps)   # the deepest horizon searched
         stats.learned_constraints = ps.learned
         stats.cleared_constraints = ps.cleared
+        stats.readmitted = ps.lifted
+        stats.screen_rejections = self._screen_rejections
         if pipeline is not None:
             for c in pipeline.screens:
                 st = pipeline.stats.get(c.name)
@@ -188,15 +206,18 @@ class Idtmp:
         for a in plan:
             atoms.append(task.apply(a, atoms[-1]))
         if pipeline.screens and screens_on:
-            # The paper's IDTMP-NFC: only plans every screen accepts reach the motion planner.
+            # The paper's IDTMP-NFC: only plans every screen accepts reach the motion planner. Every
+            # step is asked at once (a learned screen scores them in one forward pass).
             state = iface.initial_state()
-            for i, a in enumerate(plan):
+            queries = []
+            for a in plan:
                 q = iface.query(a, state)
-                if q is not None:
-                    rejected = pipeline.screen(q)
-                    if rejected is not None:
-                        return _Failure(i, q, rejected, atoms[i])
+                queries.append(q)
                 state = iface.advance(q, state)
+            for i, rejected in pipeline.screen_all(queries):
+                failure = _Failure(i, queries[i], rejected, atoms[i], screened=True)
+                if self._key(plan, failure, iface) not in self._readmitted:
+                    return failure
         stats.plans_refined += 1
         state = iface.initial_state()
         steps = []
@@ -226,16 +247,26 @@ class Idtmp:
             state = entry.after
         return steps
 
-    def _learn(self, planner: SmtPlanner, plan: list[GroundAction], failure: _Failure, iface) -> None:
+    def _key(self, plan: list[GroundAction], failure: _Failure, iface) -> tuple:
+        """What a failure teaches, by generalisation mode: a blocked prefix, or (action, premise)."""
         mode = self.settings["generalisation"]
-        action = plan[failure.index]
         if mode == "plan":
-            planner.block_plan(plan[: failure.index + 1])
-        elif mode == "state":
-            planner.forbid(action, iface.full_premise(failure.atoms))
+            return ("plan", tuple(a.index for a in plan[: failure.index + 1]))
+        if mode == "state":
+            premise = iface.full_premise(failure.atoms)
         else:
-            planner.forbid(action, iface.relevant_premise(failure.atoms, failure.query,
-                                                          failure.result.culprits))
+            premise = iface.relevant_premise(failure.atoms, failure.query, failure.result.culprits)
+        return ("forbid", plan[failure.index].index, tuple(premise))
+
+    def _learn(self, planner: SmtPlanner, plan: list[GroundAction], failure: _Failure, iface) -> None:
+        key = self._key(plan, failure, iface)
+        if key[0] == "plan":
+            planner.block_plan(key[1], soft=failure.screened)
+        else:
+            planner.forbid(key[1], key[2], soft=failure.screened)
+        if failure.screened:
+            self._soft.append(key)
+            self._screen_rejections += 1
 
     def _verify_geometry(self, problem: TampProblem, steps: list[PlanStep]) -> list[str]:
         from tampkit.world.replay import check_plan_document, scene_document

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 from tampkit.errors import InputError
 from tampkit.feasibility.protocol import (CheckerContext, FeasibilityChecker, FeasibilityQuery,
-                                          FeasibilityResult)
+                                          FeasibilityResult, check_all)
 
 
 @dataclass
@@ -50,6 +50,28 @@ class FeasibilityPipeline:
             if not res.feasible:
                 return res
         return None
+
+    def screen_all(self, queries: list[FeasibilityQuery | None]) -> list[tuple[int, FeasibilityResult]]:
+        """The screens' rejections of a plan's steps, [(step, rejection)] by step (None: a step without geometry).
+
+        Each screen answers every step the screens before it accepted, in one batch (check_all).
+        """
+        asked = [(i, q) for i, q in enumerate(queries) if q is not None]
+        rejected: dict[int, FeasibilityResult] = {}
+        for c in self.screens:
+            todo = [(i, q) for i, q in asked if i not in rejected]
+            if not todo:
+                break
+            st = self.stats.setdefault(c.name, CheckerStats())
+            t0 = time.perf_counter()
+            results = check_all(c, [q for _, q in todo])
+            st.time += time.perf_counter() - t0
+            st.calls += len(todo)
+            for (i, _), res in zip(todo, results):
+                if not res.feasible:
+                    rejected[i] = res
+                    st.rejected += 1
+        return sorted(rejected.items())
 
     def refine(self, query: FeasibilityQuery) -> FeasibilityResult:
         """The refiner's answer (with a trajectory when feasible)."""

@@ -54,6 +54,8 @@ class SolveStats:
     validation_time: float = 0.0
     learned_constraints: int = 0
     cleared_constraints: int = 0
+    screen_rejections: int = 0        # plans failed by a screen (soft constraints learned)
+    readmitted: int = 0               # screen rejections re-admitted when the last horizon was exhausted
     atoms: int = 0
     ground_actions: int = 0
     locations: int = 0

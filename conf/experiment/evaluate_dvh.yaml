@@ -1,0 +1,6 @@
+# @package _global_
+# Evaluate a DVH checkpoint (checkers.dvh.checkpoint=PATH) on a dataset, like evaluate_nfc.
+experiment:
+  name: evaluate_dvh
+  runner: evaluate
+  checker: dvh
