@@ -110,6 +110,7 @@ class ModelConfig:
     padding: Optional[List[int]] = None
     pool: Optional[int] = None
     hidden: Optional[List[int]] = None
+    canonical: Optional[bool] = None          # turn views into the canonical sector of the set-up's symmetry
 
 
 @dataclass

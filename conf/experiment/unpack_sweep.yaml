@@ -1,11 +1,11 @@
 # @package _global_
-# The paper's discretisation sweep on Unpack: plain IDTMP (feasibility=motion) at five steps, with
-# the default relevant generalisation beside the authors' state generalisation.
+# The paper's discretisation sweep on Unpack (its Fig. 5): plain IDTMP (feasibility=motion) and IDTMP-NFC
+# (feasibility=nfc: the shipped NFC screens, the motion planner refines) at five steps, each with the
+# default relevant generalisation and with the authors' state generalisation.
 #   tampkit run +experiment=unpack_sweep            (the full sweep)
 #   tampkit run +experiment=unpack_sweep quick=true (a reduced one, for smoke tests)
 defaults:
   - override /domain: unpack
-  - override /feasibility: motion
 
 time_limit: 300.0
 
@@ -15,8 +15,11 @@ experiment:
   resolutions: [0.10, 0.08, 0.06, 0.04, 0.02]
   seeds: [0, 1, 2]
   variants:
-    relevant: [generalisation=relevant]
-    state: [generalisation=state]
+    relevant: [feasibility=motion, generalisation=relevant]
+    state: [feasibility=motion, generalisation=state]
+    nfc_relevant: [feasibility=nfc, generalisation=relevant]
+    nfc_state: [feasibility=nfc, generalisation=state]
   quick:
     resolutions: [0.10, 0.06]
     seeds: [0]
+    variants: [relevant, state]

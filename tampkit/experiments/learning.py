@@ -139,11 +139,11 @@ def run_evaluate(ctx: RunContext) -> int:
 
     from tampkit.feasibility.checkpoint import load_checkpoint, urdf_sha256
     from tampkit.feasibility.evaluation import evaluation_figure, metrics, predict, sweep
-    from tampkit.feasibility.learned import _settings, resolve_checkpoint
+    from tampkit.feasibility.learned import checker_settings, resolve_checkpoint
 
     cfg = ctx.cfg
     name = str(cfg.experiment.get("checker", "nfc"))
-    settings = _settings(name, (plain(cfg.checkers) or {}).get(name, {}))
+    settings = checker_settings(name, (plain(cfg.checkers) or {}).get(name, {}))
     key = f"checkers.{name}.checkpoint"
     ckpt = load_checkpoint(resolve_checkpoint(name, settings["checkpoint"]), key=key)
     data = _dataset(ctx)

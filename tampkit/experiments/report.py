@@ -63,6 +63,26 @@ def summary_markdown(rows: list[dict], title: str) -> str:
             sc, mc, tt = (_median(ok, k) for k in ("solver_calls", "motion_calls", "total_time"))
             lines.append(f"| {res:g} | {calls / sc:.1f}x | {mp / mc:.1f}x | {total / tt:.1f}x |"
                          if sc and mc and tt else f"| {res:g} | - | - | - |")
+    pairs = sorted({v for v, _ in groups(rows)} & {v[4:] for v, _ in groups(rows) if v.startswith("nfc_")})
+    if pairs:
+        g = groups(rows)
+        lines += ["", "IDTMP-NFC against plain IDTMP (medians; motion time ratio = plain / NFC):", "",
+                  "| generalisation | step (m) | plans refined: plain / NFC | motion calls: plain / NFC | "
+                  "motion s: plain / NFC | motion time ratio | total s: plain / NFC |", "|---|---|---|---|---|---|---|"]
+        for base in pairs:
+            for res in sorted({r for v, r in g if v == base}, reverse=True):
+                a, b = g.get((base, res)), g.get((f"nfc_{base}", res))
+                if not a or not b:
+                    continue
+                a = [r for r in a if r["solved"]] or a
+                b = [r for r in b if r["solved"]] or b
+                cells = []
+                for key, fmt in (("plans_refined", "{:.0f}"), ("motion_calls", "{:.0f}"), ("motion_time", "{:.2f}")):
+                    cells.append(f"{fmt.format(_median(a, key))} / {fmt.format(_median(b, key))}")
+                ma, mb = _median(a, "motion_time"), _median(b, "motion_time")
+                cells.append(f"{ma / mb:.1f}x" if mb else "-")
+                cells.append(f"{_median(a, 'total_time'):.2f} / {_median(b, 'total_time'):.2f}")
+                lines.append(f"| {base} | {res:g} | " + " | ".join(cells) + " |")
     unsolved = [r for r in rows if not r["solved"]]
     if unsolved:
         lines += ["", "Unsolved runs:", ""]

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tampkit.feasibility import images
+from tampkit.feasibility import images, symmetry
 from tampkit.world.scene import DIRECTIONS
 
 THRESHOLDS = np.round(np.linspace(0.0, 1.0, 101), 2)
@@ -27,10 +27,10 @@ def predict(model, data, index: np.ndarray, arch, base=None, *, batch: int = 256
     with torch.inference_mode():
         for b in range(0, len(index), batch):
             idx = index[b:b + batch]
-            img = images.render(a["boxes"][idx], a["roles"][idx], arch.image)
-            feat = images.features(a["boxes"][idx], a["roles"][idx], base)
+            img, feat, g = images.network_inputs(a["boxes"][idx], a["roles"][idx], arch.image, base, arch.canonical)
             z = model(torch.from_numpy(img), torch.from_numpy(feat))
-            out[b:b + len(idx)] = (z if logits else torch.sigmoid(z)).numpy()
+            v = (z if logits else torch.sigmoid(z)).numpy()
+            out[b:b + len(idx)] = v if g is None else symmetry.to_original(v, g)
     return out
 
 

@@ -173,6 +173,24 @@ def features(boxes, roles, base: Pose) -> np.ndarray:
     return out[0] if single else out
 
 
+def network_inputs(boxes, roles, spec: ImageSpec, base: Pose, canonical: bool = False
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """(images, features, g) of a batch of views: what a network reads, for training and for queries alike.
+
+    With canonical, each view is first turned and mirrored (g, see symmetry.py) about the robot base
+    so that its target lies in the canonical sector; the network's answers are then in the
+    transformed directions (symmetry.to_original renames them back). g is None otherwise.
+    """
+    from tampkit.feasibility import symmetry
+
+    boxes, roles, _ = _batch(boxes, roles)
+    g = None
+    if canonical:
+        g = symmetry.canonical(boxes, roles, base.position[:2])
+        boxes = symmetry.transform_boxes(boxes, g, base.position[:2])
+    return render(boxes, roles, spec), features(boxes, roles, base), g
+
+
 def window_centres(boxes, roles, spec: ImageSpec) -> np.ndarray:
     """The window centre (N, 2) of each view: the target, or the support moved to keep the target in view."""
     boxes, roles, _ = _batch(boxes, roles)

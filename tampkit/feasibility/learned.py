@@ -24,7 +24,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from tampkit.errors import InputError
-from tampkit.feasibility import images
+from tampkit.feasibility import images, symmetry
 from tampkit.feasibility.checkpoint import Checkpoint, check_robot, load_checkpoint
 from tampkit.feasibility.protocol import CheckerContext, CheckerSpec, FeasibilityQuery, FeasibilityResult
 from tampkit.world.scene import DIRECTIONS
@@ -39,7 +39,8 @@ DEFAULTS: dict[str, Any] = {
 CENTRES = {"nfc": "target", "dvh": "support"}
 
 
-def _settings(name: str, settings: Mapping[str, Any]) -> dict[str, Any]:
+def checker_settings(name: str, settings: Mapping[str, Any]) -> dict[str, Any]:
+    """The settings of checker name (nfc or dvh) with defaults, each checked (InputError naming checkers.NAME.KEY)."""
     unknown = sorted(set(settings) - set(DEFAULTS))
     if unknown:
         raise InputError(f"unknown setting (expected one of: {', '.join(DEFAULTS)})", source=f"checkers.{name}.{unknown[0]}")
@@ -73,7 +74,7 @@ class LearnedChecker:
         import torch
 
         self.name = name
-        self.settings = _settings(name, dict(context.settings or {}))
+        self.settings = checker_settings(name, dict(context.settings or {}))
         key = f"checkers.{name}.checkpoint"
         self.ckpt: Checkpoint = load_checkpoint(resolve_checkpoint(name, self.settings["checkpoint"]), key=key)
         want = CENTRES.get(name)
@@ -109,12 +110,14 @@ class LearnedChecker:
             views.append(self.view(q))
             dirs.append(DIRECTIONS.index(self.direction(q)))
         boxes, roles = images.stack_views(views)
-        img = images.render(boxes, roles, self.ckpt.arch.image)
-        feat = images.features(boxes, roles, self.base)
+        arch = self.ckpt.arch
+        img, feat, g = images.network_inputs(boxes, roles, arch.image, self.base, arch.canonical)
         torch = self._torch
         with torch.inference_mode():
             probs = torch.sigmoid(self.ckpt.model(torch.from_numpy(img), torch.from_numpy(feat))).numpy()
-        centres = images.window_centres(boxes, roles, self.ckpt.arch.image)
+        if g is not None:
+            probs = symmetry.to_original(probs, g)
+        centres = images.window_centres(boxes, roles, arch.image)
         dt = (time.perf_counter() - t0) / len(queries)
         out = []
         for k, q in enumerate(queries):
@@ -142,9 +145,11 @@ class LearnedChecker:
         return images.view_of_scene(self.scene, q.body, q.target_pose, poses, exclude=held)
 
     def _in_window(self, q: FeasibilityQuery, centre) -> tuple[str, ...]:
-        """Movable bodies (not the target) whose footprint meets the image window."""
+        """Movable bodies (not the target) whose footprint meets the image window (in either orientation)."""
         spec = self.ckpt.arch.image
-        hw, hh = spec.size[0] / 2, spec.size[1] / 2
+        hw = hh = max(spec.size) / 2 if self.ckpt.arch.canonical else None
+        if hw is None:
+            hw, hh = spec.size[0] / 2, spec.size[1] / 2
         names = []
         for b, pose in q.state.poses.items():
             if b == q.body or b not in self.movable:

@@ -13,7 +13,9 @@ absolute counts are 22,877 / 36,477 / 128,477, each 5,724 below the paper's, a p
 network the text does not describe.
 
 The networks return logits; the probability of "feasible" is their sigmoid. Every size is a
-setting (`train.model.*`), recorded in the checkpoint.
+setting (`train.model.*`), recorded in the checkpoint. With `canonical`, every view is first turned
+and mirrored into the canonical sector of the robot set-up's symmetry (tampkit/feasibility/symmetry.py)
+and the answers renamed back, so the network learns an eighth of the workspace.
 """
 
 from __future__ import annotations
@@ -42,12 +44,14 @@ class Architecture:
     hidden: tuple[int, ...] = (50, 50, 50, 50)
     features: int = 3
     outputs: int = 5
+    canonical: bool = False                    # views turned into the canonical sector first (symmetry.py)
 
     def to_json(self) -> dict:
         """Plain form (stored in checkpoints)."""
         return {"name": self.name, "image": self.image.to_json(), "filters": list(self.filters),
                 "kernels": list(self.kernels), "strides": list(self.strides), "padding": list(self.padding),
-                "pool": self.pool, "hidden": list(self.hidden), "features": self.features, "outputs": self.outputs}
+                "pool": self.pool, "hidden": list(self.hidden), "features": self.features, "outputs": self.outputs,
+                "canonical": self.canonical}
 
     @staticmethod
     def from_json(d: Mapping) -> "Architecture":
@@ -55,7 +59,7 @@ class Architecture:
         return Architecture(str(d["name"]), ImageSpec.from_json(d["image"]), tuple(int(v) for v in d["filters"]),
                             tuple(int(v) for v in d["kernels"]), tuple(int(v) for v in d["strides"]),
                             tuple(int(v) for v in d["padding"]), int(d["pool"]), tuple(int(v) for v in d["hidden"]),
-                            int(d.get("features", 3)), int(d.get("outputs", 5)))
+                            int(d.get("features", 3)), int(d.get("outputs", 5)), bool(d.get("canonical", False)))
 
     def flat_size(self) -> int:
         """Width of the flattened image features."""
@@ -85,11 +89,16 @@ def architecture(settings: Mapping, key: str = "train.model") -> Architecture:
         v = settings.get(f)
         if v is None:
             continue
+        least = 0 if f == "padding" else 1
         if not isinstance(v, (list, tuple)) or not v or not all(isinstance(x, int) and not isinstance(x, bool)
-                                                                 and x > (f == "padding" and -1 or 0) for x in v):
+                                                                 and x >= least for x in v):
             raise InputError(f"expected a list of {'non-negative' if f == 'padding' else 'positive'} whole numbers, "
                              f"got {v!r}", source=f"{key}.{f}")
         fields[f] = tuple(v)
+    if settings.get("canonical") is not None:
+        if not isinstance(settings["canonical"], bool):
+            raise InputError(f"expected true or false, got {settings['canonical']!r}", source=f"{key}.canonical")
+        fields["canonical"] = settings["canonical"]
     if settings.get("pool") is not None:
         if not isinstance(settings["pool"], int) or settings["pool"] < 1:
             raise InputError(f"expected a positive whole number, got {settings['pool']!r}", source=f"{key}.pool")

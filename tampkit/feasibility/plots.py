@@ -48,10 +48,10 @@ def sample_figure(boxes: np.ndarray, roles: np.ndarray, feasible, failure, base,
         ax[k].set_title(name, fontsize=10)
         ax[k].set_xlabel("x (m)")
     ax[0].set_ylabel("y (m)")
-    fig.colorbar(im, ax=ax[1], fraction=0.046, label=f"height above the target's bottom / {images.OBJECT_IMAGE.height_scale} m")
+    fig.colorbar(im, ax=ax[1], fraction=0.046, label=f"height / {images.OBJECT_IMAGE.height_scale} m")
     extent = _extent(boxes, roles, images.DESK_IMAGE)
     ax[2].imshow(desk[0] + desk[1] * (desk[0] == 0), origin="lower", extent=extent, vmin=vmin, vmax=vmax)
-    ax[2].set_title("DVH desktop image (0.8 x 0.6 m, both channels)", fontsize=10)
+    ax[2].set_title("DVH desktop image, 0.8 x 0.6 m", fontsize=10)
     ax[2].set_xlabel("x (m)")
     _map(ax[3], boxes, roles, base)
     lines = [f"{d}: {'feasible' if feasible[k] else FAILURE_TEXT[FAILURES[int(failure[k])]]}"

@@ -5,6 +5,13 @@ validate: early stopping on their loss), and per-direction weights for the feasi
 label balance (negatives / positives of the training split; the paper's 240,000 scenes gave 4.7,
 5.0, 4.8, 4.6, 1.6). Images are rendered from the scene rows batch by batch, never stored. The same
 seed gives the same split, the same batches and the same network.
+
+Beyond the paper:
+* the learning rate is halved when the validation loss has not improved for `lr_patience` epochs;
+* `augment: symmetry` trains on the robot set-up's symmetries (tampkit/feasibility/symmetry.py): each
+  training sample is turned by a multiple of 90 degrees about the robot's base axis and perhaps
+  mirrored, one of the eight transformations at random (seeded), its labels renamed accordingly;
+  validation data is never transformed. A network with `canonical` inputs needs none of this.
 """
 
 from __future__ import annotations
@@ -18,7 +25,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from tampkit.errors import InputError
-from tampkit.feasibility import images
+from tampkit.feasibility import images, symmetry
 from tampkit.feasibility.dataset import FeasibilityDataset
 from tampkit.feasibility.models import Architecture, FeasibilityNet
 
@@ -31,7 +38,11 @@ DEFAULTS: dict[str, Any] = {
     "pos_weight": "balance",  # "balance" (negatives / positives per direction), a number, or 5 numbers
     "seed": 0,
     "threads": 2,             # torch CPU threads
+    "lr_decay": 0.5,          # the learning rate is multiplied by this ...
+    "lr_patience": 2,         # ... after this many epochs without a better validation loss
+    "augment": "symmetry",    # "symmetry" (see the module docstring) or "none"
 }
+
 
 
 @dataclass
@@ -44,15 +55,19 @@ class Inputs:
 
 
 def batch_inputs(data: FeasibilityDataset, index: np.ndarray, arch: Architecture, base=None,
-                 with_labels: bool = True) -> Inputs:
-    """Render the inputs of scenes `index` of a dataset."""
+                 with_labels: bool = True, symmetries: np.ndarray | None = None) -> Inputs:
+    """Render the inputs of scenes `index` of a dataset (each transformed by its symmetry, if given)."""
     import torch
 
     a = data.arrays
-    boxes, roles = a["boxes"][index], a["roles"][index]
-    img = images.render(boxes, roles, arch.image)
-    feat = images.features(boxes, roles, base if base is not None else data.setup.robot.base_pose)
-    label = torch.from_numpy(a["feasible"][index].astype(np.float32)) if with_labels else None
+    base = base if base is not None else data.setup.robot.base_pose
+    boxes, roles, labels = a["boxes"][index], a["roles"][index], a["feasible"][index]
+    if symmetries is not None:
+        boxes, labels = symmetry.apply(boxes, labels, symmetries, base.position[:2])
+    img, feat, g = images.network_inputs(boxes, roles, arch.image, base, arch.canonical)
+    if g is not None:
+        labels = symmetry.transform_labels(labels, g)
+    label = torch.from_numpy(labels.astype(np.float32)) if with_labels else None
     return Inputs(torch.from_numpy(img), torch.from_numpy(feat), label)
 
 
@@ -91,6 +106,12 @@ def check_settings(settings: Mapping[str, Any]) -> dict[str, Any]:
             raise InputError(f"expected a positive number, got {v!r}", source=f"train.{key}")
     if not 0 < s["split"] < 1:
         raise InputError(f"expected a share between 0 and 1, got {s['split']}", source="train.split")
+    if not isinstance(s["lr_decay"], (int, float)) or isinstance(s["lr_decay"], bool) or not 0 < s["lr_decay"] <= 1:
+        raise InputError(f"expected a factor in (0, 1], got {s['lr_decay']!r}", source="train.lr_decay")
+    if isinstance(s["lr_patience"], bool) or not isinstance(s["lr_patience"], int) or s["lr_patience"] < 1:
+        raise InputError(f"expected a positive whole number, got {s['lr_patience']!r}", source="train.lr_patience")
+    if s["augment"] not in ("symmetry", "none"):
+        raise InputError(f"expected symmetry or none, got {s['augment']!r}", source="train.augment")
     return s
 
 
@@ -127,6 +148,9 @@ def train(data: FeasibilityDataset, arch: Architecture, settings: Mapping[str, A
     weights = positive_weights(labels[train_idx], s["pos_weight"])
     model = FeasibilityNet(arch)
     opt = torch.optim.Adam(model.parameters(), lr=float(s["lr"]))
+    schedule = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=float(s["lr_decay"]),
+                                                          patience=int(s["lr_patience"]) - 1)
+    augment = s["augment"] == "symmetry" and not arch.canonical   # canonical views have no symmetry left
     loss_fn = torch.nn.BCEWithLogitsLoss(pos_weight=torch.tensor(weights, dtype=torch.float32))
     base = data.setup.robot.base_pose
     bs = int(s["batch_size"])
@@ -138,11 +162,12 @@ def train(data: FeasibilityDataset, arch: Architecture, settings: Mapping[str, A
     for epoch in range(1, int(s["epochs"]) + 1):
         model.train()
         order = rng.permutation(train_idx)
+        sym = rng.integers(0, 8, len(order)) if augment else None
         t0 = time.perf_counter()
         total = 0.0
         for b in range(batches):
             idx = order[b * bs:(b + 1) * bs]
-            x = batch_inputs(data, idx, arch, base)
+            x = batch_inputs(data, idx, arch, base, symmetries=None if sym is None else sym[b * bs:(b + 1) * bs])
             opt.zero_grad()
             loss = loss_fn(model(x.image, x.feature), x.label)
             loss.backward()
@@ -160,7 +185,9 @@ def train(data: FeasibilityDataset, arch: Architecture, settings: Mapping[str, A
         c = confusion(1.0 / (1.0 + np.exp(-logits)), labels[val_idx], 0.5)
         row = {"epoch": epoch, "train_loss": total / len(train_idx), "val_loss": val_loss,
                "val_accuracy": c["accuracy"], "val_false_feasible_rate": c["false_feasible_rate"],
-               "val_false_infeasible_rate": c["false_infeasible_rate"], "seconds": epoch_seconds}
+               "val_false_infeasible_rate": c["false_infeasible_rate"], "seconds": epoch_seconds,
+               "lr": opt.param_groups[0]["lr"]}
+        schedule.step(val_loss)
         history.append(row)
         improved = val_loss < best - 1e-6
         if improved:
