@@ -125,6 +125,9 @@ class TrainConfig:
     pos_weight: Any = "balance"
     seed: int = 0
     threads: int = 2
+    lr_decay: float = 0.5
+    lr_patience: int = 2
+    augment: str = "symmetry"
     output: Optional[str] = None              # the checkpoint file (default: NAME.safetensors in the run directory)
     model: ModelConfig = field(default_factory=ModelConfig)
 

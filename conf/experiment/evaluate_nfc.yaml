@@ -7,3 +7,4 @@ experiment:
   name: evaluate_nfc
   runner: evaluate
   checker: nfc
+  record_in_card: false     # true: write these metrics into the checkpoint's model card (held-out metrics)

@@ -4,7 +4,8 @@
     tampkit run +experiment=evaluate_nfc dataset.path=data/test dataset.size=5000 dataset.seed=99
 
 Both take their data from dataset.path and generate it there first when it is absent (with the
-dataset.* settings). Training writes the checkpoint (default: NAME.safetensors in the run directory,
+dataset.* settings). `experiment.record_in_card=true` makes evaluate write its metrics into the
+checkpoint's model card (as held-out metrics). Training writes the checkpoint (default: NAME.safetensors in the run directory,
 or train.output), its model card beside it (NAME.md), training.png, history.csv, metrics.json (the
 validation split) and summary.md. Evaluation writes metrics.json (accuracy, false_feasible_rate,
 false_infeasible_rate, roc_auc, threshold, per_direction, sweep, dataset, checkpoint), evaluation.png
@@ -96,7 +97,9 @@ def run_train(ctx: RunContext) -> int:
     probs = predict(model, data, result.val_index, arch)
     val = metrics(probs, data.arrays["feasible"][result.val_index], 0.5)
     card = {**_card_data(data),
-            "training": {**{k: tsettings[k] for k in ("batch_size", "lr", "split", "seed", "patience", "epochs")},
+            "command": _command(),
+            "training": {**{k: tsettings[k] for k in ("batch_size", "lr", "split", "seed", "patience", "epochs",
+                                                      "lr_decay", "lr_patience", "augment", "threads")},
                          "pos_weight": [round(w, 4) for w in result.pos_weight],
                          "epochs_run": len(result.history), "best_epoch": result.best_epoch,
                          "seconds": round(result.seconds, 2),
@@ -125,6 +128,16 @@ def run_train(ctx: RunContext) -> int:
     write_atomic(ctx.out_dir / "summary.md", summary)
     console.print(summary.replace("![training](training.png)\n", f"curves: {ctx.out_dir / 'training.png'}"), soft_wrap=True)
     return 0
+
+
+def _command() -> str:
+    """The command line of this run, as far as Hydra knows it."""
+    from hydra.core.hydra_config import HydraConfig
+
+    try:
+        return "tampkit run " + " ".join(HydraConfig.get().overrides.task)
+    except ValueError:
+        return ""
 
 
 def _flat(m: dict) -> dict:
@@ -161,6 +174,14 @@ def run_evaluate(ctx: RunContext) -> int:
               "dataset_seed": data.manifest["seed"], "dataset_manifest_sha256": data.checksum(),
               "checkpoint": ckpt.path, "seconds": round(time.perf_counter() - t0, 3)}
     write_json(ctx.out_dir / "metrics.json", report)
+    if cfg.experiment.get("record_in_card"):
+        from tampkit.feasibility.checkpoint import record_in_card
+
+        record_in_card(ckpt.path, "metrics.held_out", {**m, "dataset": str(data.path), "scenes": len(data),
+                                                        "command": _command(),
+                                                        "dataset_seed": data.manifest["seed"],
+                                                        "dataset_manifest_sha256": data.checksum()})
+        console.print(f"recorded these metrics in the model card of {ckpt.path}")
     evaluation_figure(probs, labels, f"{ckpt.arch.name} ({Path(ckpt.path).name}) on {data.path}",
                       ctx.out_dir / "evaluation.png")
     o = m["overall"]

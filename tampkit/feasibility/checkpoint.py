@@ -57,6 +57,19 @@ def write_checkpoint(path: str | Path, model: FeasibilityNet, card: dict[str, An
     return path
 
 
+def record_in_card(path: str | Path, key: str, value: Any) -> Path:
+    """Rewrite a checkpoint with card[key] = value (e.g. held-out metrics); the tensors stay as they are."""
+    ckpt = load_checkpoint(path)
+    card = {k: v for k, v in ckpt.card.items() if k not in ("architecture", "parameters")}
+    metrics = dict(card.get("metrics", {}))
+    if key.startswith("metrics."):
+        metrics[key.split(".", 1)[1]] = value
+        card["metrics"] = metrics
+    else:
+        card[key] = value
+    return write_checkpoint(path, ckpt.model, card)
+
+
 def load_checkpoint(path: str | Path, key: str | None = None) -> Checkpoint:
     """A checkpoint's network and card; InputError (naming the file, or key) for anything wrong with it."""
     import torch
@@ -157,10 +170,12 @@ def card_markdown(card: dict[str, Any], name: str) -> str:
              f"- split: {tr.get('split')} train / rest validation (seed {tr.get('seed')})", "",
              "## Training", "",
              f"- weighted binary cross-entropy, positive weights per direction {tr.get('pos_weight')}; Adam, "
-             f"lr {tr.get('lr')}, batch {tr.get('batch_size')}",
+             f"lr {tr.get('lr')} (times {tr.get('lr_decay')} after {tr.get('lr_patience')} epochs without "
+             f"improvement), batch {tr.get('batch_size')}, augmentation: {tr.get('augment')}, {tr.get('threads')} threads",
              f"- {tr.get('epochs_run')} epochs (best: {tr.get('best_epoch')}, early stopping patience "
              f"{tr.get('patience')}), {_fmt(tr.get('seconds'))} s, {_fmt(tr.get('seconds_per_10k_per_epoch'))} s "
-             "per 10k samples per epoch", ""]
+             "per 10k samples per epoch (augmentation and rendering included)",
+             f"- command: `{card.get('command', '')}`", ""]
     for title, block in (("validation", m.get("validation")), ("held-out evaluation", m.get("held_out"))):
         if block:
             o = block.get("overall", block)
@@ -168,7 +183,10 @@ def card_markdown(card: dict[str, Any], name: str) -> str:
                       f"- accuracy {100 * o['accuracy']:.2f} %, false feasible {100 * o['false_feasible_rate']:.2f} %, "
                       f"false infeasible {100 * o['false_infeasible_rate']:.2f} % (fractions of all samples), "
                       f"ROC AUC {o.get('roc_auc', float('nan')):.4f}",
-                      f"- samples: {o.get('samples')}" + (f", dataset {block.get('dataset')}" if block.get("dataset") else ""),
+                      f"- samples: {o.get('samples')} (scene, direction) pairs" +
+                      (f", dataset {block.get('dataset')}" if block.get("dataset") else "") +
+                      (f", seed {block.get('dataset_seed')}" if block.get("dataset_seed") is not None else ""),
+                      *( [f"- command: `{block['command']}`"] if block.get("command") else []),
                       ""]
     lines += [f"tampkit {card.get('tampkit_version')}, {card.get('created', '')}", ""]
     return "\n".join(lines)

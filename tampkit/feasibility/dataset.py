@@ -385,8 +385,9 @@ def info_text(path: str | Path) -> str:
     if gen.get("seconds"):
         lines.append(f"generated in {gen['seconds']:.0f} s of worker time ({gen.get('scenes_per_worker_second', 0):.1f} "
                      f"scenes per worker-second), {gen.get('rejected', 0)} start-colliding scenes resampled")
-    lines.append(f"feasible in at least one direction: {100 * m.get('feasible_any', 0):.1f} % "
-                 "(paper: 21.4 % of labels feasible)")
+    labels = sum(m["feasible_rate"].values()) / len(DIRECTIONS)
+    lines.append(f"feasible labels: {100 * labels:.1f} % (paper: 21.4 %); scenes feasible in at least one "
+                 f"direction: {100 * m.get('feasible_any', 0):.1f} %")
     lines.append("")
     counts = m.get("failures", {}).get("counts", {})
     head = f"{'direction':9s} {'feasible':>9s} {'paper':>7s}  " + "  ".join(f"{f:>9s}" for f in FAILURES[1:])
