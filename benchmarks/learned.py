@@ -37,25 +37,24 @@ def _dataset(path: str | None, tmp: Path):
 
 
 def _queries(scene, n: int, rng):
-    """n pick and place queries about Unpack's boxes at random region locations."""
+    """n distinct pick and place queries: Unpack's boxes at random grid locations of its regions."""
     from tampkit.feasibility.protocol import FeasibilityQuery, WorldState
-    from tampkit.world.pose import Pose
     from tampkit.world.scene import discretise
 
-    disc = discretise(scene, 0.04)
-    locs = list(disc.locations.values())
-    st = WorldState({b.name: b.pose for b in scene.movable}, scene.robot.initial_configuration)
+    disc = discretise(scene, 0.02)
+    locs = list(disc.locations)
     out = []
     for k in range(n):
+        at = dict(zip(("green", "blue", "red"), rng.choice(len(locs), 3, replace=False)))
+        poses = {b: disc.placed_pose(scene, b, locs[i], (0, 0, 0, 1)) for b, i in at.items()}
         body = ("green", "blue", "red")[k % 3]
         if k % 2 == 0:
-            out.append(FeasibilityQuery("pick", body, "+z", st.poses[body], st))
+            st = WorldState(poses, scene.robot.initial_configuration)
+            out.append(FeasibilityQuery("pick", body, "+z", poses[body], st))
         else:
-            loc = locs[int(rng.integers(len(locs)))]
-            held = WorldState({b: p for b, p in st.poses.items() if b != body}, st.configuration, body, None,
-                              st.poses[body])
-            pose = disc.placed_pose(scene, body, loc.name, (0, 0, 0, 1))
-            out.append(FeasibilityQuery("place", body, "+z", Pose(pose.position), held))
+            st = WorldState({b: p for b, p in poses.items() if b != body}, scene.robot.initial_configuration,
+                            body, None, scene.body(body).pose)
+            out.append(FeasibilityQuery("place", body, "+z", poses[body], st))
     return out
 
 

@@ -74,6 +74,44 @@ IMAGES = {s.name: s for s in (OBJECT_IMAGE, DESK_IMAGE, WIDE_DESK_IMAGE)}
 # Views: boxes with roles
 
 
+class ViewBuilder:
+    """Views of one scene's queries; the static bodies' rows are built once."""
+
+    def __init__(self, scene):
+        self.scene = scene
+        self._static = [(b.name, _row(b.pose, b.half_extents)) for b in scene.bodies if not b.movable]
+        self._movable = [(b.name, b.half_extents) for b in scene.bodies if b.movable]
+        self._static_rows = np.asarray([r for _, r in self._static], np.float64).reshape(-1, 7)
+
+    def view(self, target: str, target_pose: Pose, poses: Mapping[str, Pose] | None = None,
+             exclude: Sequence[str] = ()) -> tuple[np.ndarray, np.ndarray, list[str]]:
+        """(boxes, roles, names) of target at target_pose among the other bodies (see view_of_scene)."""
+        if poses is None:
+            poses = {b.name: b.pose for b in self.scene.movable}
+        rows, roles, names = [], [], []
+        for name, he in self._movable:
+            if name == target:
+                pose = target_pose
+            elif name in exclude or name not in poses:
+                continue                      # held, or not in the world state
+            else:
+                pose = poses[name]
+            rows.append(_row(pose, he))
+            roles.append(TARGET if name == target else NEIGHBOUR)
+            names.append(name)
+        if TARGET not in roles:
+            static = {n for n, _ in self._static}
+            raise ValueError(f"images: the target {target!r} is {'a static body' if target in static else 'no body'}")
+        boxes = np.concatenate([self._static_rows, np.asarray(rows, np.float64).reshape(-1, 7)])
+        role = np.concatenate([np.full(len(self._static), STATIC, np.int8), np.asarray(roles, np.int8)])
+        names = [n for n, _ in self._static] + names
+        t = len(self._static) + roles.index(TARGET)
+        s = _support_index(boxes, role, t)
+        if s is not None:
+            role[s] = SUPPORT
+        return boxes, role, names
+
+
 def view_of_scene(scene, target: str, target_pose: Pose, poses: Mapping[str, Pose] | None = None,
                   exclude: Sequence[str] = ()) -> tuple[np.ndarray, np.ndarray]:
     """The view (boxes (K, 7), roles (K,)) of target at target_pose among the scene's other bodies.
@@ -82,28 +120,8 @@ def view_of_scene(scene, target: str, target_pose: Pose, poses: Mapping[str, Pos
     held body, for instance) are left out. The support is the static body whose top is within
     5 mm below the target's bottom under its centre.
     """
-    rows, roles = [], []
-    poses = dict(poses) if poses is not None else {b.name: b.pose for b in scene.movable}
-    for b in scene.bodies:
-        if b.name in exclude and b.name != target:
-            continue
-        if b.name == target:
-            pose = target_pose
-        elif b.movable:
-            if b.name not in poses:
-                continue                      # held, or not in the world state
-            pose = poses[b.name]
-        else:
-            pose = b.pose
-        rows.append(_row(pose, b.half_extents))
-        roles.append(TARGET if b.name == target else NEIGHBOUR if b.movable else STATIC)
-    boxes = np.asarray(rows, np.float64).reshape(-1, 7)
-    role = np.asarray(roles, np.int8)
-    t = int(np.flatnonzero(role == TARGET)[0])
-    s = _support_index(boxes, role, t)
-    if s is not None:
-        role[s] = SUPPORT
-    return boxes, role
+    boxes, roles, _ = ViewBuilder(scene).view(target, target_pose, poses, exclude)
+    return boxes, roles
 
 
 def _row(pose: Pose, he) -> list[float]:
@@ -197,6 +215,11 @@ def window_centres(boxes, roles, spec: ImageSpec) -> np.ndarray:
     return np.array([_centre(b, r, spec) for b, r in zip(boxes.tolist(), roles.tolist())], np.float64)
 
 
+def window_centre(boxes: np.ndarray, roles: np.ndarray, spec: ImageSpec) -> tuple[float, float]:
+    """The window centre of one view (see window_centres)."""
+    return _centre(boxes.tolist(), roles.tolist(), spec)
+
+
 def _centre(boxes: list, roles: list, spec: ImageSpec) -> tuple[float, float]:
     t = boxes[roles.index(TARGET)]
     if spec.centre == "target" or SUPPORT not in roles:
@@ -217,32 +240,56 @@ def _centre(boxes: list, roles: list, spec: ImageSpec) -> tuple[float, float]:
 
 
 def render(boxes, roles, spec: ImageSpec = OBJECT_IMAGE) -> np.ndarray:
-    """Images (N, 2, rows, columns) float32 of a batch of views (or (2, rows, columns) of one view)."""
+    """Images (N, 2, rows, columns) float32 of a batch of views (or (2, rows, columns) of one view).
+
+    The array is a channels-last buffer seen in (N, 2, rows, columns) order: torch reads it without a
+    copy as a channels_last tensor, the layout its CPU convolutions are fastest in.
+    """
     boxes, roles, single = _batch(boxes, roles)
     cols, rows = spec.pixels
-    out = np.empty((len(boxes), 2, rows, cols), np.float32)
-    out[:, 0] = 0.0
-    out[:, 1] = -spec.floor_clip / spec.height_scale      # nothing there, or far below: the floor
+    buf = np.empty((len(boxes), rows, cols, 2), np.float32)
+    buf[:] = _blank(spec)          # a whole image at a time: numpy copies it at memory speed
     for v, (bl, rl) in enumerate(zip(boxes.tolist(), roles.tolist())):
-        _paint_view(out[v], bl, rl, spec)
+        _paint_view(buf[v], bl, rl, spec)
+    out = buf.transpose(0, 3, 1, 2)
     return out[0] if single else out
 
 
+_BLANKS: dict[ImageSpec, np.ndarray] = {}
+
+
+def _blank(spec: ImageSpec) -> np.ndarray:
+    """An empty image (rows, columns, 2): channel 0 nothing, channel 1 the floor (nothing there, or far below)."""
+    img = _BLANKS.get(spec)
+    if img is None:
+        img = np.empty((spec.pixels[1], spec.pixels[0], 2), np.float32)
+        img[..., 0] = 0.0
+        img[..., 1] = -spec.floor_clip / spec.height_scale
+        img.setflags(write=False)
+        _BLANKS[spec] = img
+    return img
+
+
 def _paint_view(out: np.ndarray, boxes: list, roles: list, spec: ImageSpec) -> None:
-    """Paint one view's boxes into out (2, rows, columns): a box fills the pixels whose centres it covers."""
+    """Paint one view's boxes into out (rows, columns, 2): a box fills the pixels whose centres it covers.
+
+    Boxes are painted lowest top first, each overwriting what is under it, which is the top-most
+    surface (the maximum) at every pixel.
+    """
     cols, rows = spec.pixels
     px, py = spec.size[0] / cols, spec.size[1] / rows
     cx, cy = _centre(boxes, roles, spec)
     x0, y0 = cx - spec.size[0] / 2, cy - spec.size[1] / 2
     t = boxes[roles.index(TARGET)]
     ref = t[2] - t[5]                                    # heights above the target's bottom
-    for box, role in zip(boxes, roles):
-        if role == EMPTY:
-            continue
-        img = out[0] if role == TARGET else out[1]
-        value = (box[2] + box[5] - ref) / spec.height_scale
+    floor = -spec.floor_clip / spec.height_scale
+    order = sorted((max((b[2] + b[5] - ref) / spec.height_scale, floor), k)
+                   for k, (b, r) in enumerate(zip(boxes, roles)) if r != EMPTY)
+    for value, k in order:
+        box = boxes[k]
+        channel = 0 if roles[k] == TARGET else 1
         if abs(math.sin(box[6])) > 1e-9:
-            _paint_turned(img, box, value, x0, y0, px, py)
+            _paint_turned(out[:, :, channel], box, value, x0, y0, px, py)
             continue
         # the pixel centres x0 + (j + 0.5) px inside [x - hx, x + hx] are the columns j0 <= j < j1
         j0 = max(math.ceil((box[0] - box[3] - x0) / px - 0.5 - 1e-9), 0)
@@ -250,8 +297,7 @@ def _paint_view(out: np.ndarray, boxes: list, roles: list, spec: ImageSpec) -> N
         i0 = max(math.ceil((box[1] - box[4] - y0) / py - 0.5 - 1e-9), 0)
         i1 = min(math.floor((box[1] + box[4] - y0) / py - 0.5 + 1e-9) + 1, rows)
         if i0 < i1 and j0 < j1:
-            patch = img[i0:i1, j0:j1]
-            np.maximum(patch, value, out=patch)
+            out[i0:i1, j0:j1, channel] = value
 
 
 def _paint_turned(img: np.ndarray, box, h: float, x0: float, y0: float, px: float, py: float) -> None:

@@ -86,8 +86,10 @@ class LearnedChecker:
         check_robot(self.ckpt, self.scene, key)
         self.beta = float(self.settings["beta"])
         self.base = self.scene.robot.base_pose
-        self.movable = {b.name for b in self.scene.movable}
+        self.views = images.ViewBuilder(self.scene)
         torch.set_num_threads(int(self.settings["threads"]))
+        # images come channels-last (images.render): the layout torch's CPU convolutions are fastest in
+        self.ckpt.model.to(memory_format=torch.channels_last)
         self._torch = torch
 
     def close(self) -> None:
@@ -97,17 +99,27 @@ class LearnedChecker:
         """Answer one query (a batch of one)."""
         return self.check_batch([query])[0]
 
+    CHUNK = 64      # queries per forward pass: larger batches fall out of the CPU caches
+
     def check_batch(self, queries: Sequence[FeasibilityQuery]) -> list[FeasibilityResult]:
-        """Answer queries with one forward pass."""
+        """Answer queries with one forward pass per CHUNK of them."""
+        out: list[FeasibilityResult] = []
+        for k in range(0, len(queries), self.CHUNK):
+            out += self._check_chunk(queries[k:k + self.CHUNK])
+        return out
+
+    def _check_chunk(self, queries: Sequence[FeasibilityQuery]) -> list[FeasibilityResult]:
         t0 = time.perf_counter()
         if not queries:
             return []
-        views, dirs = [], []
+        views, dirs, names = [], [], []
         for q in queries:
             if q.kind not in ("pick", "place"):
                 raise InputError(f"{self.name}: unknown action kind {q.kind!r} (expected pick or place)",
                                  source=q.action or None)
-            views.append(self.view(q))
+            boxes, roles, who = self.view(q)
+            views.append((boxes, roles))
+            names.append(who)
             dirs.append(DIRECTIONS.index(self.direction(q)))
         boxes, roles = images.stack_views(views)
         arch = self.ckpt.arch
@@ -117,13 +129,12 @@ class LearnedChecker:
             probs = torch.sigmoid(self.ckpt.model(torch.from_numpy(img), torch.from_numpy(feat))).numpy()
         if g is not None:
             probs = symmetry.to_original(probs, g)
-        centres = images.window_centres(boxes, roles, arch.image)
         dt = (time.perf_counter() - t0) / len(queries)
         out = []
         for k, q in enumerate(queries):
             p = float(probs[k, dirs[k]])
             ok = p > self.beta
-            culprits = () if ok else self._in_window(q, centres[k])
+            culprits = () if ok else self._in_window(views[k], names[k])
             out.append(FeasibilityResult(
                 ok, self.name, probability=p, culprits=culprits, time=dt,
                 reason="" if ok else f"{self.name}: p(feasible) = {p:.3f} <= beta {self.beta:g}",
@@ -138,27 +149,27 @@ class LearnedChecker:
             raise InputError(f"{self.name}: unknown grasp direction {q.direction!r}", source=q.action or None)
         return q.direction
 
-    def view(self, q: FeasibilityQuery) -> tuple[np.ndarray, np.ndarray]:
-        """The query's view: its target at the pick or place pose among the world state's bodies."""
+    def view(self, q: FeasibilityQuery) -> tuple[np.ndarray, np.ndarray, list[str]]:
+        """The query's view (boxes, roles, body names): its target at the pick or place pose among the world state's bodies."""
         held = [q.state.held] if q.state.held and q.state.held != q.body else []
-        poses = {b: p for b, p in q.state.poses.items() if b != q.body}
-        return images.view_of_scene(self.scene, q.body, q.target_pose, poses, exclude=held)
+        return self.views.view(q.body, q.target_pose, q.state.poses, exclude=held)
 
-    def _in_window(self, q: FeasibilityQuery, centre) -> tuple[str, ...]:
-        """Movable bodies (not the target) whose footprint meets the image window (in either orientation)."""
+    def _in_window(self, view: tuple[np.ndarray, np.ndarray], names: list[str]) -> tuple[str, ...]:
+        """The view's movable bodies (not the target) whose footprint meets the image window (either orientation)."""
+        from tampkit.feasibility.sampler import NEIGHBOUR
+
+        boxes, roles = view
         spec = self.ckpt.arch.image
-        hw = hh = max(spec.size) / 2 if self.ckpt.arch.canonical else None
-        if hw is None:
+        centre = images.window_centre(boxes, roles, spec)
+        hw = hh = max(spec.size) / 2
+        if not self.ckpt.arch.canonical:
             hw, hh = spec.size[0] / 2, spec.size[1] / 2
-        names = []
-        for b, pose in q.state.poses.items():
-            if b == q.body or b not in self.movable:
-                continue
-            he = self.scene.body(b).half_extents
-            r = float(np.hypot(he[0], he[1]))        # a turned body's footprint lies within this radius
-            if abs(pose.position[0] - centre[0]) <= hw + r and abs(pose.position[1] - centre[1]) <= hh + r:
-                names.append(b)
-        return tuple(sorted(names))
+        out = []
+        for row, role, name in zip(boxes, roles, names):
+            r = float(np.hypot(row[3], row[4]))        # a turned body's footprint lies within this radius
+            if role == NEIGHBOUR and abs(row[0] - centre[0]) <= hw + r and abs(row[1] - centre[1]) <= hh + r:
+                out.append(name)
+        return tuple(sorted(out))
 
 
 def nfc_factory(context: CheckerContext) -> LearnedChecker:

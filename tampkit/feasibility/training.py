@@ -146,7 +146,7 @@ def train(data: FeasibilityDataset, arch: Architecture, settings: Mapping[str, A
                          f"{s['split']})", source=str(data.path))
     labels = data.arrays["feasible"]
     weights = positive_weights(labels[train_idx], s["pos_weight"])
-    model = FeasibilityNet(arch)
+    model = FeasibilityNet(arch).to(memory_format=torch.channels_last)   # images come channels-last
     opt = torch.optim.Adam(model.parameters(), lr=float(s["lr"]))
     schedule = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=float(s["lr_decay"]),
                                                           patience=int(s["lr_patience"]) - 1)
