@@ -20,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-PAPER = {"nfc": (28601, 0.038, 3.0, 0.19), "dvh": (42201, 0.045, 5.2, 0.36), "dvh_wide": (134201, 0.092, 22.5, 1.43)}
+PAPER = {"nfc": (28601, 0.038, 3.0, 0.19), "dvh": (42201, 0.045, 5.2, 0.36), "dvh_wide": (134201, 0.092, 22.5, 1.43),
+         "nfc (shipped)": (28601, 0.038, 3.0, 0.19)}
 
 
 def _dataset(path: str | None, tmp: Path):
@@ -89,9 +90,14 @@ def main() -> None:
 
             keep = np.arange(args.train_scenes)
             sub = FeasibilityDataset(data.path, data.manifest, {k: v[keep] for k, v in data.arrays.items()})
-        for name, arch in ARCHITECTURES.items():
-            net = FeasibilityNet(arch)
-            ckpt = tmp / f"{name}.safetensors"
+        from tampkit.feasibility.checkpoint import load_checkpoint
+        from tampkit.feasibility.learned import SHIPPED
+
+        shipped = load_checkpoint(SHIPPED["nfc"])
+        nets = [(name, arch, FeasibilityNet(arch)) for name, arch in ARCHITECTURES.items()]
+        nets.append(("nfc (shipped)", shipped.arch, shipped.model))
+        for name, arch, net in nets:
+            ckpt = tmp / f"{name.split()[0]}{len(rows)}.safetensors"
             write_checkpoint(ckpt, net, _card_data(data))
             kind = "nfc" if arch.image.centre == "target" else "dvh"
             checker = learned.LearnedChecker(kind, CheckerContext(scene, {"checkpoint": str(ckpt), "threads": 2}, 0))
@@ -109,8 +115,8 @@ def main() -> None:
             for _ in range(reps):
                 checker.check_batch(queries[:6])
             plan = (time.perf_counter() - t0) / reps / 6 * 1000
-            result = train(sub, arch, {"epochs": 1, "batch_size": 32, "split": 0.9, "seed": 0, "augment": "none",
-                                       "threads": 2})
+            result = train(sub, arch, {"epochs": 1, "batch_size": 32, "split": 0.9, "seed": 0,
+                                       "augment": "symmetry" if "shipped" in name else "none", "threads": 2})
             per10k = result.seconds_per_10k_per_epoch
             x = batch_inputs(sub, np.arange(32), arch)
             batch_bytes = x.image.numel() * 4 + x.feature.numel() * 4

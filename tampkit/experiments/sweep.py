@@ -20,6 +20,7 @@ the runs DIR/results.csv already holds.
 
 from __future__ import annotations
 
+import gc
 import sys
 import time
 from pathlib import Path
@@ -31,6 +32,7 @@ from tampkit.errors import InputError
 from tampkit.experiments import ExperimentSpec, RunContext
 from tampkit.experiments.results import read_rows, result_row, write_rows
 from tampkit.io import write_json
+from tampkit.tamp.result import SolveResult
 
 def _base_overrides() -> list[str]:
     from hydra.core.hydra_config import HydraConfig
@@ -72,7 +74,7 @@ def run_sweep(ctx: RunContext) -> int:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from tampkit.experiments.report import rebuild
-    from tampkit.tamp.solve import load, solve
+    from tampkit.tamp.solve import load
 
     cfg, out = ctx.cfg, ctx.out_dir
     name = str(cfg.experiment.get("name", "sweep"))
@@ -99,7 +101,7 @@ def run_sweep(ctx: RunContext) -> int:
             if key not in problems:
                 problems[key] = load(run_cfg, ctx.registry)
             t0 = time.perf_counter()
-            result = solve(run_cfg, ctx.registry, problem=problems[key])  # type: ignore[arg-type]
+            result = solve_isolated(run_cfg, ctx.registry, problems[key])
             row = result_row(name, variant, result)
             rows.append(row)
             write_rows(results_path, rows)
@@ -115,6 +117,51 @@ def run_sweep(ctx: RunContext) -> int:
     for p in rebuild(out):
         console.print(f"wrote {p}", soft_wrap=True)
     return 0 if all(r["solved"] for r in rows) else 1
+
+
+def solve_isolated(cfg: DictConfig, registry, problem) -> SolveResult:
+    """One run of a sweep in a forked child process, so that every run starts from the same state.
+
+    In one long-lived process, a run's speed depends on the runs before it (z3 and Python heaps
+    grow, the collector traverses what earlier runs left): in a 60-run sweep the same solve took up
+    to 2.5 times as long late as alone. A forked child shares the loaded problem copy-on-write, so
+    isolation costs milliseconds. Where fork does not exist, the run happens in this process.
+    """
+    import multiprocessing as mp
+
+    from tampkit.errors import InputError, TampkitError
+    from tampkit.tamp.solve import solve
+
+    if "fork" not in mp.get_all_start_methods():
+        return solve(cfg, registry, problem=problem)
+    gc.collect()
+    ctx = mp.get_context("fork")
+    receive, send = ctx.Pipe(duplex=False)
+
+    def child() -> None:
+        try:
+            send.send(("ok", solve(cfg, registry, problem=problem)))
+        except TampkitError as exc:
+            send.send(("input", str(exc)))
+        except BaseException as exc:     # noqa: BLE001 - reported to the parent, which raises
+            send.send(("crash", f"{type(exc).__name__}: {exc}"))
+
+    proc = ctx.Process(target=child, daemon=True)
+    proc.start()
+    send.close()
+    try:
+        kind, value = receive.recv()
+    except EOFError:
+        proc.join()
+        raise RuntimeError(f"a sweep run died (exit status {proc.exitcode})") from None
+    finally:
+        receive.close()
+    proc.join()
+    if kind == "input":
+        raise InputError(value)
+    if kind == "crash":
+        raise RuntimeError(f"a sweep run failed: {value}")
+    return value
 
 
 def run_single(ctx: RunContext) -> int:

@@ -133,9 +133,10 @@ def check_robot(ckpt: Checkpoint, scene, key: str) -> None:
     if q0 and (len(q0) != len(r.initial_configuration) or
                any(abs(a - b) > 1e-6 for a, b in zip(q0, r.initial_configuration))):
         problems.append("initial configuration differs from the one its labels were made from")
-    x, y, _, _ = r.base_pose.orientation
-    if 1.0 - 2.0 * (x * x + y * y) < 1.0 - 1e-9:
-        problems.append("the robot base is tilted (features assume an upright base)")
+    x, y, z, _ = r.base_pose.orientation
+    if abs(x) > 1e-9 or abs(y) > 1e-9 or abs(z) > 1e-9:
+        problems.append("the robot base is turned or tilted (the checkpoint's images and features assume the "
+                        "base axes are the world's)")
     if problems:
         raise InputError(f"checkpoint {ckpt.path} does not fit scene {scene.path}: " + "; ".join(problems),
                          source=key)
