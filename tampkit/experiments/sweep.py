@@ -89,6 +89,7 @@ def run_sweep(ctx: RunContext) -> int:
     if done:
         console.print(f"resuming {name}: {len(done)} of {len(runs)} runs already in {results_path}")
     problems: dict[tuple, object] = {}
+    warmed: set[tuple] = set()
     (out / "plans").mkdir(exist_ok=True)
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TimeElapsedColumn(), console=console, transient=False) as progress:
@@ -100,6 +101,7 @@ def run_sweep(ctx: RunContext) -> int:
                    run_cfg.domain.scene, res)
             if key not in problems:
                 problems[key] = load(run_cfg, ctx.registry)
+            _warm(run_cfg, ctx.registry, problems[key], warmed)
             t0 = time.perf_counter()
             result = solve_isolated(run_cfg, ctx.registry, problems[key])
             row = result_row(name, variant, result)
@@ -117,6 +119,23 @@ def run_sweep(ctx: RunContext) -> int:
     for p in rebuild(out):
         console.print(f"wrote {p}", soft_wrap=True)
     return 0 if all(r["solved"] for r in rows) else 1
+
+
+def _warm(cfg: DictConfig, registry, problem, warmed: set) -> None:
+    """Build each distinct feasibility pipeline once in this process before its first run.
+
+    Runs are forked from this process (solve_isolated), so what a checker imports or loads the first
+    time (torch and a network, for the learned ones) is then shared by every run instead of being
+    charged to each.
+    """
+    from tampkit.tamp.pipeline import build_pipeline
+
+    names = tuple(plain(cfg.feasibility.pipeline))
+    if problem.scene is None or names in warmed:
+        return
+    warmed.add(names)
+    pipeline, _ = build_pipeline(list(names), registry, problem.scene, plain(cfg.checkers) or {}, int(cfg.seed))
+    pipeline.close()
 
 
 def solve_isolated(cfg: DictConfig, registry, problem) -> SolveResult:

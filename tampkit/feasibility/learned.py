@@ -25,7 +25,6 @@ import numpy as np
 
 from tampkit.errors import InputError
 from tampkit.feasibility import images, symmetry
-from tampkit.feasibility.checkpoint import Checkpoint, check_robot, load_checkpoint
 from tampkit.feasibility.protocol import CheckerContext, CheckerSpec, FeasibilityQuery, FeasibilityResult
 from tampkit.world.scene import DIRECTIONS
 
@@ -71,12 +70,14 @@ class LearnedChecker:
     refines = False
 
     def __init__(self, name: str, context: CheckerContext):
-        import torch
+        import torch    # imported here: registering the checker must not cost torch's import (a second)
+
+        from tampkit.feasibility.checkpoint import check_robot, load_checkpoint
 
         self.name = name
         self.settings = checker_settings(name, dict(context.settings or {}))
         key = f"checkers.{name}.checkpoint"
-        self.ckpt: Checkpoint = load_checkpoint(resolve_checkpoint(name, self.settings["checkpoint"]), key=key)
+        self.ckpt = load_checkpoint(resolve_checkpoint(name, self.settings["checkpoint"]), key=key)
         want = CENTRES.get(name)
         if want and self.ckpt.arch.image.centre != want:
             raise InputError(f"checkpoint {self.ckpt.path} is a {self.ckpt.arch.name} network on {self.ckpt.arch.image.name} "
