@@ -47,7 +47,7 @@ def summary_markdown(rows: list[dict], title: str) -> str:
     ref = [(res, authors_here(res)) for res in resolutions if authors_here(res)]
     if ref:
         lines += ["", "The authors' plain IDTMP (their code, this kind of machine; medians over successful "
-                  "runs, from shared/notes/reference-numbers.md):", "",
+                  "runs, from their public code; tampkit/experiments/reference.py):", "",
                   "| step (m) | locations | solver calls | MP calls | refined | task s | motion s | total s |",
                   "|---|---|---|---|---|---|---|---|"]
         for res, (locs, calls, task, motion, total, refined, mp) in ref:
