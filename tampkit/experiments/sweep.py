@@ -23,7 +23,6 @@ from __future__ import annotations
 import gc
 import sys
 import time
-from pathlib import Path
 
 from omegaconf import DictConfig
 
