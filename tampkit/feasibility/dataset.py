@@ -238,6 +238,23 @@ def robot_setup_of(manifest: dict[str, Any], source: str = "manifest.json") -> R
     return robot_setup(robot, key=f"{source}: config.robot")
 
 
+def load_shard(folder: Path, entry: dict[str, Any], check: bool = True) -> dict[str, np.ndarray]:
+    """The arrays of the manifest's shard entry; with check, its checksum and contents are verified first."""
+    p = folder / entry["file"]
+    if check:
+        try:
+            data = p.read_bytes()
+        except OSError as exc:
+            raise InputError(f"cannot read the shard ({exc.strerror or exc})", source=str(p)) from None
+        if sha256(data) != entry["sha256"]:
+            raise InputError(f"checksum mismatch (the manifest's sha256 {entry['sha256'][:12]}..., the file's "
+                             f"{sha256(data)[:12]}...): the shard is damaged or was replaced", source=str(p))
+    arrays = read_shard(p, entry["size"])
+    if check:
+        check_shard(arrays, entry["first"], str(p))
+    return arrays
+
+
 def verify(path: str | Path) -> list[str]:
     """Every problem of a dataset folder (manifest, each shard's checksum and contents, totals); [] if none."""
     folder = Path(path)
@@ -248,23 +265,10 @@ def verify(path: str | Path) -> list[str]:
     problems = []
     summaries = []
     for sh in m["shards"]:
-        p = folder / sh["file"]
         try:
-            data = p.read_bytes()
-        except OSError as exc:
-            problems.append(f"{p}: cannot read the shard ({exc.strerror or exc})")
-            continue
-        if sha256(data) != sh["sha256"]:
-            problems.append(f"{p}: checksum mismatch (the manifest's sha256 {sh['sha256'][:12]}..., "
-                            f"the file's {sha256(data)[:12]}...): the shard is damaged or was replaced")
-            continue
-        try:
-            arrays = read_shard(p, sh["size"])
-            check_shard(arrays, sh["first"], str(p))
+            summaries.append(shard_summary(load_shard(folder, sh)))
         except InputError as exc:
             problems.append(str(exc))
-            continue
-        summaries.append(shard_summary(arrays))
     if not problems:
         total = merge_summaries(summaries)
         for d in DIRECTIONS:
@@ -327,21 +331,7 @@ class FeasibilityDataset:
         """Load a dataset folder; with check, every shard's checksum and contents are verified first."""
         folder = Path(path)
         m = read_manifest(folder)
-        parts = []
-        for sh in m["shards"]:
-            p = folder / sh["file"]
-            if check:
-                try:
-                    data = p.read_bytes()
-                except OSError as exc:
-                    raise InputError(f"cannot read the shard ({exc.strerror or exc})", source=str(p)) from None
-                if sha256(data) != sh["sha256"]:
-                    raise InputError("checksum mismatch: the shard is damaged or was replaced "
-                                     "(`tampkit dataset verify` lists every problem)", source=str(p))
-            arrays = read_shard(p, sh["size"])
-            if check:
-                check_shard(arrays, sh["first"], str(p))
-            parts.append(arrays)
+        parts = [load_shard(folder, sh, check) for sh in m["shards"]]
         if not parts:
             raise InputError("the dataset holds no scenes", source=str(folder))
         joined = {n: np.concatenate([a[n] for a in parts]) for n in ARRAYS}

@@ -25,6 +25,7 @@ import numpy as np
 
 from tampkit.errors import InputError
 from tampkit.feasibility import images, symmetry
+from tampkit.feasibility.sampler import NEIGHBOUR
 from tampkit.feasibility.protocol import CheckerContext, CheckerSpec, FeasibilityQuery, FeasibilityResult
 from tampkit.world.scene import DIRECTIONS
 
@@ -157,8 +158,6 @@ class LearnedChecker:
 
     def _in_window(self, view: tuple[np.ndarray, np.ndarray], names: list[str]) -> tuple[str, ...]:
         """The view's movable bodies (not the target) whose footprint meets the image window (either orientation)."""
-        from tampkit.feasibility.sampler import NEIGHBOUR
-
         boxes, roles = view
         spec = self.ckpt.arch.image
         centre = images.window_centre(boxes, roles, spec)

@@ -44,7 +44,6 @@ DEFAULTS: dict[str, Any] = {
 }
 
 
-
 @dataclass
 class Inputs:
     """A batch of network inputs rendered from scene rows."""
