@@ -1,5 +1,7 @@
-"""The `tampkit` command: run, solve, plugins, check, replay, report.
+"""The `tampkit` command: run, solve, check, replay, view, report, dataset, plugins.
 
+Every command has its own `--help` (`tampkit COMMAND --help`, or `tampkit help COMMAND`), made from
+the same `Command` table that docs/cli.md is generated from, so the two cannot drift apart.
 Exit status: 0 solved (or done), 1 no plan within the limits, 2 bad input (a message naming the
 file, line or key; no traceback).
 """
@@ -8,34 +10,47 @@ from __future__ import annotations
 
 import os
 import sys
+import textwrap
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 from tampkit.errors import InputError, TampkitError
 
-USAGE = """usage: tampkit COMMAND [ARGS...]
 
-commands:
-  run [OVERRIDES...]                  compose conf/config.yaml with Hydra overrides and run it;
-                                      +experiment=NAME runs an experiment (unpack_sweep, ...); -m multiruns
-  solve DOMAIN [PROBLEM] [--scene SCENE] [--json OUT] [OVERRIDES...]
-                                      solve one problem; DOMAIN is a registered name or a domain file
-  check DOMAIN "(action args)" [--json] [OVERRIDES...]
-                                      one feasibility query in the initial state
-  replay PLAN.json [--gif OUT.gif] [--gui] [--check]
-                                      re-check and render a plan document
-  report RUN_DIR                      rebuild summary.md and figures from RUN_DIR/results.csv
-  dataset info DIR                    a feasibility dataset's size, label rates and failure reasons
-  dataset verify DIR                  check every shard (checksums, contents); exit 2 on any fault
-  dataset show DIR INDEX [--png OUT.png] [--pack OUT_DIR]
-                                      one sample: labels, images as PNG, the scene as a domain pack
-  plugins                             list registered strategies, checkers, domains, experiments
+@dataclass(frozen=True)
+class Option:
+    """A command-line option: --name [METAVAR] and what it does."""
 
-overrides: key=value, e.g. resolution=0.02 seed=3 feasibility=motion generalisation=state time_limit=60
-"""
+    name: str
+    metavar: str | None          # None: a flag without a value
+    help: str
+
+
+@dataclass(frozen=True)
+class Command:
+    """A subcommand: its synopsis, what it does, its options and example command lines."""
+
+    name: str
+    synopsis: str
+    summary: str
+    description: str
+    options: tuple[Option, ...]
+    examples: tuple[str, ...]
+    overrides: bool = False      # takes key=value settings
+    run: Callable[[list[str]], int] | None = None
+
+
+_OVERRIDES_HELP = ("key=value settings (any order, before or after the options), e.g. resolution=0.02 "
+                   "seed=3 feasibility=nfc checkers.motion.planner=RRT; docs/configuration.md lists every key")
+
+_DOMAIN_HELP = ("DOMAIN is a registered domain (`tampkit plugins` lists them), a pack folder (domain.pddl, "
+                "problem.pddl or p01.pddl ..., scene.yaml for TAMP), or a domain file; PROBLEM a problem file "
+                "(or a problem's name in the pack); --scene a scene file (default: scene.yaml beside the domain).")
 
 
 class _Help(Exception):
-    """Raised by --help inside a command: print the usage and exit 0."""
+    """Raised by --help inside a command: print that command's help and exit 0."""
 
 
 def _output_path(value: str, option: str) -> Path:
@@ -50,8 +65,11 @@ def _err(msg: str) -> None:
     print(f"tampkit: error: {msg}", file=sys.stderr)
 
 
-def _split(argv: list[str], options: dict[str, bool]) -> tuple[list[str], dict[str, str | bool], list[str]]:
-    """Positional arguments, options (name -> takes a value) and overrides, in any order."""
+def _split(argv: list[str], command: Command) -> tuple[list[str], dict[str, str | bool], list[str]]:
+    """Positional arguments, options and overrides, in any order (options as in command.options)."""
+    import difflib
+
+    options = {o.name: o.metavar is not None for o in command.options}
     positional, opts, overrides = [], {}, []
     i = 0
     while i < len(argv):
@@ -61,8 +79,11 @@ def _split(argv: list[str], options: dict[str, bool]) -> tuple[list[str], dict[s
         if a.startswith("--"):
             name, eq, val = a[2:].partition("=")
             if name not in options:
-                raise InputError(f"unknown option --{name} (options: "
-                                 f"{', '.join('--' + o for o in options) or 'none'})", source="command line")
+                close = difflib.get_close_matches(name, list(options), n=1)
+                hint = f"did you mean --{close[0]}? " if close else ""
+                raise InputError(f"unknown option --{name} ({hint}options of `tampkit {command.name}`: "
+                                 f"{', '.join('--' + o for o in options) or 'none'}; "
+                                 f"`tampkit {command.name} --help`)", source="command line")
             if options[name]:
                 if not eq:
                     i += 1
@@ -70,73 +91,100 @@ def _split(argv: list[str], options: dict[str, bool]) -> tuple[list[str], dict[s
                         raise InputError(f"--{name} needs a value", source="command line")
                     val = argv[i]
                 opts[name] = val
+            elif eq:
+                raise InputError(f"--{name} takes no value", source="command line")
             else:
                 opts[name] = True
-        elif (a[:1] in "+~" or "=" in a) and not Path(a).exists():
+        elif (a[:1] in "+~" or "=" in a) and not a.startswith("(") and not Path(a).exists():
             overrides.append(a)         # key=value, +key=value, ~key
         else:
             positional.append(a)
         i += 1
+    if overrides and not command.overrides:
+        raise InputError(f"`tampkit {command.name}` takes no settings (got {' '.join(overrides)})",
+                         source="command line")
     return positional, opts, overrides
+
+
+def command_help(cmd: Command, width: int = 100) -> str:
+    """The text `tampkit COMMAND --help` prints."""
+    wrap = lambda text, indent="  ": textwrap.fill(text, width, initial_indent=indent, subsequent_indent=indent,
+                                                  break_on_hyphens=False)
+    lines = [f"usage: tampkit {cmd.synopsis}", "", wrap(cmd.description, "")]
+    if cmd.options:
+        lines += ["", "options:"]
+        for o in cmd.options:
+            head = f"--{o.name}" + (f" {o.metavar}" if o.metavar else "")
+            body = textwrap.wrap(o.help, width - 26, break_on_hyphens=False)
+            lines.append(f"  {head:22s}  {body[0]}")
+            lines += [" " * 26 + b for b in body[1:]]
+    lines.append(f"  {'-h, --help':22s}  this help")
+    if cmd.overrides:
+        lines += ["", "settings:", wrap(_OVERRIDES_HELP)]
+    if cmd.examples:
+        lines += ["", "examples:"] + [f"  {e}" for e in cmd.examples]
+    return "\n".join(lines)
+
+
+def usage() -> str:
+    """The global usage: every command with its one-line summary."""
+    lines = ["usage: tampkit COMMAND [ARGS...]   (tampkit COMMAND --help: a command's options and examples)",
+             "", "commands:"]
+    for c in COMMANDS.values():
+        lines.append(f"  {c.name:9s} {c.summary}")
+    lines += ["", "exit status: 0 solved or done, 1 no plan within the limits, 2 bad input",
+              "documentation: docs/README.md (the user guide)"]
+    return "\n".join(lines)
 
 
 # ---------------------------------------------------------------------------------------------
 
 
-def _problem_overrides(domain: str, problem: str | None, scene: str | None):
-    """How DOMAIN/PROBLEM/--scene set the domain settings (applied after composition)."""
+def _domain_settings(domain: str, problem: str | None, scene: str | None) -> tuple[list[str], dict]:
+    """How DOMAIN/PROBLEM/--scene select the problem: overrides and domain.* values (set after composition)."""
+    from tampkit.domain_pack import looks_like_path, pack_files, pack_settings
     from tampkit.plugins.manager import registry
 
     reg = registry()
     values: dict[str, str | None] = {}
-    overrides: list[str] = []
-    if domain in reg.domains:
-        overrides.append(f"domain={domain}")
-    else:
-        p = Path(domain)
-        if not p.exists():
-            raise InputError(f"no registered domain and no file called {domain!r} "
-                             f"(domains: {', '.join(sorted(reg.domains))})", source="DOMAIN")
-        if p.is_dir():
-            folder = p
-            p = p / "domain.pddl"
-            if not p.is_file():
-                raise InputError("folder has no domain.pddl", source=str(domain))
-            if problem is None and (folder / "problem.pddl").is_file():
-                problem = str(folder / "problem.pddl")      # a pack folder: its own problem
-        values["file"] = str(p.resolve())
-        values["name"] = p.parent.name if p.name == "domain.pddl" else p.stem
-        if problem is None:
-            raise InputError("a domain file needs a PROBLEM file", source="PROBLEM")
-        scene_beside = p.parent / "scene.yaml"
-        if scene is None and scene_beside.is_file():
-            values["scene"] = str(scene_beside)
-    if problem is not None:
-        values["problem"] = problem
-    if scene is not None:
-        values["scene"] = scene
-    return overrides, values
+    if domain in reg.domains and not (Path(domain).exists() and "/" in domain):
+        if problem is not None:
+            values["problem"] = problem
+        if scene is not None:
+            if not Path(scene).is_file():
+                raise InputError("scene file not found", source=f"--scene {scene}")
+            values["scene"] = str(Path(scene).resolve())
+        return [f"domain={domain}"], values
+    if not looks_like_path(domain):
+        import difflib
+
+        close = difflib.get_close_matches(domain, list(reg.domains), n=1)
+        hint = f"did you mean {close[0]!r}? " if close else ""
+        raise InputError(f"no registered domain and no file or folder called {domain!r} ({hint}domains: "
+                         f"{', '.join(sorted(reg.domains))})", source="DOMAIN")
+    return [], pack_settings(pack_files(domain, problem, scene))
 
 
 def _compose_for(domain: str, problem: str | None, scene: str | None, overrides: list[str]):
     from tampkit.config import compose
     from tampkit.plugins.manager import registry
 
-    extra, values = _problem_overrides(domain, problem, scene)
+    extra, values = _domain_settings(domain, problem, scene)
     return compose(extra + overrides, registry(), domain=values)
 
 
 def cmd_solve(argv: list[str]) -> int:
-    """tampkit solve DOMAIN [PROBLEM] [--scene S] [--json OUT] [OVERRIDES]."""
+    """tampkit solve DOMAIN [PROBLEM] [--scene S] [--json OUT] [--quiet] [SETTINGS]."""
     from tampkit.io import write_json
     from tampkit.plugins.manager import registry
     from tampkit.tamp.solve import solve
 
-    pos, opts, overrides = _split(argv, {"json": True, "scene": True, "quiet": False})
+    pos, opts, overrides = _split(argv, COMMANDS["solve"])
     if not pos:
-        raise InputError("missing DOMAIN (a registered name or a domain file)", source="command line")
+        raise InputError("missing DOMAIN (a registered name, a pack folder or a domain file)", source="command line")
     if len(pos) > 2:
-        raise InputError(f"unexpected arguments {pos[2:]}", source="command line")
+        raise InputError(f"unexpected arguments {pos[2:]} (usage: tampkit {COMMANDS['solve'].synopsis})",
+                         source="command line")
     if "json" in opts:
         _output_path(str(opts["json"]), "--json")
     cfg = _compose_for(pos[0], pos[1] if len(pos) > 1 else None, opts.get("scene"), overrides)  # type: ignore[arg-type]
@@ -156,6 +204,8 @@ def cmd_solve(argv: list[str]) -> int:
         print("\r\033[K", end="", file=sys.stderr, flush=True)
     if not opts.get("quiet"):
         print(result.text())
+    elif not result.solved:
+        print(f"no plan: {result.reason}")
     if "json" in opts:
         path = write_json(str(opts["json"]), result.document())
         print(f"plan document: {path}")
@@ -163,27 +213,37 @@ def cmd_solve(argv: list[str]) -> int:
 
 
 def cmd_check(argv: list[str]) -> int:
-    """tampkit check DOMAIN "(action args)" [--json] [OVERRIDES]: one query in the initial state."""
+    """tampkit check DOMAIN [PROBLEM] "(action args)" [--scene S] [--json] [SETTINGS]: one query in the initial state."""
     import json
 
+    from tampkit.config import plain
     from tampkit.plugins.manager import registry
     from tampkit.tamp.pipeline import build_pipeline
     from tampkit.tamp.solve import load
-    from tampkit.config import plain
 
-    pos, opts, overrides = _split(argv, {"json": False, "scene": True, "problem": True})
-    if len(pos) != 2:
-        raise InputError('usage: tampkit check DOMAIN "(action arg ...)"', source="command line")
-    cfg = _compose_for(pos[0], opts.get("problem"), opts.get("scene"), overrides)  # type: ignore[arg-type]
+    pos, opts, overrides = _split(argv, COMMANDS["check"])
+    actions = [p for p in pos if p.strip().startswith("(")]
+    files = [p for p in pos if not p.strip().startswith("(")]
+    if len(actions) != 1 or not 1 <= len(files) <= 2:
+        raise InputError(f'usage: tampkit {COMMANDS["check"].synopsis} (the action in parentheses, '
+                         'e.g. "(pick-up red region1_0_0 pz)")', source="command line")
+    problem_arg = files[1] if len(files) > 1 else opts.get("problem")
+    cfg = _compose_for(files[0], problem_arg, opts.get("scene"), overrides)  # type: ignore[arg-type]
     problem = load(cfg, registry())
     if problem.interface is None:
-        raise InputError(f"domain {problem.name!r} has no scene: nothing geometric to check", source="DOMAIN")
+        raise InputError(f"domain {problem.name!r} has no scene: nothing geometric to check (give --scene)",
+                         source="DOMAIN")
     try:
-        action = problem.task.action(pos[1])
+        action = problem.task.action(actions[0])
     except KeyError:
-        raise InputError(f"no ground action {pos[1]} (pruned as unreachable, or misspelt; "
-                         f"e.g. {problem.task.actions[0] if problem.task.actions else 'none'})",
-                         source="ACTION") from None
+        import difflib
+
+        names = [str(a) for a in problem.task.actions]
+        close = difflib.get_close_matches(actions[0], names, n=3, cutoff=0.5)
+        hint = f"did you mean {', '.join(close)}?" if close else \
+            f"e.g. {names[0] if names else 'none'}"
+        raise InputError(f"no ground action {actions[0]} at resolution {cfg.resolution} (pruned as unreachable, "
+                         f"or misspelt; {hint})", source="ACTION") from None
     iface = problem.interface
     state = iface.initial_state()
     if not problem.task.applicable(action, problem.task.init):
@@ -219,26 +279,26 @@ def cmd_check(argv: list[str]) -> int:
     return 0 if final.feasible else 1
 
 
+def _size_option(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in str(text).lower().split("x"))
+        if w < 16 or h < 16 or w > 4096 or h > 4096:
+            raise ValueError
+    except ValueError:
+        raise InputError(f"expected WIDTHxHEIGHT (16 to 4096 pixels), got {text!r}", source="--size") from None
+    return w, h
+
+
 def cmd_replay(argv: list[str]) -> int:
-    """tampkit replay PLAN.json [--gif OUT] [--gui] [--check]."""
+    """tampkit replay PLAN.json [--gif OUT] [--size WxH] [--fps N] [--gui] [--quiet]."""
     from tampkit.world.replay import check_plan_document, load_plan_document, render_gif, show_gui
 
-    pos, opts, overrides = _split(argv, {"gif": True, "gui": False, "size": True, "fps": True})
+    pos, opts, _ = _split(argv, COMMANDS["replay"])
     if len(pos) != 1:
-        raise InputError("usage: tampkit replay PLAN.json [--gif OUT.gif] [--size WxH] [--fps N] [--gui]",
-                         source="command line")
-    if overrides:
-        raise InputError(f"replay takes no overrides (got {' '.join(overrides)})", source="command line")
+        raise InputError(f"usage: tampkit {COMMANDS['replay'].synopsis}", source="command line")
     kwargs = {}
     if "size" in opts:
-        try:
-            w, h = (int(v) for v in str(opts["size"]).lower().split("x"))
-            if w < 16 or h < 16 or w > 4096 or h > 4096:
-                raise ValueError
-        except ValueError:
-            raise InputError(f"expected WIDTHxHEIGHT (16 to 4096 pixels), got {opts['size']!r}",
-                             source="--size") from None
-        kwargs["size"] = (w, h)
+        kwargs["size"] = _size_option(str(opts["size"]))
     if "fps" in opts:
         try:
             kwargs["fps"] = int(str(opts["fps"]))
@@ -247,53 +307,105 @@ def cmd_replay(argv: list[str]) -> int:
         except ValueError:
             raise InputError(f"expected frames per second from 1 to 100, got {opts['fps']!r}",
                              source="--fps") from None
+    if ("size" in opts or "fps" in opts) and "gif" not in opts:
+        raise InputError("--size and --fps set the animation: give --gif OUT.gif too", source="command line")
     if "gif" in opts:
         _output_path(str(opts["gif"]), "--gif")
-    doc = load_plan_document(pos[0])
+    doc = load_plan_document(pos[0], require_plan=True)
     problems = check_plan_document(doc)
     if problems:
         print(f"{pos[0]}: the dense replay found {len(problems)} problem(s):")
         for p in problems[:20]:
             print(f"  - {p}")
-    else:
-        print(f"{pos[0]}: {len(doc.get('plan', []))} steps replay collision-free")
+    elif not opts.get("quiet"):
+        print(f"{pos[0]}: {len(doc['plan'])} steps replay collision-free")
     if "gif" in opts:
         out = render_gif(doc, str(opts["gif"]), **kwargs)
-        print(f"animation: {out}")
+        if not opts.get("quiet"):
+            print(f"animation: {out}")
     if opts.get("gui"):
         show_gui(doc)
     return 1 if problems else 0
 
 
+def cmd_view(argv: list[str]) -> int:
+    """tampkit view PLAN.json [--port N] [--host H]: the plan as an interactive 3-D page in a browser."""
+    from tampkit.world.replay import load_plan_document
+
+    pos, opts, _ = _split(argv, COMMANDS["view"])
+    if len(pos) != 1:
+        raise InputError(f"usage: tampkit {COMMANDS['view'].synopsis}", source="command line")
+    port = 8080
+    if "port" in opts:
+        try:
+            port = int(str(opts["port"]))
+            if not 0 <= port <= 65535:
+                raise ValueError
+        except ValueError:
+            raise InputError(f"expected a port number from 0 to 65535, got {opts['port']!r}", source="--port") from None
+    doc = load_plan_document(pos[0], require_plan=True)
+    from tampkit.world.viewer import serve
+
+    serve(doc, host=str(opts.get("host", "127.0.0.1")), port=port, title=Path(pos[0]).name)
+    return 0
+
+
 def cmd_plugins(argv: list[str]) -> int:
-    """tampkit plugins: every registered name and the distribution that registered it."""
+    """tampkit plugins: every registered name, the distribution that registered it, and its settings."""
+    from tampkit.config import group_options
     from tampkit.plugins.manager import KINDS, registry
 
+    _split(argv, COMMANDS["plugins"])
     reg = registry()
+    width = 100
     for kind in KINDS:
         table = getattr(reg, kind)
         print(f"{kind}:")
         for name in sorted(table):
             r = table[name]
             desc = getattr(r.spec, "description", "") or ""
-            extra = ""
+            tag = ""
             if kind == "checkers":
-                extra = " [refines]" if r.spec.refines else " [screen]"
+                tag = "[refines] " if r.spec.refines else "[screen] "
             if kind == "domains":
-                extra = " [scene]" if r.spec.scene else " [symbolic]"
-            print(f"  {name:18s} {r.distribution:12s}{extra} {desc[:80]}")
-    from tampkit.config import group_options
-
+                tag = "[scene] " if r.spec.scene else "[symbolic] "
+            print(f"  {name}  ({r.distribution}) {tag}".rstrip())
+            text = desc
+            if text.strip():
+                print(textwrap.fill(text, width, initial_indent="      ", subsequent_indent="      ",
+                                    break_on_hyphens=False, break_long_words=False))
+            defaults = dict(getattr(r.spec, "defaults", {}) or {})
+            if defaults and kind in ("checkers", "strategies", "locations"):
+                prefix = {"checkers": f"checkers.{name}.", "strategies": "strategy.",
+                          "locations": f"locations.{name}."}[kind]
+                items = [f"{prefix}{k}={_show(v)}" for k, v in defaults.items()]
+                print(textwrap.fill("settings: " + "  ".join(items), width, initial_indent="      ",
+                                    subsequent_indent="        ", break_on_hyphens=False, break_long_words=False))
     print("experiment configs (+experiment=NAME, conf/experiment/):")
     for name in group_options("experiment", reg):
         print(f"  {name}")
     return 0
 
 
+def _show(value) -> str:
+    """A default as it is written on the command line."""
+    if value is None:
+        return "null"
+    if value == "":
+        return "''"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ",".join(_show(v) for v in value) + "]"
+    return str(value)
+
+
 def cmd_run(argv: list[str]) -> int:
-    """tampkit run [OVERRIDES]: Hydra main over conf/config.yaml."""
+    """tampkit run [SETTINGS]: Hydra main over conf/config.yaml."""
     from tampkit.experiments.runner import main_with_hydra
 
+    if any(a in ("-h", "--help") for a in argv):
+        raise _Help()
     return main_with_hydra(argv)
 
 
@@ -301,10 +413,10 @@ def cmd_report(argv: list[str]) -> int:
     """tampkit report RUN_DIR."""
     from tampkit.experiments.report import rebuild
 
-    if len(argv) != 1:
-        raise InputError("usage: tampkit report RUN_DIR", source="command line")
-    written = rebuild(argv[0])
-    for p in written:
+    pos, _, _ = _split(argv, COMMANDS["report"])
+    if len(pos) != 1:
+        raise InputError(f"usage: tampkit {COMMANDS['report'].synopsis}", source="command line")
+    for p in rebuild(pos[0]):
         print(p)
     return 0
 
@@ -313,13 +425,14 @@ def cmd_dataset(argv: list[str]) -> int:
     """tampkit dataset info|verify|show DIR ..."""
     from tampkit.feasibility import dataset as ds
 
+    if argv and argv[0] in ("-h", "--help"):
+        raise _Help()
     sub = argv[0] if argv else ""
     if sub not in ("info", "verify", "show"):
-        raise InputError("usage: tampkit dataset info|verify|show DIR [INDEX --png OUT.png --pack OUT_DIR]",
-                         source="command line")
-    pos, opts, overrides = _split(argv[1:], {"png": True, "pack": True} if sub == "show" else {})
-    if overrides:
-        raise InputError(f"dataset {sub} takes no overrides (got {' '.join(overrides)})", source="command line")
+        raise InputError(f"usage: tampkit {COMMANDS['dataset'].synopsis}", source="command line")
+    pos, opts, _ = _split(argv[1:], COMMANDS["dataset"])
+    if sub != "show" and opts:
+        raise InputError(f"--{next(iter(opts))} is an option of `tampkit dataset show`", source="command line")
     if sub in ("info", "verify"):
         if len(pos) != 1:
             raise InputError(f"usage: tampkit dataset {sub} DIR", source="command line")
@@ -382,16 +495,106 @@ def _dataset_show(folder: str, index_text: str, opts: dict) -> int:
     return 0
 
 
-COMMANDS = {"run": cmd_run, "solve": cmd_solve, "check": cmd_check, "replay": cmd_replay,
-            "report": cmd_report, "plugins": cmd_plugins, "dataset": cmd_dataset}
+
+
+def cmd_help(argv: list[str]) -> int:
+    """tampkit help [COMMAND]."""
+    if not argv:
+        print(usage())
+        return 0
+    cmd = COMMANDS.get(argv[0])
+    if cmd is None:
+        raise InputError(f"unknown command {argv[0]!r} (commands: {', '.join(COMMANDS)})", source="command line")
+    print(command_help(cmd))
+    return 0
+
+
+_COMMAND_LIST = [
+    Command("solve", "solve DOMAIN [PROBLEM] [--scene SCENE] [--json OUT.json] [--quiet] [SETTINGS...]",
+            "solve one problem: a registered domain, a pack folder, or PDDL files",
+            "Solve one problem with the configured strategy and feasibility pipeline; print the plan (every step "
+            "checked symbolically and geometrically) and statistics. " + _DOMAIN_HELP,
+            (Option("scene", "SCENE.yaml", "the scene file (geometry and its bindings to the PDDL)"),
+             Option("json", "OUT.json", "write the plan document (docs/plan-document.md), atomically"),
+             Option("quiet", None, "print nothing but the plan document's path (and a reason if unsolved)")),
+            ("tampkit solve unpack resolution=0.1 --json plan.json",
+             "tampkit solve path/to/my_pack/ feasibility=nfc",
+             "tampkit solve my/domain.pddl my/problem.pddl --scene my/scene.yaml",
+             "tampkit solve blocksworld p03"),
+            overrides=True, run=cmd_solve),
+    Command("check", 'check DOMAIN [PROBLEM] "(ACTION ARGS...)" [--scene SCENE] [--json] [SETTINGS...]',
+            "ask the feasibility pipeline about one action in the initial state",
+            "Ask the feasibility pipeline (screens, then the refiner) about one ground action in the initial "
+            "state and print each checker's answer; exit 0 feasible, 1 infeasible. " + _DOMAIN_HELP,
+            (Option("scene", "SCENE.yaml", "the scene file"),
+             Option("problem", "PROBLEM.pddl", "the problem file (also accepted as a positional argument)"),
+             Option("json", None, "print the answers as JSON")),
+            ('tampkit check unpack "(pick-up red region1_0_-1 pz)" resolution=0.1',
+             'tampkit check path/to/my_pack/ "(pick-up box1 table_0_0 px)" feasibility=nfc'),
+            overrides=True, run=cmd_check),
+    Command("run", "run [SETTINGS...] [-m] [+experiment=NAME]",
+            "compose the settings with Hydra and solve once or run an experiment",
+            "Compose conf/config.yaml with Hydra overrides and run one job (a solve) or an experiment "
+            "(+experiment=NAME); -m runs a sweep of jobs through any Hydra launcher. domain=NAME takes a "
+            "registered domain, domain=PATH a pack folder or a domain file. Outputs go into the Hydra run "
+            "directory (hydra.run.dir=DIR moves it). Hydra's own options (--cfg job, --info, --hydra-help) work.",
+            (),
+            ("tampkit run +experiment=unpack_sweep quick=true",
+             "tampkit run domain=path/to/my_pack/ resolution=0.05",
+             "tampkit run -m seed=0,1,2 hydra/launcher=joblib"),
+            overrides=True, run=cmd_run),
+    Command("replay", "replay PLAN.json [--gif OUT.gif [--size WxH] [--fps N]] [--gui] [--quiet]",
+            "re-check a plan document densely; render it as a GIF or in pybullet's window",
+            "Validate a plan document against its JSON Schema, rebuild its scene in plain pybullet and replay every "
+            "trajectory densely (collisions, joint limits, grasps); exit 0 when it is valid, 1 when the replay "
+            "finds a problem, 2 for a document that is malformed or holds no plan.",
+            (Option("gif", "OUT.gif", "also render an animated GIF (no display needed), written atomically"),
+             Option("size", "WxH", "the GIF's size in pixels (default 320x240)"),
+             Option("fps", "N", "the GIF's frames per second (default 20)"),
+             Option("gui", None, "replay in pybullet's GUI window (needs a display; remotely, use `tampkit view`)"),
+             Option("quiet", None, "print only the problems found")),
+            ("tampkit replay plan.json", "tampkit replay plan.json --gif plan.gif --size 480x360 --fps 25"),
+            run=cmd_replay),
+    Command("view", "view PLAN.json [--port N] [--host ADDRESS]",
+            "serve the scene and the plan as an interactive 3-D page (a browser viewer)",
+            "Serve the plan document's scene and plan as an interactive 3-D page (viser): a timeline slider, "
+            "play/pause, the carried body following the gripper, and the plan steps beside it. Open the printed "
+            "address in a browser; on a remote machine forward the port with `ssh -L 8080:localhost:8080 HOST`. "
+            "Stop it with Ctrl-C.",
+            (Option("port", "N", "the port (default 8080; 0 picks a free one)"),
+             Option("host", "ADDRESS", "the address to listen on (default 127.0.0.1: only this machine, "
+                                      "or through SSH forwarding)")),
+            ("tampkit view plan.json", "tampkit view plan.json --port 8090"),
+            run=cmd_view),
+    Command("report", "report RUN_DIR", "rebuild an experiment's summary.md and figures from its results.csv",
+            "Rebuild summary.md and the figures of an experiment's run directory from its results.csv.",
+            (), ("tampkit report outputs/2026-01-01/12-00-00",), run=cmd_report),
+    Command("dataset", "dataset info|verify|show DIR [INDEX] [--png OUT.png] [--pack OUT_DIR]",
+            "inspect a feasibility dataset: info, verify, show one sample",
+            "info: a feasibility dataset's size, label rates and failure reasons. verify: check every shard "
+            "(checksums, arrays, labels); exit 2 on any fault. show DIR INDEX: one sample's labels, its images "
+            "as PNG, its scene as a domain pack.",
+            (Option("png", "OUT.png", "show: write the sample's figure"),
+             Option("pack", "OUT_DIR", "show: write the sample's scene as a domain pack")),
+            ("tampkit dataset info data/train", "tampkit dataset show data/train 0 --pack scene0/"),
+            run=cmd_dataset),
+    Command("plugins", "plugins",
+            "list the registered strategies, checkers, location generators, domains, experiments",
+            "List every registered strategy, feasibility checker, location generator, domain and experiment, the "
+            "distribution (package) that registered it, and its settings with their defaults.",
+            (), ("tampkit plugins",), run=cmd_plugins),
+    Command("help", "help [COMMAND]", "the global usage, or a command's options and examples",
+            "Print the list of commands, or one command's help.", (), ("tampkit help solve",), run=cmd_help),
+]
+COMMANDS: dict[str, Command] = {c.name: c for c in _COMMAND_LIST}
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `tampkit` console script."""
     argv = list(sys.argv[1:] if argv is None else argv)
     os.environ.setdefault("HYDRA_FULL_ERROR", "0")
-    if not argv or argv[0] in ("-h", "--help", "help"):
-        print(USAGE)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(usage())
         return 0 if argv else 2
     if argv[0] in ("--version", "version"):
         from tampkit import __version__
@@ -400,12 +603,15 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     cmd = COMMANDS.get(argv[0])
     if cmd is None:
-        _err(f"unknown command {argv[0]!r}\n{USAGE}")
+        import difflib
+
+        close = difflib.get_close_matches(argv[0], list(COMMANDS), n=1)
+        _err(f"unknown command {argv[0]!r}" + (f" (did you mean {close[0]!r}?)" if close else "") + f"\n{usage()}")
         return 2
     try:
-        return cmd(argv[1:])
+        return cmd.run(argv[1:])  # type: ignore[misc]
     except _Help:
-        print(USAGE)
+        print(command_help(cmd))
         return 0
     except TampkitError as exc:      # bad input, or a request this machine cannot serve (no display)
         _err(str(exc))
@@ -413,3 +619,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         _err("interrupted")
         return 130
+    except BrokenPipeError:           # `tampkit solve ... | head`: the reader left; not an error of ours
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0

@@ -187,8 +187,58 @@ def prepare_config_store(reg) -> None:
     _prepared = True
 
 
-def _explain(exc: BaseException, reg) -> InputError:
-    """A Hydra / OmegaConf composition error as an InputError naming the key."""
+def known_keys(reg) -> list[str]:
+    """Every settable dotted key of the schema with the plugins of registry reg (for "did you mean")."""
+    schema = OmegaConf.structured(TampkitConfig)
+    keys: list[str] = []
+
+    def walk(node, prefix: str) -> None:
+        for k in node.keys():
+            full = f"{prefix}{k}"
+            child = node._get_node(k)
+            keys.append(full)
+            if isinstance(child, DictConfig) and not child._is_none():
+                walk(child, full + ".")
+
+    walk(schema, "")
+    for name, r in reg.checkers.items():
+        keys.append(f"checkers.{name}")
+        keys.extend(f"checkers.{name}.{k}" for k in r.spec.defaults)
+    for r in reg.strategies.values():
+        keys.extend(f"strategy.{k}" for k in r.spec.defaults)
+    for name, r in getattr(reg, "locations", {}).items():
+        keys.extend(f"locations.{name}.{k}" for k in r.spec.defaults)
+    return sorted(set(keys))
+
+
+def did_you_mean(word: str, candidates, n: int = 1) -> str:
+    """' (did you mean X?)' for the candidates closest to word, or ''."""
+    import difflib
+
+    close = difflib.get_close_matches(word, list(candidates), n=n, cutoff=0.6)
+    if not close:
+        return ""
+    return " (did you mean " + " or ".join(close) + "?)"
+
+
+def _override_key(text: str) -> str:
+    return text.split("=", 1)[0].lstrip("+~")
+
+
+def _wrong_section(key: str, reg) -> InputError | None:
+    """The documented-elsewhere forms: feasibility.NAME.KEY (checker settings live in checkers.NAME.KEY)."""
+    parts = key.split(".")
+    if len(parts) >= 2 and parts[0] == "feasibility" and parts[1] in reg.checkers:
+        rest = ".".join(parts[2:])
+        right = f"checkers.{parts[1]}" + (f".{rest}" if rest else "")
+        return InputError(f"checker settings are not under feasibility.*: write {right}=VALUE "
+                          f"(feasibility=NAME picks the pipeline; checkers.NAME.KEY sets a checker; "
+                          f"`tampkit plugins` lists each checker's settings)", source=key)
+    return None
+
+
+def _explain(exc: BaseException, reg, overrides: list[str] = ()) -> InputError:
+    """A Hydra / OmegaConf composition error as an InputError naming the key (with a suggestion)."""
     cause = exc
     while cause.__cause__ is not None and not hasattr(cause, "full_key"):
         cause = cause.__cause__
@@ -200,15 +250,22 @@ def _explain(exc: BaseException, reg) -> InputError:
         inner = [l.strip() for l in str(cause).splitlines() if l.strip()]
         if inner:
             msg = inner[0]
-    if "is not in struct" in text or "not in struct" in msg:
-        missing = key or msg
-        msg = "unknown key (not a tampkit setting; see conf/config.yaml or `tampkit plugins`)"
-        key = missing
     m = re.search(r"Could not (?:find|load) '([\w/]+)/([^']+)'", text)
     if m:
         group, option = m.group(1).split("/")[-1], m.group(2)
-        return InputError(f"no option {option!r} (options: {', '.join(group_options(group, reg)) or 'none'})",
+        options = group_options(group, reg)
+        return InputError(f"no option {option!r}{did_you_mean(option, options)} (options: {', '.join(options) or 'none'})",
                           source=group)
+    if "not in struct" in text or re.search(r"Key '[^']+' not in '\w+'", text) or "Could not override" in text:
+        # the override as the user wrote it: the one whose key starts with the failing key
+        written = next((_override_key(o) for o in overrides
+                        if key and (_override_key(o) == key or _override_key(o).startswith(f"{key}."))), key or msg)
+        wrong = _wrong_section(str(written), reg)
+        if wrong is not None:
+            return wrong
+        hint = did_you_mean(str(written), known_keys(reg))
+        return InputError(f"unknown key{hint} (not a tampkit setting; docs/configuration.md lists every key, "
+                          f"`tampkit plugins` the checkers' settings)", source=str(written))
     return InputError(msg, source=str(key) if key else "overrides")
 
 
@@ -233,7 +290,10 @@ def compose(overrides: list[str], reg, domain: dict[str, Any] | None = None) -> 
     from hydra import initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
 
+    from tampkit.domain_pack import expand_domain_overrides
+
     prepare_config_store(reg)
+    overrides = expand_domain_overrides(list(overrides))      # domain=PATH names a pack's files
     if GlobalHydra.instance().is_initialized():
         GlobalHydra.instance().clear()
     try:
@@ -242,7 +302,7 @@ def compose(overrides: list[str], reg, domain: dict[str, Any] | None = None) -> 
     except InputError:
         raise
     except Exception as exc:  # hydra and omegaconf raise several kinds for bad overrides
-        raise _explain(exc, reg) from None
+        raise _explain(exc, reg, overrides) from None
     if domain:
         from omegaconf import open_dict
 
@@ -265,8 +325,8 @@ def _check_settings(values: dict, defaults: dict, where: str) -> None:
         if key == "name":
             continue
         if key not in defaults:
-            raise InputError(f"unknown setting (known: {', '.join(sorted(defaults)) or 'none'})",
-                             source=f"{where}.{key}")
+            raise InputError(f"unknown setting{did_you_mean(key, defaults)} "
+                             f"(known: {', '.join(sorted(defaults)) or 'none'})", source=f"{where}.{key}")
         d = defaults[key]
         if d is None or value is None:
             continue
@@ -299,8 +359,11 @@ def validate(cfg: DictConfig, reg) -> None:
         for key in section.keys():
             if key not in known:
                 prefix = "" if section is cfg else ("domain." if schema is DomainConfig else "feasibility.")
-                raise InputError("unknown key (not a tampkit setting; see conf/config.yaml)",
-                                 source=f"{prefix}{key}")
+                wrong = _wrong_section(f"{prefix}{key}", reg)
+                if wrong is not None:
+                    raise wrong
+                raise InputError(f"unknown key{did_you_mean(f'{prefix}{key}', known_keys(reg))} (not a tampkit "
+                                 "setting; docs/configuration.md lists every key)", source=f"{prefix}{key}")
     if cfg.resolution <= 0:
         raise InputError(f"must be positive, got {cfg.resolution}", source="resolution")
     if cfg.time_limit <= 0:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -49,7 +50,7 @@ def shipped_domains() -> list[DomainSpec]:
             if not line.strip().startswith(";"):
                 break
             comment.append(line.strip().lstrip(";").strip())
-        desc = " ".join(comment).split(". ")[0].rstrip(".")
+        desc = first_sentence(" ".join(comment))
         specs.append(DomainSpec(folder.name, str(dom), str(problem),
                                 str(scene) if scene.is_file() else None, desc))
     return specs
@@ -67,3 +68,95 @@ def resolve_problem_file(spec: DomainSpec, problem: str | None) -> str:
             return str(cand)
     raise InputError("problem file not found (also looked beside the domain, in "
                      f"{spec.directory})", source=problem)
+
+
+def first_sentence(text: str) -> str:
+    """The first sentence of text; a full stop after a short word ("Fig. 1", "e.g.") does not end it."""
+    return re.split(r"(?<=[a-z]{3})\.\s", text.strip(), maxsplit=1)[0].rstrip(".").strip()
+
+
+def pddl_domain_name(domain_file: str | Path) -> str:
+    """The name a domain file gives itself in `(define (domain NAME)`; "" if it cannot be read."""
+    try:
+        text = Path(domain_file).read_text()
+    except (OSError, UnicodeDecodeError):
+        return ""
+    m = re.search(r"\(\s*define\s*\(\s*domain\s+([^\s()]+)", re.sub(r";[^\n]*", "", text), re.I)
+    return m.group(1) if m else ""
+
+
+@dataclass(frozen=True)
+class PackFiles:
+    """A problem given as files: a pack folder, or a domain file with a problem file and an optional scene."""
+
+    name: str
+    domain: str
+    problem: str
+    scene: str | None
+
+
+def looks_like_path(value: str) -> bool:
+    """Whether a DOMAIN argument names files rather than a registered domain."""
+    return "/" in value or value.endswith(".pddl") or value in (".", "..") or Path(value).exists()
+
+
+def pack_files(domain: str, problem: str | None = None, scene: str | None = None,
+               source: str = "DOMAIN") -> PackFiles:
+    """The files a DOMAIN path names: a pack folder (domain.pddl, its problem, scene.yaml if present)
+    or a domain file (a problem file is then needed; a scene.yaml beside the domain file is used
+    unless scene is given). Relative problem and scene names are also looked up in the pack."""
+    p = Path(domain)
+    if not p.exists():
+        raise InputError("no such file or folder", source=f"{source} {domain}")
+    folder = p if p.is_dir() else p.parent
+    if p.is_dir():
+        p = p / "domain.pddl"
+        if not p.is_file():
+            found = sorted(x.name for x in folder.glob("*.pddl"))
+            raise InputError("a pack folder needs a domain.pddl" + (f" (it has {', '.join(found)})" if found else ""),
+                             source=f"{source} {domain}")
+    if problem is None:
+        candidates = [folder / "problem.pddl", *sorted(folder.glob("p[0-9]*.pddl"))]
+        chosen = next((c for c in candidates if c.is_file() and c != p), None)
+        if chosen is None:
+            raise InputError("no problem file: give PROBLEM (a pack folder has problem.pddl or p01.pddl ...)",
+                             source=f"{source} {domain}")
+        problem_path = chosen
+    else:
+        problem_path = Path(problem)
+        if not problem_path.is_file():
+            for cand in (folder / problem, folder / f"{problem}.pddl"):
+                if cand.is_file():
+                    problem_path = cand
+                    break
+            else:
+                raise InputError(f"problem file not found (also looked in {folder})", source=problem)
+    if scene is not None:
+        if not Path(scene).is_file():
+            raise InputError("scene file not found", source=f"--scene {scene}")
+        scene_path: Path | None = Path(scene)
+    else:
+        beside = folder / "scene.yaml"
+        scene_path = beside if beside.is_file() else None
+    name = folder.resolve().name if p.name == "domain.pddl" else p.stem
+    return PackFiles(name, str(p.resolve()), str(problem_path.resolve()),
+                     str(scene_path.resolve()) if scene_path is not None else None)
+
+
+def pack_settings(files: PackFiles) -> dict[str, str | None]:
+    """The domain.* settings that select these files."""
+    return {"name": files.name, "file": files.domain, "problem": files.problem, "scene": files.scene}
+
+
+def expand_domain_overrides(overrides: list[str]) -> list[str]:
+    """Overrides with `domain=PATH` (a pack folder or a domain file) turned into the domain.* settings
+    that name its files, so that `tampkit run` and experiments take custom packs like `solve` does."""
+    out: list[str] = []
+    for o in overrides:
+        key, eq, value = o.partition("=")
+        if eq and key == "domain" and "," not in value and looks_like_path(value):
+            settings = pack_settings(pack_files(value, source="domain="))
+            out.extend(f"domain.{k}=null" if v is None else f"domain.{k}='{v}'" for k, v in settings.items())
+        else:
+            out.append(o)
+    return out

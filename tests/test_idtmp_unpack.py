@@ -249,7 +249,9 @@ def test_replay_options_and_documents_are_checked(tampkit_cli, tmp_path, solved0
                       (["--gif", str(tmp_path / "a.gif"), "--fps", "0"], "--fps"),
                       (["--gif", str(tmp_path / "a.gif"), "--size", "10x"], "--size"),
                       (["--gif", str(tmp_path)], "--gif"),
-                      (["seed=3"], "overrides")):
+                      (["--size", "64x48"], "--gif OUT.gif"),
+                      (["--check"], "unknown option --check"),
+                      (["seed=3"], "takes no settings")):
         r = tampkit_cli("replay", str(plan), *args)
         assert r.returncode == 2 and key in r.stderr and "Traceback" not in r.stderr, (args, r.stderr)
     doc = solved01.document()
@@ -269,6 +271,7 @@ def test_gui_without_display_is_exit_2(tampkit_cli, tmp_path, solved01):
     plan.write_text(json.dumps(solved01.document()))
     r = tampkit_cli("replay", str(plan), "--gui", env={"DISPLAY": "", "WAYLAND_DISPLAY": ""})
     assert r.returncode == 2 and "display" in r.stderr and "Traceback" not in r.stderr
+    assert "--gui needs a display" in r.stderr and "tampkit view" in r.stderr and "show_gui" not in r.stderr
 
 
 @pytest.mark.parametrize("edit,key", [

@@ -50,9 +50,13 @@ def pick(scene, state, body):
 
 def document(scene, steps):
     """A plan document holding the given (kind, body, result) steps."""
-    plan = [{"kind": kind, "body": body, "trajectory": [list(q) for q in r.trajectory],
+    plan = [{"action": f"{kind}-{body}", "args": [body], "kind": kind, "body": body,
+             "trajectory": [list(q) for q in r.trajectory],
              "attached": r.attached, "grasp": r.grasp.body_in_hand.to_json()} for kind, body, r in steps]
-    return json.loads(json.dumps({"scene": scene_document(scene), "plan": plan}))   # as read from a file
+    return json.loads(json.dumps({"solved": True, "problem": {"domain": "unpack", "seed": 0, "strategy": "test"},
+                                  "plan": plan, "stats": {"total_time": 0.0, "solver_calls": 0, "plans_tried": 0,
+                                                          "horizon": len(plan)},
+                                  "scene": scene_document(scene)}))   # as read from a file
 
 
 # -- the Unpack story -------------------------------------------------------------------------------
@@ -316,8 +320,20 @@ def test_load_plan_document(scene, initial, checker, tmp_path):
     with pytest.raises(InputError, match="bad.json:1"):
         load_plan_document(tmp_path / "bad.json")
     (tmp_path / "nokey.json").write_text('{"plan": []}')
-    with pytest.raises(InputError, match="scene"):
+    with pytest.raises(InputError, match="'solved' is a required property.*schema"):
         load_plan_document(tmp_path / "nokey.json")
+    # the JSON Schema names the key at fault
+    doc = json.loads(path.read_text())
+    doc["scene"]["bodies"][0]["half_extents"] = [0.1, 0.1]
+    (tmp_path / "short.json").write_text(json.dumps(doc))
+    with pytest.raises(InputError, match=r"scene.bodies\[0\].half_extents"):
+        load_plan_document(tmp_path / "short.json")
+    # an unsolved document: nothing to replay, said plainly
+    (tmp_path / "unsolved.json").write_text(json.dumps({**json.loads(path.read_text()), "solved": False,
+                                                          "plan": [], "reason": "time limit"}))
+    assert load_plan_document(tmp_path / "unsolved.json")["solved"] is False
+    with pytest.raises(InputError, match="holds no plan.*time limit"):
+        load_plan_document(tmp_path / "unsolved.json", require_plan=True)
 
 
 # -- the reach bound, failure kinds, the check budget, swapping scenes -----------------------------

@@ -66,7 +66,10 @@ def main_with_hydra(argv: list[str]) -> int:
     """Validate the overrides, then hand the command line to hydra.main."""
     import hydra
 
+    from tampkit.domain_pack import expand_domain_overrides
+
     prepare_config_store(registry())
+    argv = expand_domain_overrides(argv)          # domain=PATH: a pack folder or a domain file
     if not any(a in ("--help", "-h", "--hydra-help", "--info") or a.startswith("--cfg") for a in argv):
         _prevalidate(argv)
 

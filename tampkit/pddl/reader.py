@@ -18,8 +18,45 @@ def _quiet_environment():
     return env
 
 
+def _find(source: str, pattern: str, nth: int = 1) -> tuple[int | None, int | None]:
+    """(line, column) of the nth match of a regex in a PDDL file, comments ignored; (None, None) if absent."""
+    try:
+        text = Path(source).read_text()
+    except (OSError, UnicodeDecodeError):
+        return None, None
+    for k, line in enumerate(text.splitlines(), 1):
+        code = line.split(";", 1)[0]
+        for m in re.finditer(pattern, code, re.I):
+            nth -= 1
+            if nth == 0:
+                return k, m.start(1) + 1 if m.groups() else m.start() + 1
+    return None, None
+
+
+def _known_fault(exc: Exception, source: str) -> InputError | None:
+    """Faults unified-planning reports without a place: an undeclared type, a name declared twice."""
+    text = str(exc).strip()
+    if isinstance(exc, KeyError) and exc.args and isinstance(exc.args[0], str):
+        name = exc.args[0]
+        line, col = _find(source, rf"-\s*({re.escape(name)})(?![\w-])")
+        if line is not None:
+            return InputError(f"unknown type {name!r} (the domain's :types do not declare it)", source=source,
+                              line=line, column=col)
+        return InputError(f"unknown name {name!r} (not declared by the domain)", source=source)
+    m = re.match(r"Name (\S+) already defined", text)
+    if m:
+        name = m.group(1)
+        line, col = _find(source, rf"(?<![\w?-])({re.escape(name)})(?![\w-])", nth=2)
+        return InputError(f"{name!r} is declared twice (objects, constants, types, predicates and actions share "
+                          "one namespace)", source=source, line=line, column=col)
+    return None
+
+
 def _fault(exc: Exception, source: str, domain=None) -> InputError:
     """Turn a unified-planning / pyparsing exception into an InputError naming file and line."""
+    known = _known_fault(exc, source)
+    if known is not None:
+        return known
     line = getattr(exc, "lineno", None)
     col = getattr(exc, "col", None)
     text = str(exc).strip() or type(exc).__name__

@@ -36,9 +36,13 @@ class Registry:
         """The spec registered under name, or an InputError listing the known names."""
         table: dict[str, Registered] = getattr(self, kind)
         if name not in table:
+            import difflib
+
             known = ", ".join(sorted(table)) or "none"
             what = kind[:-1] if kind != "strategies" else "strategy"
-            raise InputError(f"unknown {what} {name!r} (registered: {known}; `tampkit plugins` lists them)",
+            close = difflib.get_close_matches(str(name), list(table), n=1)
+            hint = f"did you mean {close[0]!r}? " if close else ""
+            raise InputError(f"unknown {what} {name!r} ({hint}registered: {known}; `tampkit plugins` lists them)",
                              source=key)
         return table[name].spec
 

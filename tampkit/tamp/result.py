@@ -37,7 +37,7 @@ class PlanStep:
 
 @dataclass
 class SolveStats:
-    """Statistics of one solve (design.md's plan document names; times in seconds)."""
+    """Statistics of one solve (the plan document's names, docs/plan-document.md; times in seconds)."""
 
     total_time: float = 0.0
     task_time: float = 0.0
@@ -82,6 +82,8 @@ class SolveResult:
         """The plan and statistics as `tampkit solve` prints them."""
         p, s = self.problem, self.stats
         head = f"{p['domain']}"
+        if p.get("pddl_domain") and p["pddl_domain"] != p["domain"]:
+            head += f" [PDDL domain {p['pddl_domain']}]"
         if p.get("resolution"):
             head += (f" (resolution {p['resolution']} m, seed {p['seed']}, {p['strategy']} + "
                      f"{'/'.join(p['pipeline'])}, {p.get('generalisation')} generalisation)")
@@ -114,7 +116,7 @@ class SolveResult:
         return "\n".join(lines)
 
     def document(self) -> dict:
-        """The plan document of design.md."""
+        """The plan document (docs/plan-document.md; its JSON Schema: tampkit/world/plan_document.schema.json)."""
         doc = {"solved": self.solved, "problem": self.problem,
                "plan": [s.to_json() for s in self.steps], "stats": self.stats.to_json()}
         if not self.solved:

@@ -14,7 +14,7 @@ from typing import Callable
 from omegaconf import DictConfig
 
 from tampkit.config import plain
-from tampkit.domain_pack import DomainSpec, resolve_problem_file
+from tampkit.domain_pack import DomainSpec, pddl_domain_name, resolve_problem_file
 from tampkit.errors import InputError
 from tampkit.tamp.pipeline import build_pipeline
 from tampkit.tamp.problem import TampProblem, build_problem
@@ -78,6 +78,8 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
                            for n, c in pipeline.stats.items()}
     result.problem = {
         "domain": problem.name,
+        "pddl_domain": pddl_domain_name(problem.pddl.domain_file),
+        "domain_file": problem.pddl.domain_file,
         "problem_file": problem.pddl.problem_file,
         "resolution": problem.resolution,
         "seed": seed,

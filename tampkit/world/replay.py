@@ -52,8 +52,34 @@ def scene_document(scene) -> dict:
     }
 
 
-def load_plan_document(path: str | os.PathLike) -> dict:
-    """Read a plan document (JSON, as `tampkit solve --json` writes it); InputError naming the file and key otherwise."""
+SCHEMA_FILE = Path(__file__).with_name("plan_document.schema.json")
+
+
+def plan_document_schema() -> dict:
+    """The plan document's JSON Schema (shipped in the package: tampkit/world/plan_document.schema.json)."""
+    return json.loads(SCHEMA_FILE.read_text())
+
+
+def _schema_fault(doc: Any, src: str) -> InputError | None:
+    """The first place where doc breaks the JSON Schema, as an InputError naming the key."""
+    import jsonschema
+
+    validator = jsonschema.Draft202012Validator(plan_document_schema())
+    errors = sorted(validator.iter_errors(doc), key=lambda e: (len(e.absolute_path), list(map(str, e.absolute_path))))
+    if not errors:
+        return None
+    e = errors[0]
+    key = "".join(f"[{k}]" if isinstance(k, int) else f".{k}" for k in e.absolute_path).lstrip(".") or "(top level)"
+    msg = e.message if len(e.message) < 160 else e.message[:157] + "..."
+    return InputError(f"{key}: {msg} (the plan document's schema: tampkit/world/{SCHEMA_FILE.name})", source=src)
+
+
+def load_plan_document(path: str | os.PathLike, require_plan: bool = False) -> dict:
+    """Read a plan document (JSON, as `tampkit solve --json` writes it), validated against its JSON Schema.
+
+    require_plan: also refuse a document without a solved geometric plan (what replay and view need).
+    Faults are InputErrors naming the file and key.
+    """
     src = str(path)
     p = Path(path)
     if not p.is_file():
@@ -64,7 +90,17 @@ def load_plan_document(path: str | os.PathLike) -> dict:
         raise InputError(f"not valid JSON: {exc.msg}", source=src, line=exc.lineno, column=exc.colno) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read the plan document ({exc})", source=src) from None
-    validate_plan_document(doc, src)
+    fault = _schema_fault(doc, src)
+    if fault is not None:
+        raise fault
+    if require_plan:
+        if not doc["solved"]:
+            raise InputError(f"the document holds no plan: the solve found none ({doc.get('reason') or 'no reason given'})",
+                             source=src)
+        if "scene" not in doc:
+            raise InputError("a symbolic plan (no scene): there is no geometry to replay", source=src)
+    if "scene" in doc:
+        validate_plan_document(doc, src)
     return doc
 
 
@@ -418,7 +454,8 @@ def render_gif(doc: dict, out_path: str | os.PathLike, size: tuple[int, int] = (
 def show_gui(doc: dict, fps: int = 30, max_step: float = 0.02, loop: bool = True) -> None:
     """Replay the plan in pybullet's GUI window (needs a display); returns when the window is closed."""
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise TampkitError("show_gui needs a display (DISPLAY is not set); use render_gif to get an animation")
+        raise TampkitError("--gui needs a display (DISPLAY is not set); on a machine without one, `tampkit view PLAN.json` "
+                           "serves the plan to a browser, and --gif OUT.gif renders an animation")
     world = _Rebuilt(doc, pb.GUI)
     try:
         pb.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0, physicsClientId=world.client)
