@@ -4,7 +4,8 @@ defaults:
   - tampkit_schema          # the typed schema (tampkit/config.py): wrong keys and types are errors
   - strategy: idtmp         # strategy/*.yaml, or any strategy a plugin registers
   - feasibility: motion     # motion: plain IDTMP; nfc / dvh: a learned screen, the motion planner refines
-  - domain: unpack          # domain/*.yaml, or any registered domain (`tampkit plugins`)
+  - domain: unpack          # domain/*.yaml, or any registered domain (`tampkit plugins`); domain=PATH: a pack folder
+  - locations: scene        # placement generator: the scene's choice (grid if none), or locations=grid|sampled|...
   - _self_
 
 seed: 0                     # seeds the SMT solver, IK restarts and OMPL: same seed, same plan
@@ -17,6 +18,8 @@ verbose: false              # print every rejected plan while solving
 
 # checkers.NAME.KEY: settings of each registered checker, filled with their defaults
 # (e.g. checkers.motion.planner=RRTstar checkers.motion.planning_time=0.5).
+# locations.NAME.KEY: settings of each placement generator (e.g. locations=sampled locations.sampled.count=20);
+# null: the scene's value, else the generator's default.
 
 # Feasibility datasets (the training data of learned checkers; docs/datasets.md):
 #   tampkit run +experiment=make_dataset dataset.size=20000 dataset.seed=1 dataset.path=data/ds1

@@ -147,6 +147,7 @@ class TampkitConfig:
     feasibility: FeasibilityConfig = field(default_factory=FeasibilityConfig)
     domain: DomainConfig = field(default_factory=DomainConfig)
     checkers: Dict[str, Any] = field(default_factory=dict)
+    locations: Dict[str, Any] = field(default_factory=lambda: {"name": None})
     dataset: DatasetConfig = field(default_factory=DatasetConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
     experiment: Optional[Dict[str, Any]] = None
@@ -173,7 +174,14 @@ def prepare_config_store(reg) -> None:
     schema = OmegaConf.structured(TampkitConfig)
     # Every registered checker's settings, so checkers.NAME.KEY=VALUE needs no "+".
     schema.checkers = {name: dict(r.spec.defaults) for name, r in sorted(reg.checkers.items())}
+    # Every placement generator's settings, null meaning "the scene's value, else the default",
+    # so that a scene's `locations:` section is overridden only by what the command line sets.
+    schema.locations = {"name": None, **{name: {k: None for k in r.spec.defaults}
+                                         for name, r in sorted(reg.locations.items())}}
     cs.store(name="tampkit_schema", node=schema)
+    cs.store(group="locations", name="scene", node={"name": None})
+    for name in reg.locations:
+        cs.store(group="locations", name=name, node={"name": name})
     for name, r in reg.strategies.items():
         if not _has_yaml("strategy", name):
             cs.store(group="strategy", name=name, node={"name": name, **dict(r.spec.defaults)})
@@ -279,7 +287,7 @@ def group_options(group: str, reg) -> list[str]:
     except (FileNotFoundError, NotADirectoryError):
         pass
     names |= set({"strategy": reg.strategies, "feasibility": reg.checkers,
-                  "domain": reg.domains}.get(group, {}))
+                  "domain": reg.domains, "locations": {"scene": None, **reg.locations}}.get(group, {}))
     return sorted(names)
 
 
@@ -384,5 +392,31 @@ def validate(cfg: DictConfig, reg) -> None:
         if not isinstance(values, dict):
             raise InputError("expected a mapping of settings", source=f"checkers.{n}")
         _check_settings(values, dict(cspec.defaults), f"checkers.{n}")
+    locations = plain(cfg.locations) or {}
+    if locations.get("name") is not None:
+        reg.get("locations", locations["name"], key="locations")
+    for n, values in locations.items():
+        if n == "name":
+            continue
+        lspec = reg.get("locations", n, key=f"locations.{n}")
+        if not isinstance(values, dict):
+            raise InputError("expected a mapping of settings", source=f"locations.{n}")
+        _check_settings(values, dict(lspec.defaults), f"locations.{n}")
     if cfg.domain.file is None:
         reg.get("domains", cfg.domain.name, key="domain")
+
+
+def location_choice(cfg: DictConfig, scene_locations: dict, reg) -> tuple[Any, dict]:
+    """(generator spec, settings) for a scene: the command line's locations=NAME and
+    locations.NAME.KEY over the scene file's `locations:` section, over the generator's defaults."""
+    chosen = plain(cfg.locations) or {}
+    scene_locations = dict(scene_locations or {})
+    name = chosen.get("name") or scene_locations.get("generator") or "grid"
+    spec = reg.get("locations", name, key="locations" if chosen.get("name") else "scene: locations.generator")
+    settings = dict(spec.defaults)
+    if scene_locations.get("generator") == name:
+        from_scene = {k: v for k, v in scene_locations.items() if k != "generator"}
+        _check_settings(from_scene, dict(spec.defaults), "scene: locations")
+        settings.update(from_scene)
+    settings.update({k: v for k, v in (chosen.get(name) or {}).items() if v is not None})
+    return spec, settings

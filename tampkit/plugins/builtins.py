@@ -1,4 +1,4 @@
-"""tampkit's built-in strategies, checkers, domains and experiments, registered like any plugin's."""
+"""tampkit's built-in strategies, checkers, placement generators, domains and experiments, registered like any plugin's."""
 
 from __future__ import annotations
 
@@ -19,6 +19,14 @@ def tampkit_register_checkers() -> list:
     from tampkit.feasibility import learned, motion
 
     return [motion.SPEC, learned.NFC_SPEC, learned.DVH_SPEC]
+
+
+@hookimpl
+def tampkit_register_locations() -> list:
+    """The placement generators: the grid discretiser and seeded random sampling."""
+    from tampkit.world import locations
+
+    return list(locations.SPECS)
 
 
 @hookimpl

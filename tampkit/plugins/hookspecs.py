@@ -6,7 +6,7 @@ Third-party packages make it known through an entry point in the group ``tampkit
     [project.entry-points.tampkit]
     my_checker = "my_package.tampkit_plugin"
 
-tampkit's own strategies, checkers, domains and experiments register through these same hooks
+tampkit's own strategies, checkers, placement generators, domains and experiments register through these same hooks
 (tampkit/plugins/builtins.py), so a plugin can do anything a built-in does.
 """
 
@@ -27,6 +27,11 @@ def tampkit_register_strategies() -> list:
 @hookspec
 def tampkit_register_checkers() -> list:
     """Return CheckerSpec objects (tampkit.feasibility.protocol): checkers usable in feasibility=NAME."""
+
+
+@hookspec
+def tampkit_register_locations() -> list:
+    """Return LocationsSpec objects (tampkit.world.locations): placement generators usable as locations=NAME."""
 
 
 @hookspec

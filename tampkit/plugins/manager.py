@@ -11,7 +11,7 @@ import pluggy
 from tampkit.errors import InputError
 import tampkit.plugins.hookspecs as hookspecs
 
-KINDS = ("strategies", "checkers", "domains", "experiments")
+KINDS = ("strategies", "checkers", "locations", "domains", "experiments")
 
 
 @dataclass(frozen=True)
@@ -29,6 +29,7 @@ class Registry:
 
     strategies: dict[str, Registered] = field(default_factory=dict)
     checkers: dict[str, Registered] = field(default_factory=dict)
+    locations: dict[str, Registered] = field(default_factory=dict)
     domains: dict[str, Registered] = field(default_factory=dict)
     experiments: dict[str, Registered] = field(default_factory=dict)
 
@@ -39,7 +40,7 @@ class Registry:
             import difflib
 
             known = ", ".join(sorted(table)) or "none"
-            what = kind[:-1] if kind != "strategies" else "strategy"
+            what = {"strategies": "strategy", "locations": "location generator"}.get(kind, kind[:-1])
             close = difflib.get_close_matches(str(name), list(table), n=1)
             hint = f"did you mean {close[0]!r}? " if close else ""
             raise InputError(f"unknown {what} {name!r} ({hint}registered: {known}; `tampkit plugins` lists them)",
@@ -87,7 +88,8 @@ def collect(pm: pluggy.PluginManager) -> Registry:
                 name = spec.name
                 if name in table:
                     other = table[name]
-                    raise InputError(f"{kind[:-1] if kind != 'strategies' else 'strategy'} {name!r} is "
+                    what = {"strategies": "strategy", "locations": "location generator"}.get(kind, kind[:-1])
+                    raise InputError(f"{what} {name!r} is "
                                      f"registered twice: by {other.distribution} ({other.plugin}) and by "
                                      f"{dist} ({impl.plugin_name})", source="plugins")
                 table[name] = Registered(spec, dist, impl.plugin_name)

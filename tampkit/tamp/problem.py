@@ -28,8 +28,11 @@ class TampProblem:
 
 
 def build_problem(name: str, domain_file: str, problem_file: str, scene_file: str | None = None,
-                  resolution: float | None = None) -> TampProblem:
-    """Parse, add the scene's locations and facts, ground; faults are InputErrors."""
+                  resolution: float | None = None, locations=None, seed: int = 0) -> TampProblem:
+    """Parse, add the scene's locations and facts, ground; faults are InputErrors.
+
+    locations: a function scene -> (LocationsSpec, settings) choosing the placement generator
+    (default: the grid at resolution)."""
     import unified_planning.io  # noqa: F401  (imported before the clock starts: not parse time)
     import unified_planning.shortcuts  # noqa: F401
 
@@ -38,7 +41,8 @@ def build_problem(name: str, domain_file: str, problem_file: str, scene_file: st
     scene = disc = None
     if scene_file is not None:
         scene = load_scene(scene_file)
-        disc = discretise(scene, resolution if resolution is not None else 0.04)
+        gen, settings = locations(scene) if locations is not None else (None, None)
+        disc = discretise(scene, resolution if resolution is not None else 0.04, gen, settings, seed)
         pddl.add_objects(sorted(disc.locations), scene.bindings.location_type,
                          source=f"{scene.path}: bindings.location_type")
         for key, facts in initial_facts(scene, disc).items():

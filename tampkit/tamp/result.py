@@ -85,7 +85,9 @@ class SolveResult:
         if p.get("pddl_domain") and p["pddl_domain"] != p["domain"]:
             head += f" [PDDL domain {p['pddl_domain']}]"
         if p.get("resolution"):
-            head += (f" (resolution {p['resolution']} m, seed {p['seed']}, {p['strategy']} + "
+            where = (f"resolution {p['resolution']} m" if p.get("locations") in (None, "grid")
+                     else f"{p['locations']} locations")
+            head += (f" ({where}, seed {p['seed']}, {p['strategy']} + "
                      f"{'/'.join(p['pipeline'])}, {p.get('generalisation')} generalisation)")
         else:
             head += f" (seed {p['seed']}, {p['strategy']}, symbolic)"

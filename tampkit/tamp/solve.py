@@ -42,8 +42,11 @@ def resolve_domain(cfg: DictConfig, reg) -> tuple[DomainSpec, str, str | None]:
 
 def load(cfg: DictConfig, reg) -> TampProblem:
     """The problem the settings name, parsed, discretised and grounded."""
+    from tampkit.config import location_choice
+
     spec, problem_file, scene_file = resolve_domain(cfg, reg)
-    return build_problem(spec.name, spec.domain, problem_file, scene_file, float(cfg.resolution))
+    return build_problem(spec.name, spec.domain, problem_file, scene_file, float(cfg.resolution),
+                         lambda scene: location_choice(cfg, scene.locations, reg), int(cfg.seed))
 
 
 def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
@@ -82,6 +85,7 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
         "domain_file": problem.pddl.domain_file,
         "problem_file": problem.pddl.problem_file,
         "resolution": problem.resolution,
+        "locations": problem.discretisation.generator if problem.discretisation is not None else None,
         "seed": seed,
         "strategy": strat_spec.name,
         "feasibility": str(cfg.feasibility.name) if problem.scene is not None else None,

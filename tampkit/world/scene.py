@@ -19,6 +19,7 @@ from typing import Any
 import yaml
 
 from tampkit.errors import InputError
+from tampkit.world.locations import GRID, Location, LocationContext, LocationsSpec, grid_locations
 from tampkit.world.pose import Pose, quat_from_euler
 
 DIRECTIONS = ("+x", "-x", "+y", "-y", "+z")
@@ -97,16 +98,6 @@ class Bindings:
 
 
 @dataclass(frozen=True)
-class Location:
-    """A discretised place: a grid point of a region."""
-
-    name: str
-    region: str
-    index: tuple[int, int]
-    position: tuple[float, float, float]   # on the support's top surface
-
-
-@dataclass(frozen=True)
 class Scene:
     """A loaded scene file (geometry + bindings); discretise() adds the locations."""
 
@@ -116,6 +107,7 @@ class Scene:
     regions: tuple[RegionSpec, ...]
     bindings: Bindings
     description: str = ""
+    locations: dict[str, Any] = field(default_factory=dict)   # the scene's generator: {generator: NAME, KEY: VALUE}
 
     def body(self, name: str) -> BodySpec:
         """The body called name."""
@@ -145,35 +137,52 @@ class Discretisation:
     locations: dict[str, Location]
     initial_locations: dict[str, str] = field(default_factory=dict)   # body -> location name
 
+    generator: str = "grid"
+
     def placed_pose(self, scene: Scene, body: str, location: str, orientation) -> Pose:
-        """The pose of body released at location with the given orientation (PLACE_CLEARANCE above it)."""
+        """The pose of body released at location (PLACE_CLEARANCE above it), keeping orientation
+        unless the location has a yaw (then turned about the vertical to that yaw)."""
         loc = self.locations[location]
         hz = scene.body(body).half_extents[2]
-        return Pose((loc.position[0], loc.position[1], loc.position[2] + hz + PLACE_CLEARANCE),
-                    tuple(orientation))
+        q = tuple(orientation)
+        if loc.yaw is not None:
+            q = with_yaw(q, loc.yaw)
+        return Pose((loc.position[0], loc.position[1], loc.position[2] + hz + PLACE_CLEARANCE), q)
+
+
+def yaw_of(q) -> float:
+    """The heading of a frame's x axis about the world z axis (radians)."""
+    x, y, z, w = q
+    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+def with_yaw(q, yaw: float) -> tuple[float, float, float, float]:
+    """q turned about the world z axis so that its heading is yaw (tilt unchanged)."""
+    d = yaw - yaw_of(q)
+    turn = Pose((0.0, 0.0, 0.0), quat_from_euler(0.0, 0.0, d))
+    return (turn * Pose((0.0, 0.0, 0.0), tuple(q))).orientation  # type: ignore[return-value]
 
 
 def region_grid(region: RegionSpec, resolution: float) -> list[Location]:
-    """Grid locations of a region: (2*floor(L/2/s)+1) per side, centred on the region."""
-    nx = int(math.floor(region.half_extents[0] / resolution + 1e-9))
-    ny = int(math.floor(region.half_extents[1] / resolution + 1e-9))
-    cx, cy, cz = region.center
-    out = []
-    for i in range(-nx, nx + 1):
-        for j in range(-ny, ny + 1):
-            out.append(Location(f"{region.name}_{i}_{j}", region.name, (i, j),
-                                (cx + i * resolution, cy + j * resolution, cz)))
-    return out
+    """Grid locations of a region (the `grid` generator): (2*floor(L/2/s)+1) per side, centred on the region."""
+    return grid_locations(LocationContext(region, resolution, 0, {}))
 
 
-def discretise(scene: Scene, resolution: float) -> Discretisation:
-    """Cut every region at resolution; each movable body starts at the location nearest to it."""
+def discretise(scene: Scene, resolution: float, generator: LocationsSpec | None = None,
+               settings: dict[str, Any] | None = None, seed: int = 0) -> Discretisation:
+    """Cut every region into locations with a placement generator (default: the grid at resolution);
+    each movable body starts at the location nearest to it (and nearest to its yaw)."""
     if not (isinstance(resolution, (int, float)) and resolution > 0):
         raise InputError(f"resolution must be a positive number of metres, got {resolution!r}",
                          source="resolution")
+    gen = generator or GRID
+    merged = {**dict(gen.defaults), **(settings or {})}
     locations: dict[str, Location] = {}
     for region in scene.regions:
-        for loc in region_grid(region, resolution):
+        for loc in gen.generate(LocationContext(region, float(resolution), int(seed), merged)):
+            if loc.name in locations:
+                raise InputError(f"location generator {gen.name!r} named two locations {loc.name!r}",
+                                 source=f"locations.{gen.name}")
             locations[loc.name] = loc
     initial: dict[str, str] = {}
     for body in scene.movable:
@@ -181,10 +190,17 @@ def discretise(scene: Scene, resolution: float) -> Discretisation:
         if region is None:
             continue
         grid = [loc for loc in locations.values() if loc.region == region.name]
+        if not grid:
+            raise InputError(f"region {region.name!r} has no locations (generator {gen.name!r})", source=scene.path)
         x, y = body.pose.position[0], body.pose.position[1]
-        nearest = min(grid, key=lambda l: ((l.position[0] - x) ** 2 + (l.position[1] - y) ** 2, l.name))
-        initial[body.name] = nearest.name
-    return Discretisation(float(resolution), locations, initial)
+        yaw = yaw_of(body.pose.orientation)
+
+        def gap(l: Location) -> tuple:
+            turn = 0.0 if l.yaw is None else abs(math.remainder(l.yaw - yaw, 2 * math.pi))
+            return ((l.position[0] - x) ** 2 + (l.position[1] - y) ** 2, turn, l.name)
+
+        initial[body.name] = min(grid, key=gap).name
+    return Discretisation(float(resolution), locations, initial, gen.name)
 
 
 def _region_containing(scene: Scene, body: BodySpec) -> RegionSpec | None:
@@ -285,7 +301,7 @@ def load_scene(path: str | Path) -> Scene:
                          column=mark.column + 1 if mark else None) from None
     rd = _Reader(src)
     data = rd.mapping(data, "(top level)")
-    rd.unknown(data, {"description", "robot", "bodies", "regions", "bindings"}, "")
+    rd.unknown(data, {"description", "robot", "bodies", "regions", "bindings", "locations"}, "")
     robot = _load_robot(rd, rd.mapping(rd.require(data, "robot", ""), "robot"), path.parent)
     bodies_raw = rd.require(data, "bodies", "")
     if not isinstance(bodies_raw, list):
@@ -305,7 +321,11 @@ def load_scene(path: str | Path) -> Scene:
             raise rd.fail(f"regions[{i}].name", f"duplicate name {n!r}")
     bindings = _load_bindings(rd, rd.mapping(rd.require(data, "bindings", ""), "bindings"), bodies)
     desc = data.get("description", "")
-    return Scene(src, robot, bodies, regions, bindings, str(desc or ""))
+    locations = rd.mapping(data.get("locations", {}) or {}, "locations")
+    if locations and not isinstance(locations.get("generator"), str):
+        raise rd.fail("locations.generator", "missing: name the placement generator (grid, sampled, "
+                      "or one a plugin registers; `tampkit plugins` lists them)")
+    return Scene(src, robot, bodies, regions, bindings, str(desc or ""), dict(locations))
 
 
 def _load_robot(rd: _Reader, data: dict, base_dir: Path) -> RobotSpec:
@@ -476,6 +496,7 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
                    for x in scene.bodies],
         "regions": [{"name": g.name, "support": g.support, "center": list(g.center[:2]),
                      "half_extents": list(g.half_extents)} for g in scene.regions],
+        **({"locations": dict(scene.locations)} if scene.locations else {}),
         "bindings": {"objects": dict(b.objects), "directions": dict(b.directions),
                      "default_direction": b.default_direction,
                      "actions": {n: {"kind": a.kind, "body": param(a.body), "location": param(a.location),

@@ -1,0 +1,112 @@
+"""Placement generators: how the regions of a scene become the PDDL location objects (a plugin kind).
+
+A generator turns each region into named `Location`s; the discretisation adds them to the PDDL
+problem and puts each movable body at its nearest one. Two ship, registered through the same
+`tampkit_register_locations` hook as any plugin's:
+
+* `grid`: the region cut at `resolution` into `<region>_<i>_<j>` (offsets in steps from the centre);
+* `sampled`: `count` seeded random points per region, `<region>_s<k>`, each with one location per
+  yaw in `yaws` (`<region>_s<k>_y<j>` when there are several): the body is put down turned to
+  that yaw about the vertical.
+
+A scene selects one with a `locations:` section (`{generator: sampled, count: 12}`); the command
+line overrides it with `locations=NAME` and `locations.NAME.KEY=VALUE`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import random
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping, Sequence
+
+from tampkit.errors import InputError
+
+
+@dataclass(frozen=True)
+class Location:
+    """A place in a region where a body can be put down; yaw (radians) turns the body, None keeps it."""
+
+    name: str
+    region: str
+    index: tuple[int, ...]
+    position: tuple[float, float, float]   # on the support's top surface
+    yaw: float | None = None
+
+
+@dataclass(frozen=True)
+class LocationContext:
+    """What a generator receives: one region, the run's resolution and seed, and its settings."""
+
+    region: Any                    # tampkit.world.scene.RegionSpec
+    resolution: float
+    seed: int
+    settings: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class LocationsSpec:
+    """A registered placement generator: generate(context) -> the region's locations, in a stable order."""
+
+    name: str
+    generate: Callable[[LocationContext], Sequence[Location]]
+    description: str = ""
+    defaults: Mapping[str, Any] = field(default_factory=dict)
+
+
+def grid_locations(ctx: LocationContext) -> list[Location]:
+    """Grid points of a region: (2*floor(L/2/s)+1) per side, centred on the region."""
+    region, s = ctx.region, ctx.resolution
+    nx = int(math.floor(region.half_extents[0] / s + 1e-9))
+    ny = int(math.floor(region.half_extents[1] / s + 1e-9))
+    cx, cy, cz = region.center
+    return [Location(f"{region.name}_{i}_{j}", region.name, (i, j), (cx + i * s, cy + j * s, cz))
+            for i in range(-nx, nx + 1) for j in range(-ny, ny + 1)]
+
+
+def _stable_seed(*parts: object) -> int:
+    # hash() of a str changes between processes; same seed must give the same locations everywhere
+    return int.from_bytes(hashlib.sha256(repr(parts).encode()).digest()[:8], "little")
+
+
+def sampled_locations(ctx: LocationContext) -> list[Location]:
+    """count seeded uniform points per region (margin metres inside its edges), one location per yaw."""
+    s = ctx.settings
+    count, margin = int(s["count"]), float(s["margin"])
+    yaws = [math.radians(float(y)) for y in s["yaws"]]
+    region = ctx.region
+    hx, hy = region.half_extents[0] - margin, region.half_extents[1] - margin
+    if hx < 0 or hy < 0:
+        raise InputError(f"margin {margin} m is wider than region {region.name!r}", source="locations.sampled.margin")
+    rng = random.Random(_stable_seed("sampled", ctx.seed, region.name))
+    cx, cy, cz = region.center
+    out = []
+    for k in range(count):
+        x, y = cx + rng.uniform(-hx, hx), cy + rng.uniform(-hy, hy)
+        for j, yaw in enumerate(yaws):
+            name = f"{region.name}_s{k}" + (f"_y{j}" if len(yaws) > 1 else "")
+            out.append(Location(name, region.name, (k, j), (x, y, cz), yaw if len(yaws) > 1 or yaw else None))
+    return out
+
+
+def _check_sampled(settings: Mapping[str, Any]) -> None:
+    if not isinstance(settings["count"], int) or settings["count"] < 1:
+        raise InputError(f"expected a positive integer, got {settings['count']!r}", source="locations.sampled.count")
+    yaws = settings["yaws"]
+    if not isinstance(yaws, (list, tuple)) or not yaws or not all(
+            isinstance(y, (int, float)) and not isinstance(y, bool) for y in yaws):
+        raise InputError(f"expected a non-empty list of angles in degrees, got {yaws!r}", source="locations.sampled.yaws")
+
+
+def _sampled(ctx: LocationContext) -> list[Location]:
+    _check_sampled(ctx.settings)
+    return sampled_locations(ctx)
+
+
+GRID = LocationsSpec("grid", grid_locations, "regions cut into a grid at `resolution` metres: <region>_<i>_<j>")
+SAMPLED = LocationsSpec("sampled", _sampled,
+                        "count seeded random placements per region, each at every yaw in yaws (degrees): "
+                        "<region>_s<k>[_y<j>]; resolution is not used",
+                        {"count": 12, "yaws": [0.0], "margin": 0.0})
+SPECS = [GRID, SAMPLED]
