@@ -20,7 +20,7 @@ run: $(STAMP)
 	$(BIN)/tampkit run +experiment=unpack_sweep
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -n 2 -q
+	$(BIN)/python -m pytest -n 2 -q -rs   # -rs: say why a test was skipped (e.g. no browser)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/task_planner.py
