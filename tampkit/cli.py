@@ -255,10 +255,7 @@ def cmd_check(argv: list[str]) -> int:
     pipeline, _ = build_pipeline(list(plain(cfg.feasibility.pipeline)), registry(), problem.scene,
                                  plain(cfg.checkers) or {}, int(cfg.seed))
     try:
-        rejected = pipeline.screen(query)
-        answers = [rejected] if rejected is not None else []
-        if rejected is None:
-            answers.append(pipeline.refine(query))
+        answers = pipeline.answers(query)
     finally:
         pipeline.close()
     final = answers[-1]

@@ -51,6 +51,17 @@ class FeasibilityPipeline:
                 return res
         return None
 
+    def answers(self, query: FeasibilityQuery) -> list[FeasibilityResult]:
+        """Every checker's answer in order, up to the first "infeasible" (what `tampkit check` prints)."""
+        out = []
+        for c in self.screens:
+            out.append(self._run(c, query))
+            if not out[-1].feasible:
+                return out
+        if self.refiner is not None:
+            out.append(self.refine(query))
+        return out
+
     def screen_all(self, queries: list[FeasibilityQuery | None]) -> list[tuple[int, FeasibilityResult]]:
         """The screens' rejections of a plan's steps, [(step, rejection)] by step (None: a step without geometry).
 
