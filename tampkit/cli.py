@@ -499,6 +499,8 @@ def cmd_help(argv: list[str]) -> int:
     if not argv:
         print(usage())
         return 0
+    if argv[0] in ("-h", "--help"):
+        raise _Help()
     cmd = COMMANDS.get(argv[0])
     if cmd is None:
         raise InputError(f"unknown command {argv[0]!r} (commands: {', '.join(COMMANDS)})", source="command line")
