@@ -39,7 +39,7 @@ class Generalisation(enum.Enum):
 class DomainConfig:
     """Which problem: a registered domain by name, or files (file/problem/scene paths)."""
 
-    name: str = "unpack"
+    name: str = "unpack"             # a registered domain (`tampkit plugins`); domain=PATH sets file/problem/scene
     file: Optional[str] = None       # a domain.pddl path instead of a registered name
     problem: Optional[str] = None    # default: the pack's problem
     scene: Optional[str] = None      # default: the pack's scene (none for symbolic domains)
@@ -49,8 +49,8 @@ class DomainConfig:
 class FeasibilityConfig:
     """The checkers asked, in order; screens first, the refiner (e.g. motion) last."""
 
-    name: str = "motion"
-    pipeline: List[str] = field(default_factory=lambda: ["motion"])
+    name: str = "motion"             # the name the plan document records
+    pipeline: List[str] = field(default_factory=lambda: ["motion"])   # checker names in order: screens, then one refiner
 
 
 @dataclass
@@ -58,7 +58,7 @@ class RobotSetupConfig:
     """The robot of a dataset's scenes: a learned checker is trained for one robot set-up."""
 
     urdf: str = "iiwa_gripper"                   # a shipped robot by name, or a URDF path
-    base_position: List[float] = field(default_factory=lambda: [0.0, 0.0, 0.6])
+    base_position: List[float] = field(default_factory=lambda: [0.0, 0.0, 0.6])   # metres, world frame
     mount_size: List[float] = field(default_factory=lambda: [0.2, 0.2, 0.6])   # static box under the base; [] for none
 
 
@@ -93,7 +93,7 @@ class DatasetConfig:
     shard_size: int = 250
     workers: int = 0
     part: int = 0
-    parts: int = 1
+    parts: int = 1                   # cluster jobs: how many jobs share the shards
     robot: RobotSetupConfig = field(default_factory=RobotSetupConfig)
     sampler: SamplerConfig = field(default_factory=SamplerConfig)
 
@@ -104,12 +104,12 @@ class ModelConfig:
 
     name: str = "nfc"                         # nfc | dvh | dvh_wide
     image: Optional[str] = None               # object | desk | wide_desk
-    filters: Optional[List[int]] = None
-    kernels: Optional[List[int]] = None
-    strides: Optional[List[int]] = None
-    padding: Optional[List[int]] = None
-    pool: Optional[int] = None
-    hidden: Optional[List[int]] = None
+    filters: Optional[List[int]] = None       # channels of each convolution
+    kernels: Optional[List[int]] = None       # kernel size of each convolution
+    strides: Optional[List[int]] = None       # stride of each convolution
+    padding: Optional[List[int]] = None       # padding of each convolution
+    pool: Optional[int] = None                # max-pooling size after each convolution (1: none)
+    hidden: Optional[List[int]] = None        # widths of the fully connected layers
     canonical: Optional[bool] = None          # turn views into the canonical sector of the set-up's symmetry
 
 
@@ -117,17 +117,17 @@ class ModelConfig:
 class TrainConfig:
     """Training a learned checker (train_nfc, train_dvh)."""
 
-    epochs: int = 40
-    patience: int = 5
-    batch_size: int = 32
-    lr: float = 1e-3
-    split: float = 0.9
-    pos_weight: Any = "balance"
-    seed: int = 0
-    threads: int = 2
-    lr_decay: float = 0.5
-    lr_patience: int = 2
-    augment: str = "symmetry"
+    epochs: int = 40                          # at most this many passes over the training split
+    patience: int = 5                         # stop after this many epochs without a better validation loss
+    batch_size: int = 32                      # samples per optimiser step
+    lr: float = 1e-3                          # Adam learning rate
+    split: float = 0.9                        # share of the scenes used for training; the rest validate
+    pos_weight: Any = "balance"               # weight of feasible labels in the loss: a number, or balance (negatives/positives)
+    seed: int = 0                             # initial weights, split and batch order
+    threads: int = 2                          # torch CPU threads
+    lr_decay: float = 0.5                     # learning rate factor when validation stalls
+    lr_patience: int = 2                      # epochs without progress before the learning rate decays
+    augment: str = "symmetry"                 # symmetry: the set-up's 8 turns and mirrors; none
     output: Optional[str] = None              # the checkpoint file (default: NAME.safetensors in the run directory)
     model: ModelConfig = field(default_factory=ModelConfig)
 
@@ -143,14 +143,14 @@ class TampkitConfig:
     max_horizon: int = 30
     quick: bool = False
     verbose: bool = False
-    strategy: Dict[str, Any] = field(default_factory=lambda: {"name": "idtmp"})
+    strategy: Dict[str, Any] = field(default_factory=lambda: {"name": "idtmp"})   # the strategy group: name and settings
     feasibility: FeasibilityConfig = field(default_factory=FeasibilityConfig)
     domain: DomainConfig = field(default_factory=DomainConfig)
-    checkers: Dict[str, Any] = field(default_factory=dict)
-    locations: Dict[str, Any] = field(default_factory=lambda: {"name": None})
+    checkers: Dict[str, Any] = field(default_factory=dict)   # checkers.NAME.KEY: every registered checker's settings
+    locations: Dict[str, Any] = field(default_factory=lambda: {"name": None})   # placement generator: name (null: the scene's) and locations.NAME.KEY
     dataset: DatasetConfig = field(default_factory=DatasetConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
-    experiment: Optional[Dict[str, Any]] = None
+    experiment: Optional[Dict[str, Any]] = None   # set by +experiment=NAME (conf/experiment/)
 
 
 def _has_yaml(group: str, name: str) -> bool:

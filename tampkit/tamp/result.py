@@ -87,8 +87,8 @@ class SolveResult:
         if p.get("resolution"):
             where = (f"resolution {p['resolution']} m" if p.get("locations") in (None, "grid")
                      else f"{p['locations']} locations")
-            head += (f" ({where}, seed {p['seed']}, {p['strategy']} + "
-                     f"{'/'.join(p['pipeline'])}, {p.get('generalisation')} generalisation)")
+            gen = f", {p['generalisation']} generalisation" if p.get("generalisation") else ""
+            head += f" ({where}, seed {p['seed']}, {p['strategy']} + {'/'.join(p['pipeline'])}{gen})"
         else:
             head += f" (seed {p['seed']}, {p['strategy']}, symbolic)"
         lines = [f"note: {n}" for n in self.notes]

@@ -53,6 +53,7 @@ class LocationsSpec:
     generate: Callable[[LocationContext], Sequence[Location]]
     description: str = ""
     defaults: Mapping[str, Any] = field(default_factory=dict)
+    settings_help: Mapping[str, str] = field(default_factory=dict)   # setting -> one line (docs, `tampkit plugins`)
 
 
 def grid_locations(ctx: LocationContext) -> list[Location]:
@@ -108,5 +109,9 @@ GRID = LocationsSpec("grid", grid_locations, "regions cut into a grid at `resolu
 SAMPLED = LocationsSpec("sampled", _sampled,
                         "count seeded random placements per region, each at every yaw in yaws (degrees): "
                         "<region>_s<k>[_y<j>]; resolution is not used",
-                        {"count": 12, "yaws": [0.0], "margin": 0.0})
+                        {"count": 12, "yaws": [0.0], "margin": 0.0},
+                        {"count": "placements sampled per region (seeded by the run's seed and the region's name)",
+                         "yaws": "degrees about the vertical: one location per placement and yaw (several: the "
+                                 "body is turned to each)",
+                         "margin": "metres kept free inside the region's edges"})
 SPECS = [GRID, SAMPLED]
