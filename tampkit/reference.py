@@ -186,7 +186,10 @@ def configuration_markdown(reg) -> str:
               "## Top-level settings", ""]
     lines += _table(_dataclass_rows(TampkitConfig, "", yaml_help))
     lines += ["", "`strategy`, `checkers` and `locations` are filled from the registered plugins: their keys "
-              "follow.", "", "## Strategies (`strategy.*`)", ""]
+              "follow.", "", "## Strategies (`strategy.*`)", "",
+              "| key | type | default | meaning |", "|---|---|---|---|",
+              "| `strategy.name` | str | `idtmp` | the strategy; `strategy=NAME` sets it with that strategy's settings |",
+              ""]
     for name in sorted(reg.strategies):
         spec = reg.strategies[name].spec
         lines += [f"### `strategy={name}` ({reg.strategies[name].distribution})", "",
@@ -206,7 +209,10 @@ def configuration_markdown(reg) -> str:
     lines += ["## Placement generators (`locations.NAME.*`)", "",
               "`locations=NAME` picks the generator for every region; `locations.NAME.KEY=VALUE` sets its "
               "settings over the scene file's `locations:` section, which is over the generator's defaults "
-              "(`null` in the composed config means \"not set on the command line\").", ""]
+              "(`null` in the composed config means \"not set on the command line\").", "",
+              "| key | type | default | meaning |", "|---|---|---|---|",
+              "| `locations.name` | str or null | `null` | the generator; `locations=NAME` sets it; null: the scene's "
+              "`locations.generator`, else `grid` |", ""]
     for name in sorted(reg.locations):
         r = reg.locations[name]
         lines += [f"### `{name}` ({r.distribution})", "", (r.spec.description or "").strip(), ""]
