@@ -50,6 +50,28 @@ class GroundAction:
 
 
 @dataclass
+class LiftedSchema:
+    """An action schema compiled from unified-planning (lifted tuples; see _Lifter)."""
+
+    name: str
+    params: tuple[tuple[str, str], ...]     # (name, type)
+    pre: tuple
+    joins: list[tuple[str, tuple]]          # top-level positive atoms usable to bind parameters
+    effects: list[tuple]                    # (forall vars, cond, pred, argspecs, value)
+
+
+@dataclass
+class LiftedModel:
+    """What a lifted (factored) encoding needs besides the ground task: schemas and statics."""
+
+    schemas: list[LiftedSchema]
+    static_true: frozenset[Atom]            # true atoms of predicates no schema changes
+    dynamic: frozenset[str]                 # predicates some schema changes
+    objects: list[tuple[str, str]]          # (object, its own type), every object once
+    parents: dict[str, str | None]          # type -> parent type
+
+
+@dataclass
 class GroundTask:
     """A grounded planning task: state atoms, initial state, goal and actions."""
 
@@ -60,6 +82,7 @@ class GroundTask:
     problem: object                            # the lifted unified-planning Problem
     constants: dict[Atom, bool] = field(default_factory=dict)   # atoms no action changes
     notes: list[str] = field(default_factory=list)
+    lifted: LiftedModel | None = None          # the schemas it was grounded from
 
     def __post_init__(self) -> None:
         self.atom_index = {a: i for i, a in enumerate(self.atoms)}
@@ -191,15 +214,6 @@ class _Lifter:
         raise UnsupportedFeature(f"condition {node} ({node.node_type.name.lower()})", source=self.source)
 
 
-@dataclass
-class _Schema:
-    name: str
-    params: tuple[tuple[str, str], ...]     # (name, type)
-    pre: tuple
-    joins: list[tuple[str, tuple]]          # top-level positive atoms usable to bind parameters
-    effects: list[tuple]                    # (forall vars, cond, pred, argspecs, value)
-
-
 class Grounder:
     """Grounds one unified-planning problem (see module docstring)."""
 
@@ -228,7 +242,7 @@ class Grounder:
                 t = parents.get(t)
         self.type_sets = {t: frozenset(objs) for t, objs in self.objects_of.items()}
 
-    def _schema(self, action) -> _Schema:
+    def _schema(self, action) -> LiftedSchema:
         if not hasattr(action, "preconditions"):
             raise UnsupportedFeature(f"action {action.name} is not an instantaneous action",
                                      source=self.source)
@@ -255,7 +269,7 @@ class Grounder:
                             tuple(self.lift.arg(a, params) for a in e.fluent.args),
                             e.value.bool_constant_value()))
         ptypes = tuple((p.name, p.type.name) for p in action.parameters)
-        return _Schema(action.name, ptypes, pre, joins, effects)
+        return LiftedSchema(action.name, ptypes, pre, joins, effects)
 
     @staticmethod
     def _flatten(c: tuple) -> list[tuple]:
@@ -328,7 +342,7 @@ class Grounder:
         return any(Grounder.relaxed(g, reachable) for g in f[1])
 
     # -- binding parameters ------------------------------------------------------------------
-    def _bindings(self, sch: _Schema, index: dict, facts: dict) -> Iterator[tuple[str, ...]]:
+    def _bindings(self, sch: LiftedSchema, index: dict, facts: dict) -> Iterator[tuple[str, ...]]:
         n = len(sch.params)
         allowed = [self.type_sets.get(t, frozenset()) for _, t in sch.params]
         binding: list[str | None] = [None] * n
@@ -430,7 +444,7 @@ class Grounder:
             changed = bool(new_atoms)
         return self._finish(accepted, reachable)
 
-    def _ground_effects(self, sch: _Schema, binding) -> list[tuple[Formula, Atom, bool]]:
+    def _ground_effects(self, sch: LiftedSchema, binding) -> list[tuple[Formula, Atom, bool]]:
         out = []
         for vs, cond, pred, specs, value in sch.effects:
             names = [v for v, _ in vs]
@@ -494,7 +508,10 @@ class Grounder:
             goal = False
         goal = index_formula(goal)
         init = frozenset(idx[a] for a in self.init_dynamic if a in idx)
-        return GroundTask(atoms, init, goal, actions, self.problem, constants)
+        objects = [(o.name, o.type.name) for o in sorted(self.problem.all_objects, key=lambda o: o.name)]
+        lifted = LiftedModel(self.schemas, frozenset(self.static_true), frozenset(self.dynamic),
+                             objects, dict(self.parents))
+        return GroundTask(atoms, init, goal, actions, self.problem, constants, lifted=lifted)
 
 
 def _split_literals(f: Formula) -> tuple[tuple[tuple[int, bool], ...], Formula]:
