@@ -21,6 +21,7 @@ class PddlProblem:
     problem_file: str
     up: object
     notes: list[str] = field(default_factory=list)
+    _object_index: dict | None = field(default=None, repr=False, compare=False)
 
     @property
     def domain_name(self) -> str:
@@ -37,15 +38,30 @@ class PddlProblem:
             raise InputError(f"the domain has no type {type_name!r}", source=source) from None
         from unified_planning.model import Object
 
+        # unified-planning's add_object checks each name against every object (quadratic: 100 s
+        # for 5,000 locations), so names are checked here against one set and appended in bulk.
+        taken = {o.name for o in up.all_objects} | {f.name for f in up.fluents} | \
+            {a.name for a in up.actions} | {t.name for t in up.user_types}
+        new = []
         for n in names:
-            if up.has_object(n):
+            if n in taken:
                 raise InputError(f"object {n!r} is already declared by the problem", source=source)
-            up.add_object(Object(n, utype))
+            taken.add(n)
+            new.append(Object(n, utype, up.environment))
+        store = getattr(up, "_objects", None)
+        if isinstance(store, list):          # unified-planning 1.3's ObjectsSetMixin storage
+            store.extend(new)
+        else:
+            up.add_objects(new)
+        self._object_index = None
 
     def add_facts(self, facts: Sequence[str], source: str) -> None:
         """Make facts written "(pred obj ...)" true in the initial state."""
         up = self.up
         env = up.environment
+        if getattr(self, "_object_index", None) is None:
+            self._object_index = {o.name: o for o in up.all_objects}
+        objects = self._object_index
         for text in facts:
             parts = text.strip().strip("()").split()
             if not parts:
@@ -59,9 +75,9 @@ class PddlProblem:
                                  source=source)
             objs = []
             for a in args:
-                if not up.has_object(a):
+                if a not in objects:
                     raise InputError(f"fact {text}: no object {a!r}", source=source)
-                objs.append(env.expression_manager.ObjectExp(up.object(a)))
+                objs.append(env.expression_manager.ObjectExp(objects[a]))
             try:
                 up.set_initial_value(env.expression_manager.FluentExp(fl, objs), True)
             except Exception as exc:       # unified-planning's type errors: wrong argument types
@@ -93,7 +109,9 @@ def up_plan(task: GroundTask, actions: Sequence[GroundAction]):
     from unified_planning.plans import ActionInstance, SequentialPlan
 
     up = task.problem
-    return SequentialPlan([ActionInstance(up.action(a.name), [up.object(o) for o in a.args])
+    names = {o for a in actions for o in a.args}
+    objects = {o.name: o for o in up.all_objects if o.name in names}
+    return SequentialPlan([ActionInstance(up.action(a.name), [objects[o] for o in a.args])
                            for a in actions])
 
 
