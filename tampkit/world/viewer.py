@@ -33,7 +33,7 @@ class VisualShape:
 
     link: int
     kind: int                      # a pybullet GEOM_* constant
-    dimensions: tuple[float, ...]  # box: half extents; sphere: (radius,); cylinder/capsule: (length, radius)
+    dimensions: tuple[float, ...]  # pybullet's: box: full extents; sphere: (radius,); cylinder/capsule: (length, radius); mesh: scale
     mesh_file: str
     local: Pose
     color: tuple[int, int, int]
@@ -197,10 +197,10 @@ class PlanViewer:
         for k, vs in enumerate(self.timeline.visuals):
             name = f"/robot/shape{k}"
             if vs.kind == _BOX:
-                h = sc.add_box(name, color=vs.color, dimensions=tuple(2 * v for v in vs.dimensions[:3]))
+                h = sc.add_box(name, color=vs.color, dimensions=tuple(vs.dimensions[:3]))
             elif vs.kind == _SPHERE:
                 h = sc.add_icosphere(name, radius=vs.dimensions[0], color=vs.color)
-            elif vs.kind in (_CYLINDER, _CAPSULE):
+            elif vs.kind in (_CYLINDER, _CAPSULE):        # a capsule is drawn without its end caps' rounding
                 verts, faces = _cylinder_mesh(vs.dimensions[1], vs.dimensions[0])
                 h = sc.add_mesh_simple(name, verts, faces, color=vs.color)
             elif vs.kind == _MESH and vs.mesh_file:
@@ -208,7 +208,7 @@ class PlanViewer:
 
                 try:
                     mesh = trimesh.load(vs.mesh_file, force="mesh")
-                except Exception as exc:   # a broken asset should not keep the rest from showing
+                except Exception as exc:   # trimesh raises many kinds; the URDF's asset is at fault
                     raise TampkitError(f"cannot load the robot mesh {vs.mesh_file} ({exc})") from None
                 mesh.apply_scale(vs.dimensions[:3])
                 h = sc.add_mesh_simple(name, np.asarray(mesh.vertices, np.float32),
