@@ -65,10 +65,10 @@ def _schema_fault(doc: Any, src: str) -> InputError | None:
     import jsonschema
 
     validator = jsonschema.Draft202012Validator(plan_document_schema())
-    errors = sorted(validator.iter_errors(doc), key=lambda e: (len(e.absolute_path), list(map(str, e.absolute_path))))
-    if not errors:
+    # best_match descends into oneOf alternatives: the key at fault, not the union that failed
+    e = jsonschema.exceptions.best_match(validator.iter_errors(doc))
+    if e is None:
         return None
-    e = errors[0]
     key = "".join(f"[{k}]" if isinstance(k, int) else f".{k}" for k in e.absolute_path).lstrip(".") or "(top level)"
     msg = e.message if len(e.message) < 160 else e.message[:157] + "..."
     return InputError(f"{key}: {msg} (the plan document's schema: tampkit/world/{SCHEMA_FILE.name})", source=src)
