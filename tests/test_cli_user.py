@@ -92,6 +92,15 @@ def test_pddl_faults_name_file_and_line(tampkit_cli, my_pack):
     problem.write_text(text.replace("green blue red - box", "green blue red green - box"))
     r = tampkit_cli("solve", str(my_pack))
     assert r.returncode == 2 and "problem.pddl:5:" in r.stderr and "'green' is declared twice" in r.stderr
+    problem.write_text(text)
+    domain = my_pack / "domain.pddl"
+    dtext = domain.read_text()
+    domain.write_text(dtext.replace("(:types box location region direction)", "(:types box location region direction box)"))
+    r = tampkit_cli("solve", str(my_pack))
+    assert r.returncode == 2 and "domain.pddl:6:" in r.stderr and "'box' is declared twice" in r.stderr
+    domain.write_text(dtext.replace("(at ?b - box", "(at ?b - crate"))
+    r = tampkit_cli("solve", str(my_pack))
+    assert r.returncode == 2 and "domain.pddl:8:" in r.stderr and "crate" in r.stderr and "Error from line" not in r.stderr
 
 
 def test_plugins_wraps_words_and_lists_settings(tampkit_cli):

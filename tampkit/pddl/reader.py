@@ -43,7 +43,7 @@ def _known_fault(exc: Exception, source: str) -> InputError | None:
             return InputError(f"unknown type {name!r} (the domain's :types do not declare it)", source=source,
                               line=line, column=col)
         return InputError(f"unknown name {name!r} (not declared by the domain)", source=source)
-    m = re.match(r"Name (\S+) already defined", text)
+    m = re.match(r"Name (\S+) already defined", text) or re.match(r"Type (\S+) is declared more than once", text)
     if m:
         name = m.group(1)
         line, col = _find(source, rf"(?<![\w?-])({re.escape(name)})(?![\w-])", nth=2)
@@ -67,6 +67,7 @@ def _fault(exc: Exception, source: str, domain=None) -> InputError:
     # pyparsing appends "(at char N), (line:L, col:C)"; the location is given separately.
     text = re.sub(r"\s*\(at char \d+\),?\s*\(line:\d+, col:\d+\)", "", text)
     text = re.sub(r"\s*found at line: \d+, col \d+ to line: \d+, col \d+", "", text)
+    text = re.sub(r"\s*Error from line: \d+, col: \d+ to line: \d+, col: \d+\.?", "", text)
     m = re.match(r"Not able to handle: \((\S+)", text)
     if m and domain is not None:
         head = m.group(1).lower()
