@@ -9,7 +9,7 @@ import pytest
 from tampkit.world.replay import check_plan_document, load_plan_document
 
 
-@pytest.mark.parametrize("pack,resolution,length", [("regrasp", 0.05, 2), ("pack", 0.1, 12)])
+@pytest.mark.parametrize("pack,resolution,length", [("regrasp", 0.05, 4), ("pack", 0.1, 12)])
 def test_pack_solves_with_a_checked_plan(tampkit_cli, tmp_path, pack, resolution, length):
     out = tmp_path / "plan.json"
     r = tampkit_cli("solve", pack, f"resolution={resolution}", "--json", str(out))
@@ -19,9 +19,11 @@ def test_pack_solves_with_a_checked_plan(tampkit_cli, tmp_path, pack, resolution
     assert check_plan_document(doc) == []                       # an independent dense replay
     steps = doc["plan"]
     if pack == "regrasp":
-        # the board over the parcel leaves no room for a grasp from above
-        assert steps[0]["kind"] == "pick" and steps[0]["direction"] != "+z"
-        assert steps[-1]["args"][1].startswith("shelf_")
+        # the board over the parcel leaves no room for a grasp from above, the slot's walls none for a
+        # hand beside it: picked from a side, put down, picked again from above, put into the slot
+        assert [s["kind"] for s in steps] == ["pick", "place", "pick", "place"]
+        assert steps[0]["direction"] != "+z" and steps[1]["args"][1].startswith("bench_")
+        assert steps[2]["direction"] == "+z" and steps[3]["args"][1].startswith("shelf_")
     else:
         placed = {s["body"]: s["args"][1] for s in steps if s["kind"] == "place"}
         assert sorted(placed) == [f"b{i}" for i in range(1, 7)]

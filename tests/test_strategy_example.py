@@ -30,8 +30,8 @@ def test_strategy_solves_regrasp_and_blocksworld(tampkit_cli, tmp_path, installe
     r = tampkit_cli("solve", "regrasp", "strategy=bfs", "resolution=0.05", "--json", str(out), env=installed)
     assert r.returncode == 0, r.stdout + r.stderr
     doc = json.loads(out.read_text())
-    assert doc["problem"]["strategy"] == "bfs" and len(doc["plan"]) == 2
-    assert doc["plan"][0]["direction"] != "+z"                  # the board blocks the top grasp
+    assert doc["problem"]["strategy"] == "bfs" and len(doc["plan"]) == 4     # a shortest plan: with a regrasp
+    assert doc["plan"][0]["direction"] != "+z" and doc["plan"][2]["direction"] == "+z"
     r = tampkit_cli("replay", str(out))
     assert r.returncode == 0 and "replay collision-free" in r.stdout
     r = tampkit_cli("solve", "blocksworld", "p01", "strategy=bfs", env=installed)

@@ -1,4 +1,5 @@
-; Regrasp: a box must be grasped from one of five directions (four sides and the top) and put on a shelf.
+; Regrasp: a box is grasped from one of five directions (four sides and the top); a box held from a side
+; may have to be put down and grasped again from another direction.
 ; Locations are not listed in the problem: the scene discretises its regions into location objects.
 (define (domain regrasp)
   (:requirements :strips :typing :negative-preconditions :existential-preconditions)
