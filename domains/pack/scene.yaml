@@ -2,8 +2,9 @@ description: >
   Pack. The iiwa on its pedestal faces a table. Six 5 x 5 x 6 cm boxes stand in a row of two on the
   table's left half (region shelf); the goal is all six in the tray region on the right half, one box per
   location (the domain tracks which locations are occupied). Shortest solution: 12 actions (pick and
-  place each box once). Use a resolution of 0.08 m or more, so that neighbouring locations hold
-  5 cm boxes with room for the fingers (resolution=0.1 gives the tray 9 locations).
+  place each box once). At resolution=0.1 the tray has 9 locations, far enough apart for a 5 cm box
+  and the fingers; at finer resolutions neighbouring locations are closer than a box is wide, the
+  motion checker refuses the overlapping placements and IDTMP learns to avoid them.
 
 robot:
   urdf: iiwa_gripper
