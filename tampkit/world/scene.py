@@ -253,8 +253,12 @@ class _Reader:
     def unknown(self, data: dict, allowed: set[str], where: str) -> None:
         extra = sorted(set(data) - allowed)
         if extra:
+            import difflib
+
+            close = difflib.get_close_matches(str(extra[0]), sorted(allowed), n=1)
+            hint = f"did you mean {close[0]!r}? " if close else ""
             raise self.fail(f"{where}.{extra[0]}" if where else extra[0],
-                            f"unknown key (expected one of: {', '.join(sorted(allowed))})")
+                            f"unknown key ({hint}expected one of: {', '.join(sorted(allowed))})")
 
     def numbers(self, value: Any, n: int, key: str, positive: bool = False) -> tuple[float, ...]:
         if not isinstance(value, (list, tuple)) or len(value) != n or not all(
