@@ -7,7 +7,7 @@ import shutil
 
 import pytest
 
-from conftest import CLASSICAL, DOMAINS
+from conftest import DOMAINS
 from tampkit.cli import COMMANDS
 
 
