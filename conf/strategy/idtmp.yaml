@@ -6,3 +6,16 @@ generalisation: ${generalisation}   # plan: block the failed prefix; state: forb
 max_horizon: ${max_horizon}
 clear_at_last_horizon: true         # completeness: at the last horizon, retry what was rejected
 reuse_prefixes: true                # a refined plan prefix is not motion-planned again
+encoding: auto                      # auto | factored | ground: how a plan step becomes a formula.
+                                    # factored: lifted action choice and finite-domain state, one step
+                                    # independent of the number of locations; ground: one implication per
+                                    # ground action; auto: factored above 500 ground actions where it applies
+optimality: auto                    # prove: deepen one horizon at a time, the first plan is shortest;
+                                    # bounded: plans of at most H actions, H from a classical planner;
+                                    # auto: prove while each horizon's proof stays within proof_budget
+proof_budget: 5000000               # z3 resource units per horizon proof (about 1 s here; counted, so
+                                    # the same seed gives the same plan on a loaded machine)
+tighten_budget: 5000000             # z3 resource units per attempt to shorten a bounded plan
+upper_bound_planner: fast-downward  # fast-downward (LAMA, first plan) | fast-downward-opt | pyperplan
+recheck_screened: false             # true: before a longer plan is tried, re-admit what the screens
+                                    # rejected at this horizon (shortest plans, more motion calls)

@@ -27,6 +27,8 @@ from __future__ import annotations
 import math
 from collections import defaultdict
 
+import numpy as np
+
 from tampkit.pddl.grounding import Atom, Formula, GroundAction, GroundTask
 from tampkit.planning.invariants import Invariant, choose_partition, find_invariants, is_simple, simple_literals
 
@@ -52,7 +54,7 @@ class FactoredEncoding:
 
     name = "factored"
 
-    def __init__(self, task: GroundTask, env):
+    def __init__(self, task: GroundTask, env, invariants: bool = True):
         why = applicable(task)
         if why is not None:
             raise ValueError(f"factored encoding: {why}")
@@ -113,8 +115,13 @@ class FactoredEncoding:
         counts = {p: len(ix) for p, ix in self.atoms_of.items()}
         self.invariants: list[Invariant] = choose_partition(found, counts)
         self._setup_groups()
+        self._amo: list[list[int]] = []
+        self._pairs: list[tuple[int, int]] = []
+        if invariants:
+            self._find_mutexes()
         self.stats = {"groups": len(self.groups), "boolean_atoms": len(self.bool_atoms),
-                      "invariants": len(self.invariants)}
+                      "invariants": len(self.invariants), "invariant_groups": len(self._amo),
+                      "invariant_pairs": len(self._pairs)}
         self.sch: list = []
         self.args: list[list] = []
         self.val: list[list] = []        # val[t][g]
@@ -166,6 +173,43 @@ class FactoredEncoding:
         self.groups_of_inv: dict[int, list[int]] = defaultdict(list)
         for g, (k, _) in enumerate(self.groups):
             self.groups_of_inv[k].append(g)
+
+    def _find_mutexes(self) -> None:
+        """h^2 mutexes the finite-domain variables do not already express, as extra clauses.
+
+        They change no plan, only how fast "no plan of k steps" is proved: on gripper, where
+        "a gripper holds one ball" is not one of the variables, about 10x.
+        """
+        from tampkit.planning.mutex import h2_mutexes, mutex_groups
+
+        mutex = h2_mutexes(self.task)
+        if mutex is None:
+            return
+        by_group: dict[int, list[int]] = defaultdict(list)
+        for i, (g, _) in self.atom_group.items():
+            by_group[g].append(i)
+        for members in by_group.values():
+            mutex[np.ix_(members, members)] = False
+        self._amo, pairs = mutex_groups(mutex)
+        self._pairs = pairs if len(pairs) <= 20 * max(1, len(self.task.atoms)) else []
+
+    def _mutex_clauses(self, t: int) -> list:
+        m = self.mgr
+        out = []
+        for g, group in enumerate(self._amo):
+            xs = [self.lit(t, i, True) for i in group]
+            if len(xs) <= 4:
+                out.extend(m.Or(m.Not(a), m.Not(b)) for k, a in enumerate(xs) for b in xs[k + 1:])
+                continue
+            aux = [m.Symbol(f"amo{t}_{g}_{k}") for k in range(len(xs) - 1)]
+            out.append(m.Implies(xs[0], aux[0]))
+            for k in range(1, len(xs) - 1):
+                out.append(m.Implies(xs[k], aux[k]))
+                out.append(m.Implies(aux[k - 1], aux[k]))
+                out.append(m.Implies(xs[k], m.Not(aux[k - 1])))
+            out.append(m.Implies(xs[-1], m.Not(aux[-1])))
+        out.extend(m.Or(self.lit(t, i, False), self.lit(t, j, False)) for i, j in self._pairs)
+        return out
 
     def value_code(self, j: int, part, args: tuple) -> int:
         """The bit-vector value of atom pred(args) in its group (part j)."""
@@ -302,6 +346,7 @@ class FactoredEncoding:
             now, nxt = self.boo[t][i], self.boo[t + 1][i]
             out.append(m.Implies(m.And(nxt, m.Not(now)), m.Or(changes_add[i]) if changes_add[i] else m.FALSE()))
             out.append(m.Implies(m.And(now, m.Not(nxt)), m.Or(changes_del[i]) if changes_del[i] else m.FALSE()))
+        out.extend(self._mutex_clauses(t + 1))
         return out
 
     def _term(self, spec: tuple, args: list):

@@ -17,19 +17,21 @@ there are not too many.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from tampkit.pddl.grounding import GroundTask
 
 
-def h2_mutexes(task: GroundTask, time_budget: float = 2.0) -> np.ndarray | None:
+MAX_WORK = 3e8     # action visits x atoms: about 2 s here; counted, not timed, so that the same
+                   # task always gets the same invariants (and the same plan) on a loaded machine
+
+
+def h2_mutexes(task: GroundTask, max_work: float = MAX_WORK) -> np.ndarray | None:
     """Boolean matrix M with M[i, j] when atoms i and j are never true together; None if over budget."""
     n = len(task.atoms)
-    if n == 0:
+    if n == 0 or n * n > 4e8:           # the matrices alone would take gigabytes
         return None
-    t0 = time.perf_counter()
+    work = 0.0
     r1 = np.zeros(n, dtype=bool)
     r2 = np.zeros((n, n), dtype=bool)
     init = np.fromiter(sorted(task.init), dtype=np.int64, count=len(task.init))
@@ -49,7 +51,8 @@ def h2_mutexes(task: GroundTask, time_budget: float = 2.0) -> np.ndarray | None:
     while changed:
         changed = False
         for pre, add, dele in acts:
-            if time.perf_counter() - t0 > time_budget:
+            work += n
+            if work > max_work:
                 return None
             if len(pre) and (not r1[pre].all() or not r2[np.ix_(pre, pre)].all()):
                 continue

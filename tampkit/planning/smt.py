@@ -60,6 +60,12 @@ class PlannerStats:
     invariant_groups: int = 0    # ground: h^2 mutex groups; factored: finite-domain variables
     invariant_pairs: int = 0
     encoding: str = ""
+    over_budget: int = 0         # horizon proofs stopped by their budget
+    upper_bound: int | None = None   # a classical planner's plan length, when one was asked
+    upper_bound_time: float = 0.0
+    upper_bound_error: str = ""
+    tightened: int = 0           # shorter plans found while tightening
+    unknown_reason: str = ""
 
 
 @dataclass(frozen=True)
@@ -78,6 +84,8 @@ class _Learned:
 
 
 ENCODINGS = ("auto", "factored", "ground")
+OPTIMALITY = ("auto", "prove", "bounded")
+AUTO_FACTORED_ACTIONS = 500
 
 
 def make_encoding(task: GroundTask, env, name: str = "auto", invariants: bool = True):
@@ -87,8 +95,12 @@ def make_encoding(task: GroundTask, env, name: str = "auto", invariants: bool = 
 
     if name not in ENCODINGS:
         raise ValueError(f"unknown encoding {name!r} (choose from {', '.join(ENCODINGS)})")
-    if name == "factored" or (name == "auto" and applicable(task) is None):
-        return FactoredEncoding(task, env)
+    # Small tasks: the ground encoding's one action variable propagates better (gripper with 6
+    # balls: 6 s against 30 s); large ones: its step grows with the ground actions, the factored
+    # one's does not (a 1,400-location grid: 28 s against 0.06 s).
+    if name == "factored" or (name == "auto" and len(task.actions) > AUTO_FACTORED_ACTIONS
+                              and applicable(task) is None):
+        return FactoredEncoding(task, env, invariants=invariants)
     return GroundEncoding(task, env, invariants=invariants)
 
 
@@ -97,7 +109,12 @@ class SmtPlanner:
 
     def __init__(self, task: GroundTask, *, max_horizon: int = 100, seed: int = 0,
                  clear_at_last_horizon: bool = True, invariants: bool = True,
-                 lift_soft_at_last_horizon: bool = True, encoding: str = "auto"):
+                 lift_soft_at_last_horizon: bool = True, encoding: str = "auto",
+                 optimality: str = "auto", proof_budget: int = 20_000_000,
+                 tighten_budget: int = 5_000_000, upper_bound_planner: str = "fast-downward",
+                 recheck_screened: bool = False):
+        if optimality not in OPTIMALITY:
+            raise ValueError(f"unknown optimality {optimality!r} (choose from {', '.join(OPTIMALITY)})")
         self.task = task
         self.max_horizon = max_horizon
         self.clear_at_last_horizon = clear_at_last_horizon
@@ -109,6 +126,21 @@ class SmtPlanner:
         self._learned = _Learned(self._new_guard())
         self._soft = _Learned(self._new_guard())   # learned from screens: lifted before anything is given up
         self._goal_guards: dict[int, object] = {}
+        self._at_most_guards: dict[int, object] = {}
+        self._hints: dict[tuple[int, int], object] = {}
+        self._bound_plan: list[GroundAction] | None = None
+        self.optimality = optimality
+        self.mode = "bounded" if optimality == "bounded" else "prove"
+        self.proof_budget = proof_budget
+        self.tighten_budget = tighten_budget
+        self.upper_bound_planner = upper_bound_planner
+        self.recheck_screened = recheck_screened
+        self.proven_shortest = False       # of the last plan returned (see next_plan)
+        self.over_budget = False
+        self._asked_bound = False
+        self._floor = 0                    # every horizon below it is proven to have no plan
+        self._base_floor = 0
+        self._floor_screened = False       # ... but some of those proofs counted screens' verdicts
         self.k = 0                         # the horizon now being searched
         self._last_horizon_cleared = False
         self._first_plan_k: int | None = None
@@ -229,23 +261,42 @@ class SmtPlanner:
         return len(self._soft.forbids) + len(self._soft.blocks)
 
     # -- solving -----------------------------------------------------------------------------
-    def solve_at(self, k: int, deadline: float | None = None) -> list[GroundAction] | None:
-        """One solver call: a plan of exactly k actions under the learned constraints, or None.
+    def solve_at(self, k: int, deadline: float | None = None, *, at_most: bool = False,
+                 budget: int | None = None, hint: Sequence[GroundAction] | None = None
+                 ) -> list[GroundAction] | None:
+        """One solver call: a plan of exactly k actions (at_most: at most k) under the learned
+        constraints, or None.
 
-        With a deadline, z3 stops when it passes (timed_out is then set and None returned).
+        With a deadline, z3 stops when it passes (timed_out is then set and None returned). With a
+        budget (z3 resource units, counted, so the same on a loaded machine), z3 stops when it is
+        spent (over_budget is then set and None returned). With a hint (a plan), only that plan
+        is asked for: a quick check that it satisfies the constraints.
         """
         from pysmt.exceptions import SolverReturnedUnknownResultError
 
         self.timed_out = False
+        self.over_budget = False
         self._ensure_steps(k)
-        assumptions = [self._goal_guard(k), self._learned.guard, self._soft.guard]
+        goal = self._at_most_guard(k) if at_most else self._goal_guard(k)
+        assumptions = [goal, self._learned.guard, self._soft.guard]
+        if hint is not None:
+            assumptions += [self._hint_literal(t, a.index) for t, a in enumerate(hint)]
         ms = 0 if deadline is None else max(1, int((deadline - time.perf_counter()) * 1000))
         self.solver.z3.set("timeout", ms)         # 0: no limit
+        self.solver.z3.set("rlimit", int(budget or 0))
         t0 = time.perf_counter()
         try:
             sat = self.solver.solve(assumptions)
         except SolverReturnedUnknownResultError:
-            self.timed_out = True
+            reason = self.solver.z3.reason_unknown()
+            if deadline is not None and time.perf_counter() >= deadline - 0.01:
+                self.timed_out = True
+            elif budget:
+                self.over_budget = True
+                self.stats.over_budget += 1
+            else:
+                self.timed_out = True
+                self.stats.unknown_reason = str(reason)
             return None
         finally:
             self.stats.solve_time += time.perf_counter() - t0
@@ -260,10 +311,49 @@ class SmtPlanner:
         def value(term) -> int:
             return model.eval(conv.convert(term), model_completion=True).as_long()
 
-        return [self.enc.action_at(t, value) for t in range(k)]
+        out = []
+        for t in range(k):
+            if at_most and self._is_noop(model, t):
+                break
+            out.append(self.enc.action_at(t, value))
+        return out
+
+    def _hint_literal(self, t: int, action: int):
+        key = (t, action)
+        lit = self._hints.get(key)
+        if lit is None:
+            m = self.mgr
+            lit = self._hints[key] = m.Symbol(f"hint_{t}_{action}")
+            self.solver.add_assertion(m.Implies(lit, self.enc.op_is(t, action)))
+        return lit
+
+    def _is_noop(self, model, t: int) -> bool:
+        z = model.eval(self.solver.converter.convert(self.enc.noop(t)), model_completion=True)
+        import z3
+
+        return z3.is_true(z)
+
+    def _at_most_guard(self, k: int):
+        """The assumption "a plan of at most k actions": goal at k (no-ops only as a suffix)."""
+        g = self._at_most_guards.get(k)
+        if g is None:
+            m = self.mgr
+            g = m.Symbol(f"goal_le_{k}")
+            parts = [self.enc.formula(k, self.task.goal)]
+            if k < self.steps:
+                parts.append(self.enc.noop(k))
+            self.solver.add_assertion(m.Implies(g, m.And(parts)))
+            self._at_most_guards[k] = g
+        return g
 
     def next_plan(self, deadline: float | None = None) -> list[GroundAction] | None:
         """The next candidate plan: the current horizon first, deepening while unsat.
+
+        optimality "prove": horizons one at a time, so the first plan is a shortest one. "bounded":
+        plans of at most H actions, H first from a classical planner's plan, then shortened while
+        the tightening budget lasts. "auto": as "prove" while each horizon's proof stays within
+        proof_budget, then as "bounded". ``proven_shortest`` says of the plan returned whether no
+        shorter plan exists under the constraints then in force, screens' verdicts excluded.
 
         When the last horizon is exhausted under learned constraints, first the soft ones (a
         screen's verdicts) are lifted, then, if the horizon is exhausted again, every constraint
@@ -275,27 +365,100 @@ class SmtPlanner:
             if deadline is not None and time.perf_counter() > deadline:
                 self.timed_out = True
                 return None
-            plan = self.solve_at(self.k, deadline)
+            if self.mode == "bounded" and self.stats.upper_bound is None and not self._asked_bound:
+                self._go_bounded(deadline)
+            bounded = self.mode == "bounded"
+            budget = self.proof_budget if (self.optimality == "auto" and not bounded) else None
+            plan = None
+            if bounded and self._bound_plan is not None:
+                # the classical plan, checked against the constraints: finding a plan of the
+                # bound's length from scratch is the slow part of a long plan (12 s of 15)
+                hint, self._bound_plan = self._bound_plan, None
+                plan = self.solve_at(self.k, deadline, at_most=True, hint=hint)
+                if self.timed_out:
+                    return None
+            if plan is None:
+                plan = self.solve_at(self.k, deadline, at_most=bounded, budget=budget)
             if self.timed_out:
                 return None
+            if self.over_budget:
+                self._go_bounded(deadline)
+                continue
             if plan is not None:
+                if bounded:
+                    plan = self._tighten(plan, deadline)
+                else:
+                    self.proven_shortest = self.k <= self._floor and not self._floor_screened
                 if self._first_plan_k is None:
                     self._first_plan_k = self.k
+                    self._base_floor = self._floor
                 return plan
+            if self.k >= self._floor:           # horizons up to k now proven without a plan
+                self._floor = self.k + 1
+                self._floor_screened |= self.soft_count > 0
             if self.k >= self.max_horizon:
                 if self.lift_soft_at_last_horizon and self.soft_count:
                     self.lift_soft()
-                    self.k = self._first_plan_k if self._first_plan_k is not None else 0
+                    self._restart()
                     continue
                 if (self.clear_at_last_horizon and not self._last_horizon_cleared
                         and self.learned_count):
                     self._last_horizon_cleared = True
                     self.clear_learned()
-                    self.k = self._first_plan_k if self._first_plan_k is not None else 0
+                    self._restart()
                     continue
                 return None
+            if self.recheck_screened and self.soft_count and not bounded:
+                # re-admit what the screens rejected at this horizon before a longer plan is tried
+                self.lift_soft()
+                self._floor, self._floor_screened = self.k, False
+                continue
             self.k += 1
 
+    def _restart(self) -> None:
+        self.k = self._first_plan_k if self._first_plan_k is not None else 0
+        self._floor = self._base_floor
+        self._floor_screened = False
+
+    def _go_bounded(self, deadline: float | None) -> None:
+        """Proving horizon k ran over its budget: continue from a classical planner's plan length."""
+        from tampkit.planning.classical import ClassicalError, classical_plan
+
+        self.mode = "bounded"
+        self._asked_bound = True
+        t0 = time.perf_counter()
+        try:
+            ub = classical_plan(self.task, planner=self.upper_bound_planner, deadline=deadline)
+        except ClassicalError as exc:
+            ub = None
+            self.stats.upper_bound_error = str(exc)
+        self.stats.upper_bound_time += time.perf_counter() - t0
+        if ub is not None:
+            self.stats.upper_bound = len(ub)
+            self.k = min(self.max_horizon, max(self.k, len(ub)))
+            self._bound_plan = ub if len(ub) <= self.k else None
+        # no bound: search "at most k" from the horizon that ran over, deepening as before
+
+    def _tighten(self, plan: list[GroundAction], deadline: float | None) -> list[GroundAction]:
+        """Shorter plans while the tightening budget lasts; sets proven_shortest."""
+        self.proven_shortest = False
+        while True:
+            n = len(plan)
+            if n - 1 < self._floor:
+                self.proven_shortest = not self._floor_screened
+                return plan
+            shorter = self.solve_at(n - 1, deadline, at_most=True, budget=self.tighten_budget)
+            if self.timed_out or self.over_budget:
+                self.timed_out = False
+                return plan
+            if shorter is None:
+                self._floor = n
+                self._floor_screened |= self.soft_count > 0
+                self.proven_shortest = not self._floor_screened
+                return plan
+            self.stats.tightened += 1
+            plan = shorter
+
     def plan(self, deadline: float | None = None) -> list[GroundAction] | None:
-        """A shortest plan under the constraints learned so far, or None within the limits."""
+        """A shortest plan under the constraints learned so far (see next_plan), or None within the limits."""
         return self.next_plan(deadline)

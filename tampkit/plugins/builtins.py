@@ -7,10 +7,10 @@ from tampkit.plugins.hookspecs import hookimpl
 
 @hookimpl
 def tampkit_register_strategies() -> list:
-    """IDTMP."""
-    from tampkit.strategies.idtmp import SPEC
+    """IDTMP, and its loop on a classical planner (replan)."""
+    from tampkit.strategies import idtmp, replan
 
-    return [SPEC]
+    return [idtmp.SPEC, replan.SPEC]
 
 
 @hookimpl

@@ -54,6 +54,12 @@ DEFAULTS: dict[str, Any] = {
     "max_horizon": 30,
     "clear_at_last_horizon": True,
     "reuse_prefixes": True,
+    "encoding": "auto",
+    "optimality": "auto",
+    "proof_budget": 5_000_000,
+    "tighten_budget": 5_000_000,
+    "upper_bound_planner": "fast-downward",
+    "recheck_screened": False,
 }
 
 
@@ -85,8 +91,30 @@ class Idtmp:
                              source="strategy.generalisation")
         if int(s["max_horizon"]) < 0:
             raise InputError(f"must be >= 0, got {s['max_horizon']}", source="strategy.max_horizon")
+        from tampkit.planning.classical import PLANNERS
+        from tampkit.planning.smt import ENCODINGS, OPTIMALITY
+
+        for key, allowed in (("encoding", ENCODINGS), ("optimality", OPTIMALITY),
+                             ("upper_bound_planner", tuple(PLANNERS))):
+            if s.get(key) not in allowed:
+                raise InputError(f"expected one of {', '.join(allowed)}, got {s.get(key)!r}",
+                                 source=f"strategy.{key}")
+        for key in ("proof_budget", "tighten_budget"):
+            if not isinstance(s[key], int) or isinstance(s[key], bool) or s[key] <= 0:
+                raise InputError(f"must be a positive integer (z3 resource units), got {s[key]!r}",
+                                 source=f"strategy.{key}")
         self.settings = s
         self.seed = seed
+
+    def _make_planner(self, task):
+        """The task planner this strategy drives (the SMT planner; `replan` swaps in a classical one)."""
+        s = self.settings
+        return SmtPlanner(task, max_horizon=int(s["max_horizon"]), seed=self.seed,
+                          clear_at_last_horizon=bool(s["clear_at_last_horizon"]),
+                          encoding=s["encoding"], optimality=s["optimality"],
+                          proof_budget=int(s["proof_budget"]), tighten_budget=int(s["tighten_budget"]),
+                          upper_bound_planner=s["upper_bound_planner"],
+                          recheck_screened=bool(s["recheck_screened"]))
 
     # -- the loop ----------------------------------------------------------------------------
     def solve(self, problem: TampProblem, pipeline: FeasibilityPipeline | None, deadline: float,
@@ -95,8 +123,7 @@ class Idtmp:
         t_start = time.perf_counter()
         task = problem.task
         iface = problem.interface
-        planner = SmtPlanner(task, max_horizon=int(self.settings["max_horizon"]), seed=self.seed,
-                             clear_at_last_horizon=bool(self.settings["clear_at_last_horizon"]))
+        planner = self._make_planner(task)
         stats = SolveStats(parse_time=problem.parse_time, ground_time=problem.ground_time,
                            atoms=len(task.atoms), ground_actions=len(task.actions),
                            locations=len(problem.discretisation.locations) if problem.discretisation else 0)
@@ -176,6 +203,9 @@ class Idtmp:
         stats.solver_calls = ps.solver_calls
         stats.task_time = ps.solve_time + ps.encode_time
         stats.horizon = planner.k if steps is None else len(steps)   # the deepest horizon searched
+        stats.encoding = ps.encoding
+        stats.proven_shortest = bool(steps is not None and planner.proven_shortest)
+        stats.upper_bound = ps.upper_bound
         stats.learned_constraints = ps.learned
         stats.cleared_constraints = ps.cleared
         stats.readmitted = ps.lifted

@@ -59,6 +59,9 @@ class SolveStats:
     atoms: int = 0
     ground_actions: int = 0
     locations: int = 0
+    encoding: str = ""                # the task planner's encoding (or classical planner)
+    proven_shortest: bool = False     # no shorter plan exists under the constraints then in force
+    upper_bound: int | None = None    # a classical planner's plan length, where one was asked
 
     def to_json(self) -> dict:
         """All statistics as a flat dict."""
@@ -90,7 +93,13 @@ class SolveResult:
         lines = [f"note: {n}" for n in self.notes]
         if self.solved:
             lines.append(f"solved {head} in {s.total_time:.2f} s")
-            lines.append(f"plan ({len(self.steps)} actions):")
+            if s.proven_shortest:
+                length = "proven shortest"
+            elif s.encoding.startswith("classical"):
+                length = "not proven shortest: a satisficing classical planner"
+            else:
+                length = "not proven shortest: a proof ran over strategy.proof_budget"
+            lines.append(f"plan ({len(self.steps)} actions, {length}):")
             for i, st in enumerate(self.steps, 1):
                 extra = ""
                 if st.kind != "other":
@@ -104,6 +113,7 @@ class SolveResult:
                 ("solver_calls", s.solver_calls), ("motion_calls", s.motion_calls),
                 ("classifier_calls", s.classifier_calls), ("plans_tried", s.plans_tried),
                 ("plans_refined", s.plans_refined), ("horizon", s.horizon),
+                ("encoding", s.encoding or "-"),
                 ("parse+ground", f"{s.parse_time:.3f} + {s.ground_time:.3f} s"),
                 ("atoms / ground actions", f"{s.atoms} / {s.ground_actions}")]
         if s.locations:

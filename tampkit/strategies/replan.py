@@ -1,0 +1,59 @@
+"""replan: the IDTMP loop on a classical planner instead of the incremental SMT one.
+
+The loop, the feasibility pipeline and what a failure teaches are IDTMP's (strategies/idtmp.py);
+only the task planner differs. Fast Downward (through unified-planning's up-fast-downward) plans
+from scratch after each failure on the user's problem with every learned constraint compiled in
+as an extra precondition of the failed action's schema (planning/classical.py). It is the
+baseline the SMT strategy is measured against: no incremental solving, no horizons, and with
+the default LAMA search no promise of shortest plans (`planner: fast-downward-opt` gives them).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+from tampkit.errors import InputError
+from tampkit.planning.classical import PLANNERS, ClassicalTaskPlanner
+from tampkit.strategies.idtmp import DEFAULTS as IDTMP_DEFAULTS
+from tampkit.strategies.idtmp import Idtmp
+from tampkit.tamp.strategy import StrategySpec
+
+DEFAULTS: dict[str, Any] = {
+    "generalisation": "relevant",
+    "max_horizon": IDTMP_DEFAULTS["max_horizon"],
+    "clear_at_last_horizon": True,
+    "reuse_prefixes": True,
+    "planner": "fast-downward",
+}
+
+
+class Replan(Idtmp):
+    """IDTMP's loop with a classical planner that re-plans per failure (settings as in DEFAULTS)."""
+
+    name = "replan"
+
+    def __init__(self, settings: Mapping[str, Any], seed: int):
+        s = {**DEFAULTS, **dict(settings)}
+        if s["generalisation"] == "plan":
+            raise InputError("a blocked plan prefix cannot be compiled into a PDDL precondition; "
+                             "use state or relevant", source="strategy.generalisation")
+        if s["planner"] not in PLANNERS:
+            raise InputError(f"expected one of {', '.join(PLANNERS)}, got {s['planner']!r}",
+                             source="strategy.planner")
+        planner = s.pop("planner")
+        super().__init__({**IDTMP_DEFAULTS, **s}, seed)
+        self.settings["planner"] = planner
+
+    def _make_planner(self, task):
+        return ClassicalTaskPlanner(task, planner=self.settings["planner"],
+                                    max_horizon=int(self.settings["max_horizon"]),
+                                    clear_at_last_horizon=bool(self.settings["clear_at_last_horizon"]))
+
+
+SPEC = StrategySpec(
+    name="replan",
+    factory=Replan,
+    description="IDTMP's loop on a classical planner (Fast Downward via unified-planning): re-plans "
+                "after each failure with the learned constraints compiled in as preconditions",
+    defaults=DEFAULTS,
+)
