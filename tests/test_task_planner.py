@@ -7,9 +7,27 @@ import pytest
 from conftest import CLASSICAL, DATA, classical_problems
 from oracle import bfs_plan_length
 from tampkit.pddl.problem import load_problem, validate_plan
+import sys
+from functools import partial
+
+from tampkit.planning.factored_encoding import applicable
 from tampkit.planning.smt import SmtPlanner
 
 PROBLEMS = classical_problems()
+_SmtPlanner = SmtPlanner
+
+
+def _planner(encoding, task, **kw):
+    # the factored encoding where it applies, so that both encodings meet every test
+    enc = encoding if encoding == "ground" or applicable(task) is None else "ground"
+    return _SmtPlanner(task, encoding=kw.pop("encoding", enc), **kw)
+
+
+@pytest.fixture(params=["ground", "factored"], autouse=True)
+def encoding(request, monkeypatch):
+    """Every test in this module runs with each encoding (SmtPlanner below is rebound)."""
+    monkeypatch.setattr(sys.modules[__name__], "SmtPlanner", partial(_planner, request.param))
+    return request.param
 
 
 def _task(domain, problem):

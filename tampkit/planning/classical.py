@@ -8,6 +8,9 @@ plan" gets expensive, and the `replan` strategy plans with one directly. Learned
 
 from __future__ import annotations
 
+import contextlib
+import os
+import tempfile
 import time
 from dataclasses import dataclass
 from typing import Sequence
@@ -116,6 +119,16 @@ def compile_constraints(task: GroundTask, constraints: Sequence[Constraint]):
     return up, copies
 
 
+@contextlib.contextmanager
+def _working_directory(path: str):
+    old = os.getcwd()
+    os.chdir(path)
+    try:
+        yield
+    finally:
+        os.chdir(old)
+
+
 def classical_plan(task: GroundTask, constraints: Sequence[Constraint] = (), *,
                    planner: str = "fast-downward", deadline: float | None = None
                    ) -> list[GroundAction] | None:
@@ -134,7 +147,10 @@ def classical_plan(task: GroundTask, constraints: Sequence[Constraint] = (), *,
     get_environment().credits_stream = None
     timeout = None if deadline is None else max(1.0, deadline - time.perf_counter())
     try:
-        with OneshotPlanner(name=engine, params=dict(params)) as p:
+        # Fast Downward's driver writes its translation (output.sas) to the working directory:
+        # two runs in one folder overwrite each other's, and the user's folder would fill up.
+        with tempfile.TemporaryDirectory(prefix="tampkit-fd-") as tmp, _working_directory(tmp), \
+                OneshotPlanner(name=engine, params=dict(params)) as p:
             if not p.supports(problem.kind):
                 raise ClassicalError(f"{planner} does not support this problem "
                                      f"({', '.join(sorted(problem.kind.features))})")

@@ -1,0 +1,170 @@
+"""The factored encoding, its invariants, bounded-length search and the classical-planner strategy."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+from conftest import CLASSICAL
+from tampkit import config
+from tampkit.pddl.problem import load_problem, validate_plan
+from tampkit.planning.classical import Constraint, classical_plan
+from tampkit.planning.factored_encoding import FactoredEncoding
+from tampkit.planning.smt import SmtPlanner
+from tampkit.plugins.manager import registry
+from tampkit.tamp import solve as _solve
+
+BENCH = Path(__file__).resolve().parent.parent / "benchmarks"
+sys.path.insert(0, str(BENCH))
+
+from gen_gripper import generate as gripper, optimal_length  # noqa: E402
+from gen_pickplace_grid import generate as grid  # noqa: E402
+
+
+def _task(domain, problem):
+    return load_problem(domain, problem).ground()
+
+
+def _groups(task):
+    from pysmt.environment import Environment
+
+    enc = FactoredEncoding(task, Environment())
+    return enc, sorted(tuple(sorted(p.pred for p in inv.parts)) for inv in enc.invariants)
+
+
+def test_invariants_found_on_gripper_and_blocksworld():
+    _, g = _groups(_task(CLASSICAL / "gripper" / "domain.pddl", CLASSICAL / "gripper" / "p03.pddl"))
+    assert ("ball-at", "carries") in g and ("robot-at",) in g
+    _, b = _groups(_task(CLASSICAL / "blocksworld" / "domain.pddl", CLASSICAL / "blocksworld" / "p03.pddl"))
+    assert any({"on", "holding"} <= set(x) for x in b)
+
+
+def test_an_unbalanced_add_is_no_invariant(tmp_path):
+    # `drop-copy` adds (at ?b ?l) without taking the box from anywhere: two locations at once
+    (tmp_path / "d.pddl").write_text("""(define (domain dup) (:requirements :strips :typing)
+      (:types box loc) (:predicates (at ?b - box ?l - loc) (holding ?b - box))
+      (:action pick :parameters (?b - box ?l - loc) :precondition (at ?b ?l)
+        :effect (and (holding ?b) (not (at ?b ?l))))
+      (:action drop :parameters (?b - box ?l - loc) :precondition (holding ?b)
+        :effect (and (at ?b ?l) (not (holding ?b))))
+      (:action drop-copy :parameters (?b - box ?l - loc) :precondition (holding ?b)
+        :effect (at ?b ?l)))""")
+    (tmp_path / "p.pddl").write_text("""(define (problem p) (:domain dup) (:objects b - box l1 l2 l3 - loc)
+      (:init (at b l1)) (:goal (and (at b l2) (at b l3))))""")
+    task = _task(tmp_path / "d.pddl", tmp_path / "p.pddl")
+    _, groups = _groups(task)
+    assert not any("at" in g for g in groups)
+    for enc in ("factored", "ground"):
+        plan = SmtPlanner(task, encoding=enc).plan()
+        assert plan is not None and len(plan) == 3 and validate_plan(task, plan)[0]
+
+
+def _grid_task(tmp_path, side1, side2, goal="strips"):
+    d, p = grid(tmp_path / f"g{side1}_{goal}", side1=side1, side2=side2, boxes=3, goal=goal)
+    return _task(d, p)
+
+
+def _dag_size(formulas) -> int:
+    seen, stack = set(), list(formulas)
+    while stack:
+        f = stack.pop()
+        if f in seen:
+            continue
+        seen.add(f)
+        stack.extend(f.args())
+    return len(seen)
+
+
+def test_a_factored_step_does_not_grow_with_the_grid(tmp_path):
+    from pysmt.environment import Environment
+
+    sizes = []
+    for s1, s2 in ((3, 3), (11, 15)):          # 18 and 346 locations
+        enc = FactoredEncoding(_grid_task(tmp_path, s1, s2), Environment(), invariants=False)
+        sizes.append(_dag_size(enc.step(0)))
+    assert sizes[1] < 1.5 * sizes[0], sizes      # 19x the locations
+
+
+@pytest.mark.parametrize("goal", ["strips", "exists"])
+def test_factored_and_ground_agree_on_grids(tmp_path, goal):
+    task = _grid_task(tmp_path, 5, 7, goal)
+    plans = {enc: SmtPlanner(task, encoding=enc, optimality="prove").plan() for enc in ("factored", "ground")}
+    assert len(plans["factored"]) == len(plans["ground"]) == 6
+    assert all(validate_plan(task, p)[0] for p in plans.values())
+
+
+def test_learned_constraints_and_clearing_under_the_factored_encoding(tmp_path):
+    task = _grid_task(tmp_path, 5, 7)
+    planner = SmtPlanner(task, encoding="factored", max_horizon=6)
+    first = planner.next_plan()
+    # forbid the first pick everywhere: that box can never move, so no plan until the clear
+    planner.forbid(first[0], ())
+    again = planner.next_plan()
+    assert planner.stats.cleared == 1 and again is not None and len(again) == 6
+    planner2 = SmtPlanner(task, encoding="factored", max_horizon=8, clear_at_last_horizon=False)
+    p = planner2.next_plan()
+    planner2.forbid(p[1], [(i, True) for i in task.init])   # this place, from this state only
+    q = planner2.next_plan()
+    assert q is not None and validate_plan(task, q)[0]
+    state = task.init
+    for a in q:
+        assert not (a.index == p[1].index and state == task.init)
+        state = task.apply(a, state)
+
+
+def test_bounded_search_returns_a_long_plan_and_says_it_is_not_proven(tmp_path):
+    d, p = gripper(tmp_path / "g8", 8)
+    task = _task(d, p)
+    runs = []
+    for _ in range(2):
+        planner = SmtPlanner(task, proof_budget=2_000_000, tighten_budget=1_000_000)
+        plan = planner.plan()
+        assert plan is not None and validate_plan(task, plan)[0]
+        assert len(plan) <= 1.25 * optimal_length(8)
+        assert planner.mode == "bounded" and planner.stats.upper_bound is not None
+        assert planner.proven_shortest is False
+        runs.append([str(a) for a in plan])
+    assert runs[0] == runs[1]        # budgets are counted, not timed
+
+
+def test_prove_mode_says_proven_and_bounded_mode_tightens():
+    task = _task(CLASSICAL / "gripper" / "domain.pddl", CLASSICAL / "gripper" / "p03.pddl")
+    planner = SmtPlanner(task, optimality="prove")
+    plan = planner.plan()
+    assert planner.proven_shortest and len(plan) == 9
+    bounded = SmtPlanner(task, optimality="bounded", tighten_budget=50_000_000)
+    plan = bounded.plan()
+    assert len(plan) == 9 and bounded.proven_shortest      # tightened until "no shorter" was proved
+
+
+def test_classical_planner_honours_compiled_constraints():
+    task = _task(CLASSICAL / "gripper" / "domain.pddl", CLASSICAL / "gripper" / "p02.pddl")
+    plan = classical_plan(task)
+    assert plan is not None and validate_plan(task, plan)[0]
+    first = plan[0]
+    premise = tuple((i, True) for i in sorted(task.init))
+    other = classical_plan(task, [Constraint(first.index, premise)])
+    assert other is not None and validate_plan(task, other)[0]
+    assert other[0].index != first.index or any(str(x).startswith("(tk-") for x in other)
+    # several constraints on one action stay small (a disjunction would be multiplied out)
+    many = [Constraint(first.index, ((i, True),)) for i in sorted(task.init)]
+    assert classical_plan(task, many) is not None
+
+
+def test_replan_strategy_solves_unpack_with_a_checked_plan():
+    cfg = config.compose(["domain=unpack", "resolution=0.1", "strategy=replan"], registry())
+    r = _solve.solve(cfg, registry())
+    assert r.solved, r.reason
+    assert len(r.steps) == 6 and r.stats.encoding.startswith("classical")
+    assert r.stats.validation_time > 0
+
+
+def test_replan_refuses_plan_generalisation():
+    from tampkit.errors import InputError
+
+    cfg = config.compose(["domain=unpack", "resolution=0.1", "strategy=replan", "generalisation=plan"],
+                         registry())
+    with pytest.raises(InputError, match="generalisation"):
+        _solve.solve(cfg, registry())
