@@ -33,6 +33,11 @@ from tampkit.pddl.grounding import Atom, Formula, GroundAction, GroundTask
 from tampkit.planning.invariants import Invariant, choose_partition, find_invariants, is_simple, simple_literals
 
 
+# h^2 mutexes only on small tasks: on a 346-location grid they cost 0.7 s of a 0.8 s plan and
+# prune nothing the finite-domain variables do not already say.
+MUTEX_ATOMS = 500
+
+
 def _bits(n: int) -> int:
     return max(1, math.ceil(math.log2(max(2, n))))
 
@@ -117,7 +122,7 @@ class FactoredEncoding:
         self._setup_groups()
         self._amo: list[list[int]] = []
         self._pairs: list[tuple[int, int]] = []
-        if invariants:
+        if invariants and len(task.atoms) <= MUTEX_ATOMS:
             self._find_mutexes()
         self.stats = {"groups": len(self.groups), "boolean_atoms": len(self.bool_atoms),
                       "invariants": len(self.invariants), "invariant_groups": len(self._amo),
