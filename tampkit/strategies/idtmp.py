@@ -1,7 +1,9 @@
 """IDTMP: iteratively deepened task and motion planning (Dantam et al.; the paper's Fig. 4 loop).
 
     loop:
-        the SMT planner proposes a plan at the current horizon (deepening while unsat)
+        the SMT planner proposes a plan at the current horizon (deepening while unsat; where a
+            horizon's proof runs over its budget, from a classical planner's bound: see
+            planning/smt.py and docs/task-planner.md)
         screens (e.g. NFC) check every step of it in one batch; the first rejected step fails the
             plan, and what is learned from it is a soft constraint
         the refiner (motion planner) checks its steps in order from the state each starts in,
