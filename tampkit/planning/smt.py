@@ -165,8 +165,9 @@ class SmtPlanner:
         t = self.steps
         self.solver.add_assertion(m.And(self.enc.step(t)))
         self.steps += 1
-        if t in self._goal_guards:      # a plan of t actions idles from step t on
-            self.solver.add_assertion(m.Implies(self._goal_guards[t], self.enc.noop(t)))
+        for guards in (self._goal_guards, self._at_most_guards):
+            if t in guards:             # a plan of (at most) t actions idles from step t on
+                self.solver.add_assertion(m.Implies(guards[t], self.enc.noop(t)))
         for group in (self._learned, self._soft):
             for fb in group.forbids:
                 self._assert_forbid(fb, t, group)
@@ -393,8 +394,8 @@ class SmtPlanner:
                     self._first_plan_k = self.k
                     self._base_floor = self._floor
                 return plan
-            if self.k >= self._floor:           # horizons up to k now proven without a plan
-                self._floor = self.k + 1
+            if bounded or self.k == self._floor:    # horizons up to k now proven without a plan
+                self._floor = max(self._floor, self.k + 1)
                 self._floor_screened |= self.soft_count > 0
             if self.k >= self.max_horizon:
                 if self.lift_soft_at_last_horizon and self.soft_count:
