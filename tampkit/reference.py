@@ -38,20 +38,32 @@ def _trailing_comments(source: str) -> dict[str, str]:
 
 
 def yaml_comments(text: str) -> dict[str, str]:
-    """dotted key -> the trailing comment of its line in a YAML file (nesting by indentation)."""
+    """dotted key -> the trailing comment of its line in a YAML file (nesting by indentation), joined
+    with the comment-only lines aligned under it that continue it."""
     out: dict[str, str] = {}
     stack: list[tuple[int, str]] = []
+    last: tuple[str, int] | None = None          # (key, column of its comment's "#")
     for line in text.splitlines():
+        stripped = line.lstrip()
+        if stripped.startswith("#"):
+            if last is not None and len(line) - len(stripped) == last[1]:
+                out[last[0]] += " " + stripped.lstrip("#").strip()
+                continue
+            last = None
+            continue
         m = re.match(r"^(\s*)([\w-]+):(.*)$", line)
-        if not m or line.lstrip().startswith("#"):
+        if not m:
+            last = None
             continue
         indent, key, rest = len(m.group(1)), m.group(2), m.group(3)
         while stack and stack[-1][0] >= indent:
             stack.pop()
         dotted = ".".join([k for _, k in stack] + [key])
         c = re.search(r"#\s*(.+)$", rest)
+        last = None
         if c and not rest.strip().startswith(("'", '"')):
             out[dotted] = c.group(1).strip()
+            last = (dotted, line.index("#", len(m.group(1)) + len(key) + 1))
         stack.append((indent, key))
     return out
 
