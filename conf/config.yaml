@@ -11,7 +11,7 @@ seed: 0                     # seeds the SMT solver, IK restarts and OMPL: same s
 resolution: 0.04            # metres between the grid locations a region is cut into
 time_limit: 300.0           # seconds per solve
 generalisation: relevant    # how a failed step is learned: plan | state | relevant (see strategy/idtmp.yaml)
-max_horizon: 30             # the deepest horizon (number of actions) tried
+max_horizon: 100            # the deepest horizon (number of actions) tried
 quick: false                # experiments: a reduced run (smoke tests, CI)
 verbose: false              # print every rejected plan while solving
 

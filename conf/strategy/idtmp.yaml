@@ -13,9 +13,9 @@ encoding: auto                      # auto | factored | ground: how a plan step 
 optimality: auto                    # prove: deepen one horizon at a time, the first plan is shortest;
                                     # bounded: plans of at most H actions, H from a classical planner;
                                     # auto: prove while each horizon's proof stays within proof_budget
-proof_budget: 5000000               # z3 resource units per horizon proof (about 1 s here; counted, so
+proof_budget: 10000000              # z3 resource units per horizon proof (1-3 s here; counted, so
                                     # the same seed gives the same plan on a loaded machine)
-tighten_budget: 5000000             # z3 resource units per attempt to shorten a bounded plan
+tighten_budget: 10000000            # z3 resource units per attempt to shorten a bounded plan
 upper_bound_planner: fast-downward  # fast-downward (LAMA, first plan) | fast-downward-opt | pyperplan
 recheck_screened: false             # true: before a longer plan is tried, re-admit what the screens
                                     # rejected at this horizon (shortest plans, more motion calls)

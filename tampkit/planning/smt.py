@@ -86,6 +86,7 @@ class _Learned:
 ENCODINGS = ("auto", "factored", "ground")
 OPTIMALITY = ("auto", "prove", "bounded")
 AUTO_FACTORED_ACTIONS = 500
+MAX_TIGHTEN = 64
 
 
 def make_encoding(task: GroundTask, env, name: str = "auto", invariants: bool = True):
@@ -104,14 +105,39 @@ def make_encoding(task: GroundTask, env, name: str = "auto", invariants: bool = 
     return GroundEncoding(task, env, invariants=invariants)
 
 
+def eliminate_redundant_actions(task: GroundTask, plan: Sequence[GroundAction]) -> list[GroundAction]:
+    """The plan with greedily removed actions it does not need (Nakhost and Mueller's action elimination).
+
+    For each action in turn: drop it, drop every later action that is no longer applicable, and
+    keep the result if it still reaches the goal. Satisficing planners' plans often carry such
+    detours (a block picked up and put back); removing them costs one simulation per action.
+    """
+    plan = list(plan)
+    i = 0
+    while i < len(plan):
+        state = task.init
+        for a in plan[:i]:
+            state = task.apply(a, state)
+        kept = []
+        for a in plan[i + 1:]:
+            if task.applicable(a, state):
+                state = task.apply(a, state)
+                kept.append(a)
+        if task.holds(task.goal, state):
+            plan = plan[:i] + kept
+        else:
+            i += 1
+    return plan
+
+
 class SmtPlanner:
     """Shortest plans for a ground task by incremental SMT, with learned constraints."""
 
     def __init__(self, task: GroundTask, *, max_horizon: int = 100, seed: int = 0,
                  clear_at_last_horizon: bool = True, invariants: bool = True,
                  lift_soft_at_last_horizon: bool = True, encoding: str = "auto",
-                 optimality: str = "auto", proof_budget: int = 20_000_000,
-                 tighten_budget: int = 5_000_000, upper_bound_planner: str = "fast-downward",
+                 optimality: str = "auto", proof_budget: int = 10_000_000,
+                 tighten_budget: int = 10_000_000, upper_bound_planner: str = "fast-downward",
                  recheck_screened: bool = False):
         if optimality not in OPTIMALITY:
             raise ValueError(f"unknown optimality {optimality!r} (choose from {', '.join(OPTIMALITY)})")
@@ -387,7 +413,7 @@ class SmtPlanner:
                 continue
             if plan is not None:
                 if bounded:
-                    plan = self._tighten(plan, deadline)
+                    plan = self._tighten(eliminate_redundant_actions(self.task, plan), deadline)
                 else:
                     self.proven_shortest = self.k <= self._floor and not self._floor_screened
                 if self._first_plan_k is None:
@@ -437,15 +463,19 @@ class SmtPlanner:
         if ub is not None:
             self.stats.upper_bound = len(ub)
             self.k = min(self.max_horizon, max(self.k, len(ub)))
+            ub = eliminate_redundant_actions(self.task, ub)
+            self.stats.upper_bound = len(ub)
+            self.k = min(self.max_horizon, max(self.k, len(ub)))
             self._bound_plan = ub if len(ub) <= self.k else None
         # no bound: search "at most k" from the horizon that ran over, deepening as before
 
     def _tighten(self, plan: list[GroundAction], deadline: float | None) -> list[GroundAction]:
-        """Shorter plans while the tightening budget lasts; sets proven_shortest."""
+        """Shorter plans, "at most n-1 actions?" within tighten_budget each, while that finds one;
+        sets proven_shortest (an answer "none" proves the plan shortest)."""
         self.proven_shortest = False
-        while True:
+        for _ in range(MAX_TIGHTEN):
             n = len(plan)
-            if n - 1 < self._floor:
+            if n <= self._floor:
                 self.proven_shortest = not self._floor_screened
                 return plan
             shorter = self.solve_at(n - 1, deadline, at_most=True, budget=self.tighten_budget)
@@ -453,12 +483,12 @@ class SmtPlanner:
                 self.timed_out = False
                 return plan
             if shorter is None:
-                self._floor = n
+                self._floor = max(self._floor, n)
                 self._floor_screened |= self.soft_count > 0
-                self.proven_shortest = not self._floor_screened
-                return plan
+                continue
             self.stats.tightened += 1
-            plan = shorter
+            plan = eliminate_redundant_actions(self.task, shorter)
+        return plan
 
     def plan(self, deadline: float | None = None) -> list[GroundAction] | None:
         """A shortest plan under the constraints learned so far (see next_plan), or None within the limits."""

@@ -53,13 +53,13 @@ GENERALISATIONS = tuple(g.value for g in Generalisation)
 
 DEFAULTS: dict[str, Any] = {
     "generalisation": "relevant",
-    "max_horizon": 30,
+    "max_horizon": 100,
     "clear_at_last_horizon": True,
     "reuse_prefixes": True,
     "encoding": "auto",
     "optimality": "auto",
-    "proof_budget": 5_000_000,
-    "tighten_budget": 5_000_000,
+    "proof_budget": 10_000_000,
+    "tighten_budget": 10_000_000,
     "upper_bound_planner": "fast-downward",
     "recheck_screened": False,
 }
