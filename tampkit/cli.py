@@ -494,6 +494,39 @@ def _dataset_show(folder: str, index_text: str, opts: dict) -> int:
 
 
 
+def cmd_export(argv: list[str]) -> int:
+    """tampkit export DOMAIN DIR: copy a registered domain pack into a new folder, to edit it."""
+    import shutil
+    import tempfile
+
+    from tampkit.plugins.manager import registry
+
+    pos, _, _ = _split(argv, COMMANDS["export"])
+    if len(pos) != 2:
+        raise InputError(f"usage: tampkit {COMMANDS['export'].synopsis}", source="command line")
+    spec = registry().get("domains", pos[0], key="DOMAIN")
+    out = Path(pos[1])
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise InputError("exists and is not an empty folder; give a new folder", source=str(out))
+    files = [Path(spec.domain), Path(spec.problem), *([Path(spec.scene)] if spec.scene else [])]
+    # the pack's other problems and its README come along; nothing else of the folder does
+    folder = Path(spec.domain).parent
+    files += [f for f in sorted(folder.glob("*.pddl")) + sorted(folder.glob("README.md")) if f not in files]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=str(out.parent)))
+    try:
+        for f in files:
+            shutil.copy2(f, tmp / f.name)
+        if out.exists():
+            out.rmdir()
+        tmp.rename(out)                     # all or nothing: never a half-copied pack
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    print(f"{out}/: {', '.join(sorted(f.name for f in files))} (tampkit solve {out}/)")
+    return 0
+
+
 def cmd_help(argv: list[str]) -> int:
     """tampkit help [COMMAND]."""
     if not argv:
@@ -577,6 +610,10 @@ _COMMAND_LIST = [
              Option("pack", "OUT_DIR", "show: write the sample's scene as a domain pack")),
             ("tampkit dataset info data/train", "tampkit dataset show data/train 0 --pack scene0/"),
             run=cmd_dataset),
+    Command("export", "export DOMAIN DIR", "copy a registered domain pack into a new folder, to edit it",
+            "Copy a registered domain pack (its domain, problems, scene and README) into a new folder DIR, which "
+            "every command then takes as DOMAIN: the way to start a pack of your own from a shipped one.",
+            (), ("tampkit export unpack my_pack", "tampkit solve my_pack/"), run=cmd_export),
     Command("plugins", "plugins",
             "list the registered strategies, checkers, location generators, domains, experiments",
             "List every registered strategy, feasibility checker, location generator, domain and experiment, the "

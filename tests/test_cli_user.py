@@ -124,3 +124,14 @@ def test_sampled_locations_same_seed_same_plan(tampkit_cli, tmp_path):
     assert docs[0]["plan"] == docs[1]["plan"] and docs[0]["problem"]["locations"] == "sampled"
     assert docs[0]["stats"]["locations"] == 2 * 2 * 6                # two regions, six points, two yaws
     assert all("_s" in s["args"][1] for s in docs[0]["plan"])
+
+
+def test_export_copies_a_pack_to_edit(tampkit_cli, tmp_path):
+    r = tampkit_cli("export", "regrasp", str(tmp_path / "mine"))
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in (tmp_path / "mine").iterdir()) == ["domain.pddl", "problem.pddl", "scene.yaml"]
+    assert (tmp_path / "mine" / "scene.yaml").read_text() == (DOMAINS / "regrasp" / "scene.yaml").read_text()
+    r = tampkit_cli("export", "regrasp", str(tmp_path / "mine"))
+    assert r.returncode == 2 and "not an empty folder" in r.stderr
+    r = tampkit_cli("export", "regrsp", str(tmp_path / "other"))
+    assert r.returncode == 2 and "did you mean 'regrasp'" in r.stderr and not (tmp_path / "other").exists()
