@@ -18,7 +18,7 @@ def test_solve_by_path_prints_plan_and_statistics(tampkit_cli, tmp_path):
     out = tmp_path / "plan.json"
     r = tampkit_cli("solve", str(dom), str(prob), "--json", str(out))
     assert r.returncode == 0, r.stderr
-    assert "plan (7 actions)" in r.stdout
+    assert "plan (7 actions, proven shortest)" in r.stdout
     for key in ("solver_calls", "task_time", "horizon"):
         assert key in r.stdout
     doc = json.loads(out.read_text())

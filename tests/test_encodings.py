@@ -168,3 +168,18 @@ def test_replan_refuses_plan_generalisation():
                          registry())
     with pytest.raises(InputError, match="generalisation"):
         _solve.solve(cfg, registry())
+
+
+@pytest.mark.parametrize("recheck", [True, False])
+def test_screen_rejections_are_rechecked_before_a_longer_plan(recheck):
+    task = _task(CLASSICAL / "gripper" / "domain.pddl", CLASSICAL / "gripper" / "p01.pddl")
+    planner = SmtPlanner(task, recheck_screened=recheck, max_horizon=8)
+    first = planner.next_plan()
+    for a in task.actions:               # a "screen" rejects every first step
+        if task.applicable(a, task.init):
+            planner.forbid(a, (), soft=True)
+    again = planner.next_plan()
+    assert again is not None and len(again) == len(first) and planner.stats.lifts == 1
+    assert planner.proven_shortest
+    # with the recheck, the horizon is re-solved at once; without it, every horizon up to 8 first
+    assert planner.stats.solver_calls == (len(first) + 3 if recheck else len(first) + 1 + 8 - len(first) + 2)

@@ -181,7 +181,7 @@ def test_cli_solve_replay_gif(tampkit_cli, tmp_path):
     plan = tmp_path / "plan.json"
     r = tampkit_cli("solve", "unpack", "resolution=0.1", "--json", str(plan))
     assert r.returncode == 0, r.stderr
-    assert "plan (6 actions)" in r.stdout and "motion_calls" in r.stdout
+    assert "plan (6 actions, " in r.stdout and "motion_calls" in r.stdout
     gif = tmp_path / "out.gif"
     r = tampkit_cli("replay", str(plan), "--gif", str(gif), "--size", "160x120")
     assert r.returncode == 0, r.stderr

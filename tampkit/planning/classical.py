@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from tampkit.pddl.grounding import GroundAction, GroundTask
+from tampkit.planning.stats import PlannerStats
 
 PLANNERS = {
     # name: (unified-planning engine, parameters)
@@ -186,8 +187,6 @@ class ClassicalTaskPlanner:
 
     def __init__(self, task: GroundTask, *, planner: str = "fast-downward", max_horizon: int = 100,
                  clear_at_last_horizon: bool = True):
-        from tampkit.planning.smt import PlannerStats
-
         if planner not in PLANNERS:
             raise ClassicalError(f"unknown classical planner {planner!r} (choose from {', '.join(PLANNERS)})")
         self.task = task

@@ -25,6 +25,7 @@ from pysmt.environment import Environment
 from pysmt.logics import QF_BV
 
 from tampkit.pddl.grounding import GroundAction, GroundTask
+from tampkit.planning.stats import PlannerStats
 
 
 def _solver_in_own_context(env: Environment, seed: int):
@@ -43,29 +44,6 @@ def _solver_in_own_context(env: Environment, seed: int):
     solver.options(solver)
     solver.converter = Z3Converter(env, z3_ctx=ctx)
     return solver
-
-
-@dataclass
-class PlannerStats:
-    """Counters of one planner's work."""
-
-    solver_calls: int = 0
-    solve_time: float = 0.0
-    encode_time: float = 0.0
-    steps_encoded: int = 0
-    learned: int = 0
-    cleared: int = 0
-    lifted: int = 0              # soft constraints lifted (screens' rejections re-admitted)
-    lifts: int = 0               # times they were lifted
-    invariant_groups: int = 0    # ground: h^2 mutex groups; factored: finite-domain variables
-    invariant_pairs: int = 0
-    encoding: str = ""
-    over_budget: int = 0         # horizon proofs stopped by their budget
-    upper_bound: int | None = None   # a classical planner's plan length, when one was asked
-    upper_bound_time: float = 0.0
-    upper_bound_error: str = ""
-    tightened: int = 0           # shorter plans found while tightening
-    unknown_reason: str = ""
 
 
 @dataclass(frozen=True)
