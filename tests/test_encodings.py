@@ -183,3 +183,25 @@ def test_screen_rejections_are_rechecked_before_a_longer_plan(recheck):
     assert planner.proven_shortest
     # with the recheck, the horizon is re-solved at once; without it, every horizon up to 8 first
     assert planner.stats.solver_calls == (len(first) + 3 if recheck else len(first) + 1 + 8 - len(first) + 2)
+
+
+def test_ctrl_c_inside_z3_is_an_interrupt_not_a_time_limit(tmp_path):
+    import signal
+    import subprocess
+    import time
+
+    d, p = gripper(tmp_path / "g14", 14)
+    code = ("from tampkit.pddl.problem import load_problem\n"
+            "from tampkit.planning.smt import SmtPlanner\n"
+            f"task = load_problem({str(d)!r}, {str(p)!r}).ground()\n"
+            "print('ready', flush=True)\n"
+            "try:\n"
+            "    SmtPlanner(task, optimality='prove').plan(); print('returned')\n"
+            "except KeyboardInterrupt:\n"
+            "    print('interrupted')\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "ready"
+    time.sleep(2.0)                  # well inside the proofs of gripper's long horizons
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    assert out.strip() == "interrupted"

@@ -294,6 +294,9 @@ class SmtPlanner:
             sat = self.solver.solve(assumptions)
         except SolverReturnedUnknownResultError:
             reason = self.solver.z3.reason_unknown()
+            if "interrupted" in reason:
+                # z3 catches Ctrl-C itself and answers "unknown": an interrupt, not a time limit
+                raise KeyboardInterrupt from None
             if deadline is not None and time.perf_counter() >= deadline - 0.01:
                 self.timed_out = True
             elif budget:
