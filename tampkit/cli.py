@@ -202,12 +202,13 @@ def cmd_solve(argv: list[str]) -> int:
     result = solve(cfg, registry(), progress)
     if live:
         print("\r\033[K", end="", file=sys.stderr, flush=True)
+    # the document first: a reader that stops early (`| head`) must not cost the user the plan
+    path = write_json(str(opts["json"]), result.document()) if "json" in opts else None
     if not opts.get("quiet"):
         print(result.text())
     elif not result.solved:
         print(f"no plan: {result.reason}")
-    if "json" in opts:
-        path = write_json(str(opts["json"]), result.document())
+    if path is not None:
         print(f"plan document: {path}")
     return 0 if result.solved else 1
 

@@ -135,3 +135,17 @@ def test_export_copies_a_pack_to_edit(tampkit_cli, tmp_path):
     assert r.returncode == 2 and "not an empty folder" in r.stderr
     r = tampkit_cli("export", "regrsp", str(tmp_path / "other"))
     assert r.returncode == 2 and "did you mean 'regrasp'" in r.stderr and not (tmp_path / "other").exists()
+
+
+def test_plan_document_survives_a_reader_that_stops_early(tmp_path):
+    """`tampkit solve ... --json OUT | head -1`: the document is written before the text is printed."""
+    import os
+    import subprocess
+    import sys
+
+    out = tmp_path / "p.json"
+    cmd = f"'{sys.executable}' -m tampkit solve blocksworld p03 --json '{out}' | head -1"
+    r = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, timeout=300, cwd=tmp_path,
+                       env=dict(os.environ))
+    assert r.stdout.startswith("solved blocksworld") and "Traceback" not in r.stderr, r.stderr
+    assert json.loads(out.read_text())["solved"] is True
