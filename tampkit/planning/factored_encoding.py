@@ -30,6 +30,7 @@ from collections import defaultdict
 import numpy as np
 
 from tampkit.pddl.grounding import Atom, Formula, GroundAction, GroundTask
+from tampkit.planning.clauses import at_most_one, ground_formula
 from tampkit.planning.invariants import Invariant, choose_partition, find_invariants, is_simple, simple_literals
 
 
@@ -202,17 +203,7 @@ class FactoredEncoding:
         m = self.mgr
         out = []
         for g, group in enumerate(self._amo):
-            xs = [self.lit(t, i, True) for i in group]
-            if len(xs) <= 4:
-                out.extend(m.Or(m.Not(a), m.Not(b)) for k, a in enumerate(xs) for b in xs[k + 1:])
-                continue
-            aux = [m.Symbol(f"amo{t}_{g}_{k}") for k in range(len(xs) - 1)]
-            out.append(m.Implies(xs[0], aux[0]))
-            for k in range(1, len(xs) - 1):
-                out.append(m.Implies(xs[k], aux[k]))
-                out.append(m.Implies(aux[k - 1], aux[k]))
-                out.append(m.Implies(xs[k], m.Not(aux[k - 1])))
-            out.append(m.Implies(xs[-1], m.Not(aux[-1])))
+            out.extend(at_most_one(m, [self.lit(t, i, True) for i in group], f"amo{t}_{g}"))
         out.extend(m.Or(self.lit(t, i, False), self.lit(t, j, False)) for i, j in self._pairs)
         return out
 
@@ -252,15 +243,7 @@ class FactoredEncoding:
 
     def formula(self, t: int, f: Formula):
         """A ground formula over atom indices, in state t."""
-        m = self.mgr
-        if f is True:
-            return m.TRUE()
-        if f is False:
-            return m.FALSE()
-        if f[0] == "lit":
-            return self.lit(t, f[1], f[2])
-        parts = [self.formula(t, g) for g in f[1]]
-        return m.And(parts) if f[0] == "and" else m.Or(parts)
+        return ground_formula(self.mgr, f, lambda atom, value: self.lit(t, atom, value))
 
     def op_is(self, t: int, action: int):
         """The action at step t is ground action `action`."""
