@@ -11,7 +11,8 @@ Instances:
 Every planner runs as a whole process, as a user runs it, with a time limit:
 - ``tampkit solve DOMAIN PROBLEM --json`` (interpreter start-up, imports, parsing, grounding,
   planning, validation), with its in-process planning time (grounding + encoding + solving) read
-  from the plan document; default settings (optimality auto) and, on gripper, optimality=prove;
+  from the plan document; default settings (encoding and optimality auto), and also
+  encoding=ground on the grids and optimality=prove on gripper;
 - Fast Downward's own driver (up-fast-downward's binary) with ``--alias seq-opt-lmcut``
   (translator + optimal A* with LM-cut);
 - pyperplan BFS through unified-planning (not run on an instance of a family once a smaller one
@@ -174,6 +175,13 @@ def main(argv=None) -> int:
                  f"{fmt(tk, 'length', limit, '{}')} | {'yes' if tk.get('proven') else 'no' if tk.get('wall') else '-'} | "
                  f"{tk.get('encoding') or '-'} | {fmt(fd, 'wall', limit)} | {fmt(fd, 'length', limit, '{}')} | "
                  f"{ratio(tk, fd)} | {fmt(pp, 'wall', limit)} | {fmt(pp, 'length', limit, '{}')} |")
+            if family == "grid":
+                gr = tampkit([str(dom), str(prob), "strategy.encoding=ground"], limit)
+                if gr.get("wall") and not gr.get("solved"):
+                    gr["wall"] = None
+                emit(f"| {name}, encoding=ground | {locs} | {fmt(gr, 'plan', limit)} | {fmt(gr, 'wall', limit)} | "
+                     f"{fmt(gr, 'length', limit, '{}')} | {'yes' if gr.get('proven') else '-'} | "
+                     f"{gr.get('encoding') or '-'} | | | {ratio(gr, fd)} | | |")
             if family == "gripper":
                 pr = tampkit([str(dom), str(prob), "strategy.optimality=prove"], limit)
                 if pr.get("wall") and not pr.get("solved"):
