@@ -130,8 +130,11 @@ def main(argv=None) -> int:
     ap.add_argument("--limit", type=float, default=120.0, help="seconds per planner run")
     ap.add_argument("--quick", action="store_true", help="fewer instances")
     ap.add_argument("--markdown", help="also write the tables to this file")
+    ap.add_argument("--families", default="classical,grid,gripper,unpack",
+                    help="comma-separated subset of classical,grid,gripper,unpack")
     args = ap.parse_args(argv)
     limit = args.limit
+    families = set(args.families.split(","))
     out: list[str] = []
 
     def emit(line: str = "") -> None:
@@ -158,6 +161,8 @@ def main(argv=None) -> int:
             rows.append((f"gripper {n} balls (optimal {optimal_length(n)})", None, d, p, "gripper"))
         timed_out: set[str] = set()
         for name, locs, dom, prob, family in rows:
+            if family not in families:
+                continue
             tk = tampkit([str(dom), str(prob)], limit)
             if tk.get("wall") and not tk.get("solved"):
                 tk["wall"] = None
@@ -190,11 +195,15 @@ def main(argv=None) -> int:
                      f"{fmt(pr, 'length', limit, '{}')} | {'yes' if pr.get('proven') else '-'} | "
                      f"{pr.get('encoding') or '-'} | | | {ratio(pr, fd)} | | |")
         emit()
+        if "unpack" not in families:
+            UNPACK_RUN: tuple = ()
+        else:
+            UNPACK_RUN = (0.02, 0.01) if args.quick else UNPACK
         emit("Unpack end to end (`tampkit solve unpack resolution=R`, plans checked; seconds):")
         emit()
         emit("| resolution | locations | idtmp total s | idtmp task s | idtmp motion s | replan total s | replan task s | replan / idtmp |")
         emit("|" + "---|" * 8)
-        for r in ((0.02, 0.01) if args.quick else UNPACK):
+        for r in UNPACK_RUN:
             a = tampkit(["unpack", f"resolution={r}"], limit)
             b = tampkit(["unpack", f"resolution={r}", "strategy=replan"], limit)
             locs = {0.02: 346, 0.01: 1402, 0.005: 5402}[r]
