@@ -15,6 +15,7 @@ module that loads them.
 from __future__ import annotations
 
 import enum
+import math
 import re
 from dataclasses import dataclass, field
 from importlib import resources
@@ -354,6 +355,8 @@ def _check_settings(values: dict, defaults: dict, where: str) -> None:
             ok = True
         if not ok:
             raise InputError(f"expected {type(d).__name__}, got {value!r}", source=f"{where}.{key}")
+        if isinstance(value, float) and math.isnan(value):
+            raise InputError("is not a number (nan)", source=f"{where}.{key}")
 
 
 def validate(cfg: DictConfig, reg) -> None:
@@ -372,10 +375,11 @@ def validate(cfg: DictConfig, reg) -> None:
                     raise wrong
                 raise InputError(f"unknown key{did_you_mean(f'{prefix}{key}', known_keys(reg))} (not a tampkit "
                                  "setting; docs/configuration.md lists every key)", source=f"{prefix}{key}")
-    if cfg.resolution <= 0:
-        raise InputError(f"must be positive, got {cfg.resolution}", source="resolution")
-    if cfg.time_limit <= 0:
-        raise InputError(f"must be positive, got {cfg.time_limit}", source="time_limit")
+    for key in ("resolution", "time_limit"):
+        value = float(cfg[key])
+        if not math.isfinite(value) or value <= 0:
+            raise InputError(f"must be a positive finite number of {'metres' if key == 'resolution' else 'seconds'}, "
+                             f"got {cfg[key]}", source=key)
     if cfg.max_horizon < 0:
         raise InputError(f"must be >= 0, got {cfg.max_horizon}", source="max_horizon")
     strat = plain(cfg.strategy)

@@ -1,0 +1,37 @@
+"""The contract under hostile input and signals: exit 0/1/2 or 130, a message, no traceback."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from conftest import CLASSICAL
+
+
+@pytest.mark.parametrize("override", ["time_limit=nan", "time_limit=inf", "time_limit=-1",
+                                      "resolution=inf", "resolution=nan", "resolution=0",
+                                      "checkers.motion.planning_time=nan"])
+def test_non_finite_settings_are_bad_input(tampkit_cli, override):
+    r = tampkit_cli("solve", "unpack", override)
+    assert r.returncode == 2, r.stdout + r.stderr
+    key = override.split("=")[0]
+    assert key in r.stderr and "Traceback" not in r.stderr
+
+
+def test_sigterm_is_an_interrupt_with_exit_130(tmp_path):
+    sys.path.insert(0, str(CLASSICAL.parent.parent / "benchmarks"))
+    from gen_gripper import generate
+
+    d, p = generate(tmp_path / "g14", 14)
+    proc = subprocess.Popen([sys.executable, "-m", "tampkit", "solve", str(d), str(p),
+                             "strategy.optimality=prove"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    time.sleep(8.0)                  # start-up, then deep inside the proofs
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, (out, err)
+    assert "interrupted" in err and "Traceback" not in err and "time limit" not in out
