@@ -53,11 +53,20 @@ class _Help(Exception):
     """Raised by --help inside a command: print that command's help and exit 0."""
 
 
-def _output_path(value: str, option: str) -> Path:
-    """An output file's path, refused early if it names a folder (before any long work)."""
+def _output_path(value: str, option: str, inputs: tuple[str | None, ...] = ()) -> Path:
+    """An output file's path, refused before any long work: a folder, an input file, or a place
+    that cannot be written (so that a long solve never ends with its plan lost)."""
     p = Path(value)
     if p.is_dir():
         raise InputError("is a folder; give a file name", source=f"{option} {value}")
+    for f in inputs:
+        if f is not None and Path(f).exists() and p.exists() and p.resolve() == Path(f).resolve():
+            raise InputError("names an input file; it would be overwritten", source=f"{option} {value}")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"its folder {parent} does not exist", source=f"{option} {value}")
+    if not os.access(parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise InputError("cannot be written (permission denied)", source=f"{option} {value}")
     return p
 
 
@@ -185,9 +194,10 @@ def cmd_solve(argv: list[str]) -> int:
     if len(pos) > 2:
         raise InputError(f"unexpected arguments {pos[2:]} (usage: tampkit {COMMANDS['solve'].synopsis})",
                          source="command line")
-    if "json" in opts:
-        _output_path(str(opts["json"]), "--json")
     cfg = _compose_for(pos[0], pos[1] if len(pos) > 1 else None, opts.get("scene"), overrides)  # type: ignore[arg-type]
+    if "json" in opts:
+        d = cfg.domain
+        _output_path(str(opts["json"]), "--json", (*pos, opts.get("scene"), d.file, d.problem, d.scene))  # type: ignore[arg-type]
 
     live = sys.stderr.isatty() and not cfg.verbose and not opts.get("quiet")
 

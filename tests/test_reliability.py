@@ -35,3 +35,13 @@ def test_sigterm_is_an_interrupt_with_exit_130(tmp_path):
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, (out, err)
     assert "interrupted" in err and "Traceback" not in err and "time limit" not in out
+
+
+def test_json_output_is_checked_before_solving(tampkit_cli, tmp_path):
+    prob = tmp_path / "p01.pddl"
+    prob.write_text((CLASSICAL / "gripper" / "p01.pddl").read_text())
+    before = prob.read_text()
+    r = tampkit_cli("solve", str(CLASSICAL / "gripper" / "domain.pddl"), str(prob), "--json", str(prob))
+    assert r.returncode == 2 and "input file" in r.stderr and prob.read_text() == before
+    r = tampkit_cli("solve", "gripper", "p01", "--json", str(tmp_path / "missing" / "plan.json"))
+    assert r.returncode == 2 and "does not exist" in r.stderr and "Traceback" not in r.stderr
