@@ -241,6 +241,16 @@ class FactoredEncoding:
             x = self.boo[t][atom]
         return x if value else m.Not(x)
 
+    def simplify_premise(self, premise: tuple[tuple[int, bool], ...]) -> tuple[tuple[int, bool], ...]:
+        """The premise without literals its others imply: "b is at l" already says "b is not at l2".
+
+        A full-state premise (generalisation=state) lists every false atom; on a group each one
+        would be a bit-vector disequality in every step's clause (5x the solve time at 0.02 m).
+        """
+        positive = {self.atom_group[i][0] for i, v in premise if v and i in self.atom_group}
+        return tuple((i, v) for i, v in premise
+                     if v or i not in self.atom_group or self.atom_group[i][0] not in positive)
+
     def formula(self, t: int, f: Formula):
         """A ground formula over atom indices, in state t."""
         return ground_formula(self.mgr, f, lambda atom, value: self.lit(t, atom, value))

@@ -213,7 +213,10 @@ class SmtPlanner:
         clears its constraints or gives up (see next_plan).
         """
         idx = action if isinstance(action, int) else action.index
-        fb = Forbid(idx, tuple(sorted(set(premise))))
+        premise = tuple(sorted(set(premise)))
+        if hasattr(self.enc, "simplify_premise"):
+            premise = self.enc.simplify_premise(premise)
+        fb = Forbid(idx, premise)
         group = self._soft if soft else self._learned
         group.forbids.append(fb)
         t0 = time.perf_counter()
