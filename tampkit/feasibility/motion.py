@@ -43,10 +43,11 @@ import numpy as np
 
 from tampkit.errors import InputError
 from tampkit.feasibility.protocol import (CheckerContext, CheckerSpec, Configuration, FeasibilityQuery,
-                                          FeasibilityResult, Grasp)
+                                          FeasibilityResult, Grasp, WorldState)
 from tampkit.motion.grasps import DIRECTIONS, grasp_candidates, pregrasp
 from tampkit.motion.ik import cartesian_path, solve_ik
 from tampkit.motion.planner import first_invalid, interpolate, plan_path, planner_class
+from tampkit.world.geometry import Box, clearance_height, footprints_meet, rests_on
 from tampkit.world.pose import Pose
 from tampkit.world.world import SELF, World
 
@@ -63,7 +64,9 @@ DEFAULTS: dict[str, Any] = {
     "grasp_offset": 0.0,            # metres the whole hand stands off the face
     "approach_distance": 0.05,      # metres of straight approach to a grasp
     "retreat_distance": 0.05,       # metres the empty hand backs out before a pick's path
-    "lift_distance": 0.05,          # metres a carried body is lifted before and lowered after its path
+    "lift_distance": 0.05,          # metres a carried body is at least lifted before and lowered after its path
+    "transfer_margin": 0.02,        # metres a carried body (and the fingertips) clears neighbouring bodies by
+    "max_lift": 0.5,                # metres: the adaptive lift and descent never exceed this
     "cartesian_step": 0.01,         # metres between IK waypoints of straight-line segments
     "culprit_analysis": True,       # on a path failure, plan without the movable bodies to name blockers
 }
@@ -82,7 +85,8 @@ def _validate(settings: Mapping[str, Any]) -> dict[str, Any]:
                 raise InputError(f"expected true or false, got {v!r}", source=f"checkers.motion.{key}")
         elif isinstance(default, (int, float)):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0 or (
-                    v == 0 and key not in ("interpolation", "grasp_offset", "retreat_distance")):
+                    v == 0 and key not in ("interpolation", "grasp_offset", "retreat_distance",
+                                           "transfer_margin")):
                 raise InputError(f"expected a positive number, got {v!r}", source=f"checkers.motion.{key}")
             if isinstance(default, int):
                 if int(v) != v:
@@ -127,12 +131,16 @@ class _Failures:
         self.path_blockers: set[str] = set()
         self.first_path: tuple[Configuration, Configuration] | None = None   # for culprit analysis
         self.out_of_reach = 0       # candidates rejected by the reach bound (no IK tried)
+        self.departure_failed = 0   # the body could not be lifted out of its slot
+        self.departure: set[str] = set()
         self.wall_clock = False     # a path search was cut short by wall time, not the check budget
 
     def kind(self) -> str:
         """The failure kind (see the module docstring): the furthest stage an alternative reached."""
         if self.path_failed:
             return "path"
+        if self.departure_failed:
+            return "departure"
         if self.approach_failed or self.approach_unreachable:
             return "approach"
         if self.ik_free == 0 and self.ik_in_limit > 0:
@@ -146,7 +154,7 @@ class _Failures:
         return self.ik_attempted > 0
 
     def culprits(self) -> tuple[str, ...]:
-        every = self.ik_collisions | self.approach | self.path_blockers
+        every = self.ik_collisions | self.approach | self.path_blockers | self.departure
         return tuple(sorted(every & self.movable))
 
     def reason(self) -> str:
@@ -159,6 +167,9 @@ class _Failures:
         parts = []
         if self.path_failed:
             parts.append(self.path_messages[-1] if self.path_messages else "no path")
+        if self.departure_failed:
+            parts.append("the body cannot be lifted out of its slot"
+                         + (" (blocked by " + _names(self.departure) + ")" if self.departure else ""))
         if self.approach_failed:
             parts.append("straight approach blocked" + (" by " + _names(self.approach) if self.approach else ""))
         if self.approach_unreachable:
@@ -259,8 +270,8 @@ class MotionChecker:
         return FeasibilityResult(False, self.name, probability=0.0, culprits=tuple(sorted(culprits)),
                                  reason=reason, details=details)
 
-    def _failed(self, fails: "_Failures") -> FeasibilityResult:
-        return self._fail(fails.reason(), fails.culprits(), failure=fails.kind(),
+    def _failed(self, fails: "_Failures", stage: str) -> FeasibilityResult:
+        return self._fail(fails.reason(), fails.culprits(), failure=fails.kind(), stage=stage,
                           collisions=sorted(fails.ik_collisions | fails.approach),
                           wall_clock_limited=fails.wall_clock)
 
@@ -310,19 +321,55 @@ class MotionChecker:
             raise InputError(f"motion checker: configuration has {len(q0)} values, the robot "
                              f"{len(self.world.joint_indices)} joints")
         if not self.world.within_limits(q0, slack=1e-6):
-            return self._fail("start configuration outside the joint limits", failure="start")
+            return self._fail("start configuration outside the joint limits", failure="start", stage="start")
         hits = self.world.collisions(q0, attached=attached, grasp=grasp)
         if hits:
             return self._fail("start configuration collides with " + _names(hits),
-                              hits & set(self.world.movable_names), failure="start", collisions=sorted(hits))
+                              hits & set(self.world.movable_names), failure="start", stage="start",
+                              collisions=sorted(hits))
         return None
+
+    # -- geometry of departure and arrival ------------------------------------------------------
+
+    def _boxes(self, state: WorldState, exclude: Iterable[str]) -> list[Box]:
+        """Every body of the state (static ones and the movable ones standing somewhere) but those in exclude."""
+        skip = set(exclude)
+        out = []
+        for b in self.scene.bodies:
+            if b.name in skip:
+                continue
+            if b.movable:
+                if b.name not in state.poses:
+                    continue
+                out.append(Box(b.half_extents, state.poses[b.name]))
+            else:
+                out.append(Box(b.half_extents, b.pose))
+        return out
+
+    def _rise(self, box: Box, bottom: float, state: WorldState, exclude: Iterable[str]) -> float:
+        """How far to move straight up so that bottom clears every neighbour of box by the margin (at least lift_distance)."""
+        s = self.settings
+        near = clearance_height(box, self._boxes(state, exclude), s["transfer_margin"])
+        need = near + s["transfer_margin"] - bottom
+        return float(min(max(s["lift_distance"], need), max(s["max_lift"], s["lift_distance"])))
+
+    def _resting_on(self, body: str, pose: Pose, state: WorldState) -> list[str]:
+        """The movable bodies that stand on body at pose (they would fall, or come along, if it were picked)."""
+        below = Box(self.scene.body(body).half_extents, pose)
+        return sorted(b for b, p in state.poses.items() if b != body
+                      and rests_on(Box(self.scene.body(b).half_extents, p), below, _RESTING_GAP)
+                      and footprints_meet(below, Box(self.scene.body(b).half_extents, p)))
 
     # -- pick -----------------------------------------------------------------------------------
 
     def _pick(self, query: FeasibilityQuery, rng: np.random.Generator) -> FeasibilityResult:
         s, w, st = self.settings, self.world, query.state
         if st.held is not None:
-            return self._fail(f"the hand already holds {st.held}", failure="hand")
+            return self._fail(f"the hand already holds {st.held}", failure="hand", stage="start")
+        on_top = self._resting_on(query.body, query.target_pose, st)
+        if on_top:
+            return self._fail(f"{', '.join(on_top)} stand(s) on {query.body}", on_top, failure="loaded",
+                              stage="departure")
         w.set_state(st)
         w.set_pose(query.body, query.target_pose)
         q0 = tuple(float(v) for v in st.configuration)
@@ -330,17 +377,29 @@ class MotionChecker:
         if problem is not None:
             return problem
         free = _Validity(w, None, None)
-        # back the empty hand out first: after a place it still surrounds the released box
+        # back the empty hand out first: after a place it still surrounds the released box, so it
+        # rises until its lowest point clears the bodies around it
         prefix = [q0]
         if s["retreat_distance"] > 0:
-            out, _ = self._line(q0, pregrasp(w.end_effector_pose(q0), s["retreat_distance"]), free)
+            hand = w.hand_box(q0)
+            rise = max(s["retreat_distance"], self._rise(hand, hand.bottom, st, []))
+            out, _ = self._line(q0, Pose((0.0, 0.0, rise)) * w.end_effector_pose(q0)
+                                if self._hand_points_down(q0) else
+                                pregrasp(w.end_effector_pose(q0), s["retreat_distance"]), free)
             if out is not None:
                 prefix = out
-        body = self.scene.body(query.body)
+        spec = self.scene.body(query.body)
+        box = Box(spec.half_extents, query.target_pose)
+        approach = s["approach_distance"]
+        if query.direction == "+z":
+            # the fingertips start above every neighbour of the body
+            tips = box.top - min(s["grasp_depth"], spec.half_extents[2])
+            approach = max(approach, self._rise(box, tips, st, [query.body]))
+        lift = self._rise(box, box.bottom, st, [query.body])
         fails = _Failures(w.movable_names, exclude=[query.body])
         budget = self._budget()
-        for cand in grasp_candidates(body.half_extents, query.direction, depth=s["grasp_depth"],
-                                     offset=s["grasp_offset"], approach=s["approach_distance"]):
+        for cand in grasp_candidates(spec.half_extents, query.direction, depth=s["grasp_depth"],
+                                     offset=s["grasp_offset"], approach=approach):
             tool = cand.tool_pose(query.target_pose)
             if not w.may_reach(tool):
                 fails.out_of_reach += 1
@@ -356,25 +415,42 @@ class MotionChecker:
             if back is None:
                 fails.approach_blocked(hit)
                 continue
-            approach = back[::-1]                 # pre-grasp ... grasp
-            res = self._plan(prefix[-1], approach[0], free, budget, rng)
+            # the grasp as achieved (IK is exact to ~1e-6 m, not 0): carrying the box from this
+            # configuration then starts exactly where it stands, not microns inside its support
+            held = Grasp(cand.grasp.direction, w.end_effector_pose(ik.configuration).inverse() * query.target_pose)
+            # departure: a pick is useful only if the body can then leave its slot straight up; the
+            # place that follows lifts it exactly so (same start, same line)
+            up, hit = self._line(ik.configuration, Pose((0.0, 0.0, lift)) * w.end_effector_pose(ik.configuration),
+                                 _Validity(w, query.body, held))
+            w.set_pose(query.body, query.target_pose)
+            if up is None:
+                fails.departure_failed += 1
+                fails.departure |= set(hit or ())
+                continue
+            approach_path = back[::-1]                 # pre-grasp ... grasp
+            res = self._plan(prefix[-1], approach_path[0], free, budget, rng)
             if not res.ok:
                 fails.path_failed += 1
                 fails.path_messages.append(res.message)
                 fails.wall_clock |= res.wall_clock_limited
-                fails.first_path = fails.first_path or (prefix[-1], approach[0])
+                fails.first_path = fails.first_path or (prefix[-1], approach_path[0])
                 continue
-            traj = prefix + res.path[1:] + approach[1:]
-            # the grasp as achieved (IK is exact to ~1e-6 m, not 0): carrying the box from this
-            # configuration then starts exactly where it stands, not microns inside its support
-            held = Grasp(cand.grasp.direction, w.end_effector_pose(traj[-1]).inverse() * query.target_pose)
+            traj = prefix + res.path[1:] + approach_path[1:]
             return FeasibilityResult(True, self.name, probability=1.0, trajectory=traj, attached=None,
                                      grasp=held, reason="",
                                      details={"grasp_candidate": cand.name, "path_status": res.status,
-                                              "path_time": res.time, "path_checks": res.checks})
+                                              "path_time": res.time, "path_checks": res.checks,
+                                              "approach": approach, "lift": lift,
+                                              "wall_clock_limited": res.wall_clock_limited})
         if fails.first_path and s["culprit_analysis"]:
             fails.path_blockers = self._path_blockers(*fails.first_path, None, None, [query.body], rng)
-        return self._failed(fails)
+        kind = fails.kind()
+        return self._failed(fails, {"path": "transfer", "departure": "departure"}.get(kind, "grasp"))
+
+    def _hand_points_down(self, q: Configuration) -> bool:
+        """Whether the tool's approach axis points (roughly) down at q: a top grasp, left straight up."""
+        z = _rotate_z(self.world.end_effector_pose(q).orientation)
+        return z[2] < -0.9
 
     # -- place ----------------------------------------------------------------------------------
 
@@ -383,26 +459,36 @@ class MotionChecker:
         body = query.body
         if st.held != body or st.grasp is None:
             return self._fail(f"placing {body} needs it in hand (the hand holds {st.held or 'nothing'})",
-                              failure="hand")
+                              failure="hand", stage="start")
         grasp = st.grasp
         w.set_state(st)
         blocked = w.body_collisions(body, query.target_pose)
         if blocked:
             return self._fail(f"target pose of {body} intersects " + ", ".join(sorted(blocked)),
-                              blocked & set(w.movable_names), failure="occupied", collisions=sorted(blocked))
+                              blocked & set(w.movable_names), failure="occupied", stage="occupied",
+                              collisions=sorted(blocked))
         q0 = tuple(float(v) for v in st.configuration)
         problem = self._start_problem(q0, body, grasp)
         if problem is not None:
             return problem
         carry = _Validity(w, body, grasp)
-        up = Pose((0.0, 0.0, s["lift_distance"]))
-        # lift straight up out of the support; if something is in the way, let the planner find a way
-        prefix = [q0]
-        lifted, _ = self._line(q0, up * w.end_effector_pose(q0), carry)
-        if lifted is not None:
-            prefix = lifted
-        tool = query.target_pose * grasp.body_in_hand.inverse()
+        spec = self.scene.body(body)
+        here = Box(spec.half_extents, w.end_effector_pose(q0) * grasp.body_in_hand)
+        lift = self._rise(here, here.bottom, st, [body])
         fails = _Failures(w.movable_names, exclude=[body])
+        # departure: straight up until the body clears its neighbours; if something is in the way,
+        # the planner may still find a way out, but a failure then is a failure to leave the slot
+        prefix = [q0]
+        lifted, hit = self._line(q0, Pose((0.0, 0.0, lift)) * w.end_effector_pose(q0), carry)
+        left_slot = lifted is not None
+        if left_slot:
+            prefix = lifted
+        else:
+            fails.departure |= set(hit or ())
+        there = Box(spec.half_extents, query.target_pose)
+        drop = self._rise(there, there.bottom, st, [body])
+        up = Pose((0.0, 0.0, drop))
+        tool = query.target_pose * grasp.body_in_hand.inverse()
         budget = self._budget()
         seeds = [q0]
         attempts_left = s["ik_attempts"]
@@ -434,10 +520,26 @@ class MotionChecker:
             traj = prefix + res.path[1:] + descent[1:]
             return FeasibilityResult(True, self.name, probability=1.0, trajectory=traj, attached=body,
                                      grasp=grasp, details={"path_status": res.status, "path_time": res.time,
-                                                           "path_checks": res.checks})
+                                                           "path_checks": res.checks, "lift": lift,
+                                                           "descent": drop,
+                                                           "wall_clock_limited": res.wall_clock_limited})
         if fails.first_path and s["culprit_analysis"]:
             fails.path_blockers = self._path_blockers(*fails.first_path, body, grasp, [], rng)
-        return self._failed(fails)
+        kind = fails.kind()
+        if kind == "path":
+            stage = "transfer" if left_slot else "departure"
+        else:
+            stage = "arrival"
+        return self._failed(fails, stage)
+
+
+def _rotate_z(q) -> tuple[float, float, float]:
+    """The z axis of a frame with orientation q, in world coordinates."""
+    x, y, z, w = q
+    return (2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y))
+
+
+_RESTING_GAP = 5e-3     # metres: a body whose bottom is this close above another's top stands on it
 
 
 SPEC = CheckerSpec(

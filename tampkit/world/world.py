@@ -36,6 +36,7 @@ from tampkit.world.bullet import pb
 
 from tampkit.errors import InputError
 from tampkit.feasibility.protocol import Grasp, WorldState
+from tampkit.world.geometry import Box
 from tampkit.world.pose import Pose
 from tampkit.world.scene import BodySpec, Scene
 
@@ -231,6 +232,17 @@ class World:
                             physicsClientId=self.client)
         return Pose(tuple(s[4]), tuple(s[5]))
 
+    def hand_box(self, q: Sequence[float] | None = None) -> Box:
+        """The world-aligned bounding box of the hand (the end-effector link and the links rigidly attached to it) at q."""
+        if q is not None:
+            self.set_configuration(q)
+        lo, hi = [math.inf] * 3, [-math.inf] * 3
+        for link in self.hand_links:
+            a, b = pb.getAABB(self.robot, link, physicsClientId=self.client)
+            lo = [min(u, v) for u, v in zip(lo, a)]
+            hi = [max(u, v) for u, v in zip(hi, b)]
+        return Box(tuple((v - u) / 2 for u, v in zip(lo, hi)), Pose(tuple((u + v) / 2 for u, v in zip(lo, hi))))
+
     def may_reach(self, tool: Pose, slack: float = 1e-3) -> bool:
         """False only if no configuration can put the end effector at tool (see Reach); True is no promise."""
         return self.reach.may_reach(tool, slack)
@@ -340,6 +352,17 @@ class Reach:
     centre: tuple[float, float, float]
     radius: float                                # inf: no bound (not a serial chain)
     wrist_in_tool: tuple[float, float, float]
+
+    def hand_box(self, q: Sequence[float] | None = None) -> Box:
+        """The world-aligned bounding box of the hand (the end-effector link and the links rigidly attached to it) at q."""
+        if q is not None:
+            self.set_configuration(q)
+        lo, hi = [math.inf] * 3, [-math.inf] * 3
+        for link in self.hand_links:
+            a, b = pb.getAABB(self.robot, link, physicsClientId=self.client)
+            lo = [min(u, v) for u, v in zip(lo, a)]
+            hi = [max(u, v) for u, v in zip(hi, b)]
+        return Box(tuple((v - u) / 2 for u, v in zip(lo, hi)), Pose(tuple((u + v) / 2 for u, v in zip(lo, hi))))
 
     def may_reach(self, tool: Pose, slack: float = 1e-3) -> bool:
         """Whether the wrist point of tool pose lies within the bound (slack metres of margin)."""
