@@ -133,7 +133,20 @@ class _Failures:
         self.out_of_reach = 0       # candidates rejected by the reach bound (no IK tried)
         self.departure_failed = 0   # the body could not be lifted out of its slot
         self.departure: set[str] = set()
+        self.alternatives: list[frozenset[str]] = []   # per alternative tried: every body it hit
         self.wall_clock = False     # a path search was cut short by wall time, not the check budget
+
+    def blocking(self) -> list[list[str]]:
+        """The alternatives that moving bodies could free: for each, the movable bodies that must all go.
+
+        An alternative that hit a static body, the robot itself, or nothing nameable (out of
+        reach, no path even without the movable bodies) stays blocked whatever moves: it is left out.
+        """
+        out = set()
+        for hits in self.alternatives + ([frozenset(self.path_blockers)] if self.path_failed else []):
+            if hits and hits <= self.movable:
+                out.add(tuple(sorted(hits)))
+        return [list(h) for h in sorted(out)]
 
     def kind(self) -> str:
         """The failure kind (see the module docstring): the furthest stage an alternative reached."""
@@ -183,6 +196,7 @@ class _Failures:
         else:
             self.approach_failed += 1
             self.approach |= hit
+            self.alternatives.append(frozenset(hit))
 
 
 def _names(bodies: Iterable[str]) -> str:
@@ -272,6 +286,7 @@ class MotionChecker:
 
     def _failed(self, fails: "_Failures", stage: str) -> FeasibilityResult:
         return self._fail(fails.reason(), fails.culprits(), failure=fails.kind(), stage=stage,
+                          blocking=fails.blocking(),
                           collisions=sorted(fails.ik_collisions | fails.approach),
                           wall_clock_limited=fails.wall_clock)
 
@@ -369,7 +384,7 @@ class MotionChecker:
         on_top = self._resting_on(query.body, query.target_pose, st)
         if on_top:
             return self._fail(f"{', '.join(on_top)} stand(s) on {query.body}", on_top, failure="loaded",
-                              stage="departure")
+                              stage="departure", blocking=[on_top])
         w.set_state(st)
         w.set_pose(query.body, query.target_pose)
         q0 = tuple(float(v) for v in st.configuration)
@@ -408,6 +423,7 @@ class MotionChecker:
             ik = solve_ik(w, tool, rng, seeds=[q0], attempts=s["ik_attempts"])
             fails.ik_in_limit += ik.in_limit
             fails.ik_collisions |= ik.blocking
+            fails.alternatives.extend(ik.collisions)
             if ik.configuration is None:
                 continue
             fails.ik_free += 1
@@ -426,6 +442,8 @@ class MotionChecker:
             if up is None:
                 fails.departure_failed += 1
                 fails.departure |= set(hit or ())
+                if hit:
+                    fails.alternatives.append(frozenset(hit))
                 continue
             approach_path = back[::-1]                 # pre-grasp ... grasp
             res = self._plan(prefix[-1], approach_path[0], free, budget, rng)
@@ -502,6 +520,7 @@ class MotionChecker:
             seeds = []
             fails.ik_in_limit += ik.in_limit
             fails.ik_collisions |= ik.blocking
+            fails.alternatives.extend(ik.collisions)
             if ik.configuration is None:
                 break
             fails.ik_free += 1

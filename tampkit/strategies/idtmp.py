@@ -12,7 +12,11 @@
             plan:     this prefix never again starts a plan
             state:    this action is never taken in exactly this symbolic state
             relevant: this action is never taken while the target and the culprit bodies are
-                      where they were (far fewer solver calls; see the note below)
+                      where they were (far fewer solver calls; see the note below), generalised
+                      by the failure's cause where the refiner names it (docs/learning.md):
+                      a body that cannot leave its slot forbids the pick that took it there;
+                      a target pose that intersects a body forbids every location of the body
+                      that intersects it, at once
         a plan whose every step is feasible is verified (unified-planning's validator and a dense
             geometric replay) and returned
     when the last horizon is exhausted, the soft constraints (the screens' verdicts) are lifted
@@ -72,6 +76,7 @@ class _Failure:
     result: FeasibilityResult
     atoms: frozenset[int]          # the symbolic state before the step
     screened: bool = False         # a screen's verdict (learned as a soft constraint)
+    trace: list[frozenset[int]] | None = None   # the symbolic state before every step of the plan
 
 
 @dataclass
@@ -247,7 +252,7 @@ class Idtmp:
                 queries.append(q)
                 state = iface.advance(q, state)
             for i, rejected in pipeline.screen_all(queries):
-                failure = _Failure(i, queries[i], rejected, atoms[i], screened=True)
+                failure = _Failure(i, queries[i], rejected, atoms[i], screened=True, trace=atoms)
                 if self._key(plan, failure, iface) not in self._readmitted:
                     return failure
         stats.plans_refined += 1
@@ -267,7 +272,7 @@ class Idtmp:
                 cache[key] = entry
             if entry.result is not None and not entry.result.feasible:
                 assert entry.query is not None
-                return _Failure(i, entry.query, entry.result, atoms[i])
+                return _Failure(i, entry.query, entry.result, atoms[i], trace=atoms)
             kind, body, direction = iface.describe(a)
             if entry.result is None:
                 steps.append(PlanStep(a.name, a.args, "other", trajectory=[list(state.configuration)]))
@@ -292,6 +297,12 @@ class Idtmp:
 
     def _learn(self, planner: SmtPlanner, plan: list[GroundAction], failure: _Failure, iface) -> None:
         key = self._key(plan, failure, iface)
+        if key[0] == "forbid" and not failure.screened and self.settings["generalisation"] == "relevant":
+            # the refiner said which part of the step failed: learn by cause (see TaskMotionInterface.lessons)
+            for action, premise in iface.lessons(plan, failure.index, failure.trace, failure.query,
+                                                 failure.result):
+                planner.forbid(action, premise)
+            return
         if key[0] == "plan":
             planner.block_plan(key[1], soft=failure.screened)
         else:

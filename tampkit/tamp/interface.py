@@ -8,9 +8,12 @@ orientation it had when picked.
 
 from __future__ import annotations
 
+from itertools import combinations
+
 from tampkit.errors import InputError
 from tampkit.feasibility.protocol import FeasibilityQuery, FeasibilityResult, WorldState
 from tampkit.pddl.grounding import GroundAction, GroundTask
+from tampkit.world.geometry import Box, footprints_meet, penetration
 from tampkit.world.scene import Discretisation, Scene
 
 
@@ -53,6 +56,12 @@ class TaskMotionInterface:
             if body not in movable:
                 raise InputError(f"bindings.objects.{obj}: body {body!r} is not movable", source=scene.path)
         self._objects_of_body = {b: scene.bindings.object_of(b) for b in movable}
+        # place actions by (body, location), for lessons that speak of many locations at once
+        self._places: dict[tuple[str, str], list[int]] = {}
+        for a in task.actions:
+            p = self._params.get(a.name)
+            if p is not None and p[0] == "place" and p[1] is not None and p[2] is not None:
+                self._places.setdefault((self.bindings.body_of(a.args[p[1]]), a.args[p[2]]), []).append(a.index)
         self._atoms_mentioning: dict[str, list[int]] = {}
         for i, (_, args) in enumerate(task.atoms):
             for a in set(args):
@@ -127,7 +136,11 @@ class TaskMotionInterface:
     def relevant_premise(self, atoms_true: frozenset[int], query: FeasibilityQuery,
                          culprits: tuple[str, ...]) -> list[tuple[int, bool]]:
         """The true atoms that mention the target body or a culprit: "where they were"."""
-        objects = {self._objects_of_body.get(b, b) for b in (query.body, *culprits)}
+        return self.premise_of(atoms_true, (query.body, *culprits))
+
+    def premise_of(self, atoms_true: frozenset[int], bodies) -> list[tuple[int, bool]]:
+        """The true atoms that mention any of bodies (by their PDDL objects)."""
+        objects = {self._objects_of_body.get(b, b) for b in bodies}
         lits = set()
         for obj in objects:
             for i in self._atoms_mentioning.get(obj, ()):
@@ -139,3 +152,84 @@ class TaskMotionInterface:
         """The exact symbolic state: every atom with its value."""
         return [(i, i in atoms_true) for i in range(len(self.task.atoms))]
 
+
+    # -- failures by cause -------------------------------------------------------------------
+    def lessons(self, plan: list[GroundAction], index: int, trace: list[frozenset[int]],
+                query: FeasibilityQuery, result: FeasibilityResult) -> list[tuple[int, list[tuple[int, bool]]]]:
+        """What a refiner's failure of plan[index] teaches, by its cause: (ground action, premise) pairs.
+
+        departure (a place whose body never left its slot): the body cannot be carried out of
+            the slot it was picked from while the culprits stand where they are, so every place
+            after that pick fails; the pick itself is forbidden under the premise of the state it
+            was taken in (the body at its location and the culprits at theirs).
+        occupied (a place whose target pose intersects bodies): for each such body Y, every
+            location at which the placed body would intersect Y, wherever Y stands now, under the
+            premise "Y where it is" (nothing for a static body).
+        anything else: the failed action under the relevant premise (target and culprits).
+        See docs/learning.md for why each premise is sound.
+        """
+        stage = result.details.get("stage")
+        blocking = result.details.get("blocking")
+        # each hitting set of the blocked alternatives keeps every alternative blocked while it stays
+        groups = (minimal_hitting_sets(blocking) if blocking is not None else None) or [tuple(result.culprits)]
+        if query.kind == "place" and stage == "departure":
+            for j in range(index - 1, -1, -1):
+                kind, body, _ = self.describe(plan[j])
+                if kind == "pick" and body == query.body:
+                    return [(plan[j].index, self.premise_of(trace[j], (body, *g))) for g in groups]
+        if query.kind == "place" and stage == "occupied":
+            out = []
+            for other in result.details.get("collisions", ()):
+                premise = self.premise_of(trace[index], (other,)) if other in query.state.poses else []
+                for loc in self.conflicting_locations(query.body, query.target_pose.orientation, other,
+                                                      query.state):
+                    out.extend((a, premise) for a in self._places.get((query.body, loc), ()))
+            if out:
+                return out
+        return [(plan[index].index, self.premise_of(trace[index], (query.body, *g))) for g in groups]
+
+    def conflicting_locations(self, body: str, orientation, other: str, state: WorldState) -> list[str]:
+        """The grid locations at which body, placed with orientation, would intersect other (where it stands in state)."""
+        spec = self.scene.body(other)
+        pose = state.poses.get(other, spec.pose)
+        if other == state.held:
+            return []
+        obstacle = Box(spec.half_extents, pose)
+        he = self.scene.body(body).half_extents
+        out = []
+        for name in self.disc.locations:
+            placed = Box(he, self.disc.placed_pose(self.scene, body, name, orientation))
+            # a margin above the motion checker's contact tolerance: never forbid a location that a
+            # collision query might find free
+            if footprints_meet(placed, obstacle) and penetration(placed, obstacle) > _CONFLICT_DEPTH:
+                out.append(name)
+        return out
+
+
+_CONFLICT_DEPTH = 1e-4      # metres of interpenetration that make a location conflict with a body
+
+
+def minimal_hitting_sets(families, limit: int = 64, max_bodies: int = 12) -> list[tuple[str, ...]] | None:
+    """The minimal sets of bodies that meet every set in families (each a list of body names); None if too many.
+
+    A failure whose alternatives were each blocked by a set of bodies (each alternative works
+    only once all of its set has gone) stays infeasible exactly while some hitting set stands:
+    one constraint per minimal hitting set says that and nothing more. The empty family has the
+    one hitting set (): nothing that moves can make the step feasible.
+    """
+    sets = [frozenset(f) for f in families]
+    sets = [f for f in sets if not any(g < f for g in sets)]      # a superset is hit whenever its subset is
+    universe = sorted(frozenset().union(*sets)) if sets else []
+    if len(universe) > max_bodies:
+        return None
+    found: list[frozenset[str]] = []
+    for size in range(len(universe) + 1):
+        for combo in combinations(universe, size):
+            c = frozenset(combo)
+            if any(f <= c for f in found):
+                continue
+            if all(c & f for f in sets):
+                found.append(c)
+                if len(found) > limit:
+                    return None
+    return [tuple(sorted(h)) for h in found]
