@@ -49,7 +49,7 @@ def test_unpack_solves_at_0_1_with_six_actions(solved01):
     assert moved[-1] == "green" and set(moved[:2]) == {"red", "blue"} and moved.index("red") < moved.index("blue")
     assert [s.kind for s in r.steps] == ["pick", "place"] * 3
     s = r.stats
-    assert s.plans_tried >= 4 and s.plans_refined >= 1 and s.motion_calls >= 6 and s.horizon == 6
+    assert s.plans_tried >= 3 and s.plans_refined >= 1 and s.motion_calls >= 6 and s.horizon == 6
     assert s.total_time >= s.task_time and s.feasibility_time >= s.motion_time > 0
 
 

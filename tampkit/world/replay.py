@@ -30,6 +30,7 @@ from tampkit.world.pose import Pose
 _JOINT_TOLERANCE = 1e-6      # radians: continuity and limits of waypoints
 _HOLD_POSITION = 1e-3        # metres: a held body must sit this close to EE * grasp
 _HOLD_ANGLE = 1e-2           # radians
+SUPPORT_GAP = 2e-3           # metres: a released body rests on another when its bottom is this close above its top
 
 
 def scene_document(scene) -> dict:
@@ -229,6 +230,43 @@ class _Rebuilt:
         pb.resetBasePositionAndOrientation(self.bodies[name], pose.position, pose.orientation,
                                            physicsClientId=self.client)
 
+    def unsupported(self, body: str, gap: float, tol: float) -> list[str]:
+        """Why a released body would not rest where it is: nothing under it, or it ends inside another body."""
+        c = self.client
+        lo, hi = pb.getAABB(self.bodies[body], physicsClientId=c)
+        centre = pb.getBasePositionAndOrientation(self.bodies[body], physicsClientId=c)[0]
+        out = []
+        best = None
+        for name, bid in self.bodies.items():
+            if name == body:
+                continue
+            for pt in pb.getClosestPoints(self.bodies[body], bid, 0.0, physicsClientId=c):
+                if pt[8] < -tol:
+                    out.append(f"released {body} ends inside {name} ({-pt[8] * 1000:.1f} mm)")
+                    break
+            olo, ohi = pb.getAABB(bid, physicsClientId=c)
+            if olo[0] <= centre[0] <= ohi[0] and olo[1] <= centre[1] <= ohi[1] and ohi[2] <= lo[2] + gap:
+                drop = lo[2] - ohi[2]
+                best = drop if best is None else min(best, drop)
+        if best is None or best > gap:
+            what = "nothing below it" if best is None else f"{best * 1000:.1f} mm above the nearest body below it"
+            out.append(f"released {body} is not supported ({what})")
+        return out
+
+    def resting_overlaps(self, tol: float) -> list[str]:
+        """Pairs of bodies that interpenetrate where they stand (static pairs excluded)."""
+        c, out = self.client, []
+        names = sorted(self.bodies)
+        for i, a in enumerate(names):
+            for b in names[i + 1:]:
+                if a not in self.movable and b not in self.movable:
+                    continue
+                for pt in pb.getClosestPoints(self.bodies[a], self.bodies[b], 0.0, physicsClientId=c):
+                    if pt[8] < -tol:
+                        out.append(f"{a} and {b} interpenetrate by {-pt[8] * 1000:.1f} mm")
+                        break
+        return out
+
     def penetrations(self, held: str | None, tol: float) -> list[tuple[str, str, float]]:
         """(what, with what, depth) for every pair penetrating deeper than tol in the current state."""
         c, out = self.client, []
@@ -271,8 +309,14 @@ def _dense(a: Sequence[float], b: Sequence[float], max_step: float):
         yield [x + t * (y - x) for x, y in zip(a, b)]
 
 
-def check_plan_document(doc: dict, tolerance: float = 1e-5, max_step: float = 0.01) -> list[str]:
-    """Problems found by a dense geometric replay of a plan document (empty: the plan is geometrically valid)."""
+def check_plan_document(doc: dict, tolerance: float = 1e-5, max_step: float = 0.01,
+                        support_gap: float = SUPPORT_GAP) -> list[str]:
+    """Problems found by a dense geometric replay of a plan document (empty: the plan is geometrically valid).
+
+    Besides collisions along the trajectories, the replay checks physics at rest: every body a
+    place releases must stand on another body (its bottom within support_gap of that body's top,
+    its centre above that body's footprint), and after the last step no two bodies interpenetrate.
+    """
     world = _Rebuilt(doc)
     problems: list[str] = []
     try:
@@ -349,7 +393,10 @@ def check_plan_document(doc: dict, tolerance: float = 1e-5, max_step: float = 0.
                 poses[attached] = world.ee_pose() * grasp      # released: it stays where it is
                 world.set_pose(attached, poses[attached])
                 held = None
+                problems.extend(f"{label}: {p}" for p in world.unsupported(attached, support_gap, tolerance))
             q_prev = traj[-1]
+        if held is None:
+            problems.extend(f"after the last step: {p}" for p in world.resting_overlaps(tolerance))
     finally:
         world.close()
     return problems
