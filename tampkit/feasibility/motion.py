@@ -485,12 +485,17 @@ class MotionChecker:
             return self._fail(f"target pose of {body} intersects " + ", ".join(sorted(blocked)),
                               blocked & set(w.movable_names), failure="occupied", stage="occupied",
                               collisions=sorted(blocked))
+        spec = self.scene.body(body)
+        there = Box(spec.half_extents, query.target_pose)
+        if not any(rests_on(there, other, _RESTING_GAP) for other in self._boxes(st, [body])):
+            # never a floating release: a location on a body that is not where the location says
+            return self._fail(f"nothing would support {body} at its target pose", failure="unsupported",
+                              stage="arrival", blocking=[])
         q0 = tuple(float(v) for v in st.configuration)
         problem = self._start_problem(q0, body, grasp)
         if problem is not None:
             return problem
         carry = _Validity(w, body, grasp)
-        spec = self.scene.body(body)
         here = Box(spec.half_extents, w.end_effector_pose(q0) * grasp.body_in_hand)
         lift = self._rise(here, here.bottom, st, [body])
         fails = _Failures(w.movable_names, exclude=[body])
@@ -503,7 +508,6 @@ class MotionChecker:
             prefix = lifted
         else:
             fails.departure |= set(hit or ())
-        there = Box(spec.half_extents, query.target_pose)
         drop = self._rise(there, there.bottom, st, [body])
         up = Pose((0.0, 0.0, drop))
         tool = query.target_pose * grasp.body_in_hand.inverse()

@@ -56,6 +56,7 @@ class TaskMotionInterface:
             if body not in movable:
                 raise InputError(f"bindings.objects.{obj}: body {body!r} is not movable", source=scene.path)
         self._objects_of_body = {b: scene.bindings.object_of(b) for b in movable}
+        self._movable_support = {r.name: r.support for r in scene.regions if r.support in movable}
         # place actions by (body, location), for lessons that speak of many locations at once
         self._places: dict[tuple[str, str], list[int]] = {}
         for a in task.actions:
@@ -115,8 +116,24 @@ class TaskMotionInterface:
                 raise InputError(f"{action}: {loc!r} is not a grid location of the scene's regions",
                                  source=self.scene.path)
             held_pose = state.held_pose or self.scene.body(body).pose
-            target = self.disc.placed_pose(self.scene, body, loc, held_pose.orientation)
+            target = self.disc.placed_pose(self.scene, body, loc, held_pose.orientation,
+                                           self._support_pose(loc, state))
         return FeasibilityQuery(kind, body, direction, target, state, str(action))
+
+    def support_of(self, location: str) -> str | None:
+        """The movable body a location lies on (stacking), or None for a location on a static support."""
+        return self._movable_support.get(self.disc.locations[location].region) if location in self.disc.locations else None
+
+    def _support_pose(self, location: str, state: WorldState):
+        """Where a location's movable support stands in state (None: static support, or the support is in hand)."""
+        sup = self.support_of(location)
+        if sup is None:
+            return None
+        if sup in state.poses:
+            return state.poses[sup]
+        # in hand: the location lies where the support was picked up; nothing stands there now,
+        # which the motion checker's support test rejects
+        return state.held_pose if state.held == sup else None
 
     def advance(self, query: FeasibilityQuery | None, state: WorldState,
                 result: FeasibilityResult | None = None) -> WorldState:
@@ -135,8 +152,19 @@ class TaskMotionInterface:
     # -- failures as premises ----------------------------------------------------------------
     def relevant_premise(self, atoms_true: frozenset[int], query: FeasibilityQuery,
                          culprits: tuple[str, ...]) -> list[tuple[int, bool]]:
-        """The true atoms that mention the target body or a culprit: "where they were"."""
-        return self.premise_of(atoms_true, (query.body, *culprits))
+        """The true atoms that mention the target body or a culprit: "where they were".
+
+        A place on a location that lies on a movable body also keeps that body where it was: the
+        target pose moves with it.
+        """
+        return self.premise_of(atoms_true, (query.body, *culprits, *self._query_support(query)))
+
+    def _query_support(self, query) -> tuple[str, ...]:
+        """The movable support of a place query's location, if any (from its action text)."""
+        if query.kind != "place" or not self._movable_support or not query.action:
+            return ()
+        names = [t.strip("()") for t in query.action.split()]
+        return tuple(sup for t in names if t in self.disc.locations and (sup := self.support_of(t)))
 
     def premise_of(self, atoms_true: frozenset[int], bodies) -> list[tuple[int, bool]]:
         """The true atoms that mention any of bodies (by their PDDL objects)."""
@@ -186,7 +214,8 @@ class TaskMotionInterface:
                     out.extend((a, premise) for a in self._places.get((query.body, loc), ()))
             if out:
                 return out
-        return [(plan[index].index, self.premise_of(trace[index], (query.body, *g))) for g in groups]
+        extra = self._query_support(query)
+        return [(plan[index].index, self.premise_of(trace[index], (query.body, *g, *extra))) for g in groups]
 
     def conflicting_locations(self, body: str, orientation, other: str, state: WorldState) -> list[str]:
         """The grid locations at which body, placed with orientation, would intersect other (where it stands in state)."""
@@ -198,6 +227,8 @@ class TaskMotionInterface:
         he = self.scene.body(body).half_extents
         out = []
         for name in self.disc.locations:
+            if self.support_of(name) is not None:
+                continue        # it moves with its support: only the failed location itself is learned
             placed = Box(he, self.disc.placed_pose(self.scene, body, name, orientation))
             # a margin above the motion checker's contact tolerance: never forbid a location that a
             # collision query might find free

@@ -53,7 +53,11 @@ class BodySpec:
 
 @dataclass(frozen=True)
 class RegionSpec:
-    """A rectangular area on top of a support body where movable bodies may be placed."""
+    """A rectangular area on top of a support body where movable bodies may be placed.
+
+    The support may be a movable body (stacking): center is then where the region lies while the
+    support stands at its scene pose, and the region moves with the support.
+    """
 
     name: str
     support: str
@@ -145,12 +149,20 @@ class Discretisation:
     locations: dict[str, Location]
     initial_locations: dict[str, str] = field(default_factory=dict)   # body -> location name
 
-    def placed_pose(self, scene: Scene, body: str, location: str, orientation) -> Pose:
-        """The pose of body released at location with the given orientation (PLACE_CLEARANCE above it)."""
+    def placed_pose(self, scene: Scene, body: str, location: str, orientation,
+                    support_pose: Pose | None = None) -> Pose:
+        """The pose of body released at location with the given orientation (PLACE_CLEARANCE above it).
+
+        support_pose: where the region's support stands now, when it is a movable body (the
+        location moves with it); None: at its scene pose.
+        """
         loc = self.locations[location]
+        position = loc.position
+        if support_pose is not None:
+            sup = scene.body(scene.region(loc.region).support)
+            position = (support_pose * sup.pose.inverse() * Pose(position)).position
         hz = scene.body(body).half_extents[2]
-        return Pose((loc.position[0], loc.position[1], loc.position[2] + hz + PLACE_CLEARANCE),
-                    tuple(orientation))
+        return Pose((position[0], position[1], position[2] + hz + PLACE_CLEARANCE), tuple(orientation))
 
 
 def region_grid(region: RegionSpec, resolution: float) -> list[Location]:
@@ -187,14 +199,33 @@ def discretise(scene: Scene, resolution: float) -> Discretisation:
     return Discretisation(float(resolution), locations, initial)
 
 
+STANDING_GAP = 0.01     # metres: a body stands in a region whose surface is this close to its bottom
+
+
 def _region_containing(scene: Scene, body: BodySpec) -> RegionSpec | None:
+    """The region a body stands in: its centre above the region, its bottom on the region's surface.
+
+    Of several (a region on a box inside a region on the table), the surface nearest its bottom.
+    """
     x, y, _ = body.pose.position
+    bottom = body.pose.position[2] - _vertical_half_extent(body)
+    best = None
     for region in scene.regions:
-        cx, cy, _ = region.center
+        if region.support == body.name:
+            continue
+        cx, cy, cz = region.center
         hx, hy = region.half_extents
-        if abs(x - cx) <= hx + 1e-9 and abs(y - cy) <= hy + 1e-9:
-            return region
-    return None
+        if abs(x - cx) <= hx + 1e-9 and abs(y - cy) <= hy + 1e-9 and abs(bottom - cz) <= STANDING_GAP:
+            if best is None or abs(bottom - cz) < abs(bottom - best.center[2]):
+                best = region
+    return best
+
+
+def _vertical_half_extent(body: BodySpec) -> float:
+    """Half the height of a (possibly rotated) box: its world-aligned half extent along z."""
+    x, y, z, w = body.pose.orientation
+    row = (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y))
+    return sum(abs(r) * h for r, h in zip(row, body.half_extents))
 
 
 def initial_facts(scene: Scene, disc: Discretisation) -> dict[str, list[str]]:
@@ -378,7 +409,7 @@ def _load_region(rd: _Reader, data: Any, key: str, bodies: tuple[BodySpec, ...])
         he = tuple(v / 2 for v in rd.numbers(data["size"], 2, f"{key}.size", positive=True))
     else:
         he = rd.numbers(rd.require(data, "half_extents", key), 2, f"{key}.half_extents", positive=True)
-    c = rd.require(data, "center", key)
+    c = data.get("center", list(sup.pose.position[:2]))     # default: centred on the support
     c = rd.numbers(c, 2, f"{key}.center")
     top = sup.pose.position[2] + sup.half_extents[2]
     return RegionSpec(name, support, (c[0], c[1], top), he)  # type: ignore[arg-type]
