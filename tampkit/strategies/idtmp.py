@@ -140,6 +140,7 @@ class Idtmp:
         self._soft: list[tuple] = []          # what the screens rejected, while it is a soft constraint
         self._readmitted: set[tuple] = set()   # ... and once lifted: the refiner decides these alone
         self._screen_rejections = 0
+        self._wall_limited = 0                 # refiner answers that wall time, not a count, decided
         reason = ""
         steps: list[PlanStep] | None = None
         notes: list[str] = []
@@ -228,6 +229,11 @@ class Idtmp:
                 stats.motion_calls = st.calls
                 stats.motion_time = st.time
                 stats.feasibility_time += st.time
+        if self._wall_limited:
+            # the deterministic budgets decide every other answer; these may differ on a loaded machine
+            notes.append(f"{self._wall_limited} motion answer(s) were cut short by the wall-clock limit "
+                         "(checkers.motion.planning_time), not by the deterministic budget "
+                         "(planning_checks): the same seed may give another plan on a loaded machine")
         stats.total_time = time.perf_counter() - t_start   # solve() adds loading and set-up
         solved = steps is not None
         return SolveResult(solved, steps or [], stats, {}, "" if solved else reason, notes=notes)
@@ -267,6 +273,8 @@ class Idtmp:
                     return None
                 q = iface.query(a, state)
                 res = pipeline.refine(q) if q is not None else None
+                if res is not None and res.details.get("wall_clock_limited"):
+                    self._wall_limited += 1
                 after = state if q is None else (iface.advance(q, state, res) if res.feasible else None)
                 entry = _Refined(q, res, after)
                 cache[key] = entry

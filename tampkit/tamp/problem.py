@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from tampkit.pddl.grounding import GroundTask
 from tampkit.pddl.problem import PddlProblem, load_problem
 from tampkit.tamp.interface import TaskMotionInterface
+from tampkit.tamp.start_state import check_start_state
 from tampkit.world.scene import Discretisation, Scene, discretise, initial_facts, load_scene
 
 
@@ -47,5 +48,8 @@ def build_problem(name: str, domain_file: str, problem_file: str, scene_file: st
     task = pddl.ground()
     t2 = time.perf_counter()
     interface = TaskMotionInterface(task, scene, disc) if scene is not None else None
+    notes = list(pddl.notes)
+    if scene is not None:
+        notes.extend(check_start_state(scene, disc, task))
     return TampProblem(name, pddl, task, scene, disc, interface,
-                       disc.resolution if disc else None, t1 - t0, t2 - t1, list(pddl.notes))
+                       disc.resolution if disc else None, t1 - t0, t2 - t1, notes)
