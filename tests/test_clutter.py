@@ -1,0 +1,198 @@
+"""Cluttered tables (issue 10): adaptive transfer, learning by cause, determinism under load, the clutter pack."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tampkit import config
+from tampkit.feasibility.motion import MotionChecker
+from tampkit.feasibility.protocol import CheckerContext, FeasibilityQuery, WorldState
+from tampkit.plugins.manager import registry
+from tampkit.tamp import solve as _solve
+from tampkit.tamp.interface import minimal_hitting_sets
+from tampkit.world.geometry import Box, penetration
+from tampkit.world.pose import Pose
+from tampkit.world.replay import check_plan_document
+from tampkit.world.scene import load_scene
+
+ROOT = Path(__file__).resolve().parents[1]
+CLUTTER = ROOT / "domains" / "clutter" / "scene.yaml"
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return load_scene(CLUTTER)
+
+
+@pytest.fixture(scope="module")
+def checker(scene):
+    mc = MotionChecker(CheckerContext(scene, {}, 0))
+    yield mc
+    mc.close()
+
+
+def _initial(scene, without=()):
+    return WorldState({b.name: b.pose for b in scene.movable if b.name not in without},
+                      scene.robot.initial_configuration)
+
+
+def _solve_cfg(*overrides):
+    cfg = config.compose(["domain=clutter", *overrides], registry())
+    return _solve.solve(cfg, registry())
+
+
+# -- 1. adaptive transfer -------------------------------------------------------------------------
+
+
+def test_a_tall_box_leaves_its_slot_above_its_neighbours(scene, checker):
+    """n (15 cm) stands between two 11 cm corner boxes, e and w (15 cm) 5 mm off its corners: it is
+    lifted until it clears the tallest body within the margin of its footprint by the margin."""
+    st = _initial(scene)
+    picked = checker.check(FeasibilityQuery("pick", "n", "+z", st.poses["n"], st))
+    assert picked.feasible, picked.reason
+    neighbours_top = 0.6 + 0.15
+    margin = checker.settings["transfer_margin"]
+    assert picked.details["lift"] == pytest.approx(neighbours_top + margin - 0.6, abs=1e-6)
+    held = WorldState({b: p for b, p in st.poses.items() if b != "n"}, tuple(picked.trajectory[-1]), "n",
+                      picked.grasp, st.poses["n"])
+    target = Pose((0.45, -0.2, 0.6 + 0.075 + 1e-4))
+    placed = checker.check(FeasibilityQuery("place", "n", "+z", target, held))
+    assert placed.feasible, placed.reason
+    assert placed.details["lift"] == pytest.approx(picked.details["lift"])
+    assert placed.details["descent"] == pytest.approx(checker.settings["lift_distance"])   # open table: the minimum
+    # the trajectory's first waypoints are the straight lift: the body's bottom ends above the corners
+    w = checker.world
+    bottoms = []
+    for q in placed.trajectory[:20]:
+        body = w.end_effector_pose(q) * held.grasp.body_in_hand
+        bottoms.append(body.position[2] - 0.075)
+    assert max(bottoms) >= neighbours_top + margin - 1e-4
+
+
+def test_a_fixed_short_lift_is_still_available_as_the_minimum(scene):
+    mc = MotionChecker(CheckerContext(scene, {"transfer_margin": 0.0}, 0))
+    try:
+        st = _initial(scene)
+        r = mc.check(FeasibilityQuery("pick", "n", "+z", st.poses["n"], st))
+        # no margin: only bodies whose footprint overlaps count (none here): the fixed minimum
+        assert r.feasible and r.details["lift"] == pytest.approx(mc.settings["lift_distance"])
+    finally:
+        mc.close()
+
+
+# -- 2. learning by cause ---------------------------------------------------------------------------
+
+
+def test_minimal_hitting_sets():
+    assert minimal_hitting_sets([["e", "w"], ["n", "s"]]) == [("e", "n"), ("e", "s"), ("n", "w"), ("s", "w")]
+    assert minimal_hitting_sets([["a"], ["a", "b"]]) == [("a",)]
+    assert minimal_hitting_sets([]) == [()]
+    assert minimal_hitting_sets([[str(i)] for i in range(13)]) is None     # too many bodies: the caller falls back
+
+
+def test_blocked_target_names_its_alternatives(scene, checker):
+    st = _initial(scene)
+    r = checker.check(FeasibilityQuery("pick", "target", "+z", st.poses["target"], st))
+    assert not r.feasible and r.details["stage"] == "grasp"
+    blocking = r.details["blocking"]
+    assert blocking and all(set(b) <= set(r.culprits) for b in blocking)
+    # each alternative is freed only by moving all of its bodies; a hitting set is smaller than the union
+    assert min(len(h) for h in minimal_hitting_sets(blocking)) < len(r.culprits)
+
+
+def test_an_occupied_target_forbids_every_location_that_meets_the_body():
+    cfg = config.compose(["domain=clutter", "resolution=0.02"], registry())
+    problem = _solve.load(cfg, registry())
+    iface, task = problem.interface, problem.task
+    mc = MotionChecker(CheckerContext(problem.scene, {}, 0))
+    try:
+        st = iface.initial_state()
+        pick = next(a for a in task.actions if a.name == "pick-up" and a.args[0] == "n")
+        place = next(a for a in task.actions if a.name == "put-down" and a.args[:2] == ("n", "region1_0_0"))
+        picked = mc.check(iface.query(pick, st))
+        assert picked.feasible, picked.reason
+        held = iface.advance(iface.query(pick, st), st, picked)
+        q = iface.query(place, held)
+        r = mc.check(q)
+        assert not r.feasible and r.details["stage"] == "occupied" and "target" in r.culprits
+        trace = [task.init, task.apply(pick, task.init)]
+        lessons = iface.lessons([pick, place], 1, trace, q, r)
+        forbidden = {task.actions[a].args[1] for a, _ in lessons}
+        assert "region1_0_0" in forbidden and len(forbidden) >= 9       # one learning step, many locations
+        # every one of them really intersects the target, and the premise is "target where it is"
+        tb = Box(problem.scene.body("target").half_extents, st.poses["target"])
+        for loc in forbidden:
+            placed = Box(problem.scene.body("n").half_extents,
+                         problem.discretisation.placed_pose(problem.scene, "n", loc, q.target_pose.orientation))
+            assert penetration(placed, tb) > 0
+        premise_atoms = {task.atoms[i] for _, p in lessons for i, _ in p}
+        assert all("target" in args for _, args in premise_atoms)
+    finally:
+        mc.close()
+
+
+def test_a_body_under_a_shelf_cannot_depart(tmp_path, scene):
+    """A static board 1 cm above a box: the pick itself fails at departure, blamed on nothing that moves."""
+    text = CLUTTER.read_text().replace(
+        "  - {name: target,",
+        "  - {name: shelf, size: [0.3, 0.3, 0.01], position: [0.5, -0.2, 0.765], color: [0.5, 0.5, 0.5]}\n"
+        "  - {name: boxed, size: [0.05, 0.05, 0.15], position: [0.45, -0.2, 0.675], movable: true}\n"
+        "  - {name: target,")
+    path = tmp_path / "scene.yaml"
+    path.write_text(text)
+    sc = load_scene(path)
+    mc = MotionChecker(CheckerContext(sc, {}, 0))
+    try:
+        st = _initial(sc)
+        r = mc.check(FeasibilityQuery("pick", "boxed", "+z", st.poses["boxed"], st))
+        assert not r.feasible
+        assert r.details["stage"] in ("departure", "grasp")
+        if r.details["stage"] == "departure":
+            assert r.details["blocking"] == [] and r.culprits == ()
+    finally:
+        mc.close()
+
+
+# -- 7. the clutter pack, end to end ----------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def solved02():
+    return _solve_cfg("resolution=0.02")
+
+
+def test_clutter_solves_at_0_02_with_few_solver_calls(solved02):
+    r = solved02
+    assert r.solved, r.reason
+    s = r.stats
+    assert s.solver_calls <= 30 and s.motion_calls <= 60, (s.solver_calls, s.motion_calls)
+    moved = [st.body for st in r.steps if st.kind == "pick"]
+    assert moved[-1] == "target" and {"n", "s", "e", "w"} <= set(moved)
+    doc = json.loads(json.dumps(r.document()))
+    assert check_plan_document(doc) == []
+
+
+# -- 3. determinism on a loaded machine --------------------------------------------------------------
+
+
+def test_same_seed_same_plan_while_another_core_is_busy():
+    busy = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        runs = [_solve_cfg("resolution=0.04", "seed=3") for _ in range(2)]
+    finally:
+        busy.kill()
+        busy.wait()
+    docs = [[(s.action, s.args, s.trajectory) for s in r.steps] for r in runs]
+    assert runs[0].solved and docs[0] == docs[1]
+    assert not any("wall-clock" in n for r in runs for n in r.notes)
+
+
+def test_a_result_decided_by_wall_time_says_so():
+    cfg = config.compose(["domain=unpack", "resolution=0.1", "checkers.motion.planning_time=1e-9"], registry())
+    r = _solve.solve(cfg, registry())
+    assert any("wall-clock limit" in n for n in r.notes), r.notes
