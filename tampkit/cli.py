@@ -21,7 +21,7 @@ commands:
                                       solve one problem; DOMAIN is a registered name or a domain file
   check DOMAIN "(action args)" [--json] [OVERRIDES...]
                                       one feasibility query in the initial state
-  replay PLAN.json [--gif OUT.gif] [--gui] [--check]
+  replay PLAN.json [--gif OUT.gif] [--gui]
                                       re-check and render a plan document
   report RUN_DIR                      rebuild summary.md and figures from RUN_DIR/results.csv
   dataset info DIR                    a feasibility dataset's size, label rates and failure reasons
@@ -220,7 +220,7 @@ def cmd_check(argv: list[str]) -> int:
 
 
 def cmd_replay(argv: list[str]) -> int:
-    """tampkit replay PLAN.json [--gif OUT] [--gui] [--check]."""
+    """tampkit replay PLAN.json [--gif OUT] [--gui]: dense collision and rest check, optional animation."""
     from tampkit.world.replay import check_plan_document, load_plan_document, render_gif, show_gui
 
     pos, opts, overrides = _split(argv, {"gif": True, "gui": False, "size": True, "fps": True})
@@ -256,7 +256,7 @@ def cmd_replay(argv: list[str]) -> int:
         for p in problems[:20]:
             print(f"  - {p}")
     else:
-        print(f"{pos[0]}: {len(doc.get('plan', []))} steps replay collision-free")
+        print(f"{pos[0]}: {len(doc.get('plan', []))} steps replay collision-free, every released body supported")
     if "gif" in opts:
         out = render_gif(doc, str(opts["gif"]), **kwargs)
         print(f"animation: {out}")

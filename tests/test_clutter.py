@@ -136,24 +136,52 @@ def test_an_occupied_target_forbids_every_location_that_meets_the_body():
         mc.close()
 
 
-def test_a_body_under_a_shelf_cannot_depart(tmp_path, scene):
-    """A static board 1 cm above a box: the pick itself fails at departure, blamed on nothing that moves."""
-    text = CLUTTER.read_text().replace(
-        "  - {name: target,",
-        "  - {name: shelf, size: [0.3, 0.3, 0.01], position: [0.5, -0.2, 0.765], color: [0.5, 0.5, 0.5]}\n"
-        "  - {name: boxed, size: [0.05, 0.05, 0.15], position: [0.45, -0.2, 0.675], movable: true}\n"
-        "  - {name: target,")
-    path = tmp_path / "scene.yaml"
-    path.write_text(text)
-    sc = load_scene(path)
-    mc = MotionChecker(CheckerContext(sc, {}, 0))
+def _plank_pack(tmp_path):
+    """Unpack plus a long plank with a lid hanging 5 mm above one end of it: the plank cannot rise."""
+    unpack = ROOT / "domains" / "unpack"
+    (tmp_path / "domain.pddl").write_text((unpack / "domain.pddl").read_text())
+    (tmp_path / "problem.pddl").write_text((unpack / "problem.pddl").read_text()
+                                           .replace("green blue red - box", "green blue red plank lid - box"))
+    (tmp_path / "scene.yaml").write_text((unpack / "scene.yaml").read_text().replace(
+        "  - {name: green,",
+        "  - {name: plank, size: [0.04, 0.18, 0.05], position: [0.45, -0.2, 0.625], movable: true}\n"
+        "  - {name: lid, size: [0.05, 0.05, 0.02], position: [0.45, -0.14, 0.665], movable: true}\n"
+        "  - {name: green,"))
+    from tampkit.tamp.problem import build_problem
+    return build_problem("plank", str(tmp_path / "domain.pddl"), str(tmp_path / "problem.pddl"),
+                         str(tmp_path / "scene.yaml"), 0.1)
+
+
+def test_a_body_that_cannot_leave_its_slot_fails_at_departure(tmp_path):
+    """The pick checks departure: the lid (movable, not touching the hand) is the culprit, and the
+    lesson forbids the pick while plank and lid stand where they are; a place that cannot get its
+    body out forbids the pick that took it, not one target location."""
+    problem = _plank_pack(tmp_path)
+    assert any("lid" in n and "stands in no region" in n for n in problem.notes)    # it floats: a warning
+    iface, task = problem.interface, problem.task
+    mc = MotionChecker(CheckerContext(problem.scene, {"planning_checks": 300}, 0))
     try:
-        st = _initial(sc)
-        r = mc.check(FeasibilityQuery("pick", "boxed", "+z", st.poses["boxed"], st))
-        assert not r.feasible
-        assert r.details["stage"] in ("departure", "grasp")
-        if r.details["stage"] == "departure":
-            assert r.details["blocking"] == [] and r.culprits == ()
+        st = iface.initial_state()
+        pick = next(a for a in task.actions if a.name == "pick-up" and a.args[0] == "plank")
+        r = mc.check(iface.query(pick, st))
+        assert not r.feasible and r.details["stage"] == "departure" and r.culprits == ("lid",)
+        (action, premise), = iface.lessons([pick], 0, [task.init], iface.query(pick, st), r)
+        assert action == pick.index and {task.atoms[i][1][0] for i, _ in premise} == {"plank"}
+        # without the lid the pick works; put the lid back while the plank is in hand: the place
+        # cannot lift it out, and the lesson goes to the pick
+        away = WorldState({**st.poses, "lid": Pose((0.45, 0.0, 0.611))}, st.configuration)
+        picked = mc.check(iface.query(pick, away))
+        assert picked.feasible, picked.reason
+        held = iface.advance(iface.query(pick, away), away, picked)
+        held = WorldState({**held.poses, "lid": st.poses["lid"]}, held.configuration, held.held, held.grasp,
+                          held.held_pose)
+        place = next(a for a in task.actions if a.name == "put-down" and a.args[0] == "plank"
+                     and a.args[1] == "region2_1_0")
+        q = iface.query(place, held)
+        r = mc.check(q)
+        assert not r.feasible and r.details["stage"] == "departure", (r.reason, r.details.get("stage"))
+        lessons = iface.lessons([pick, place], 1, [task.init, task.apply(pick, task.init)], q, r)
+        assert {a for a, _ in lessons} == {pick.index}
     finally:
         mc.close()
 
