@@ -198,3 +198,28 @@ def test_a_body_in_no_region_is_a_named_warning(tmp_path, tampkit_cli):
     r = tampkit_cli("solve", str(_pack(tmp_path, text)), "resolution=0.1")
     assert r.returncode == 0, r.stdout + r.stderr
     assert "warning:" in r.stdout + r.stderr and "(stray) stands in no region" in r.stdout + r.stderr
+
+
+def test_a_failure_on_a_box_keeps_the_box_in_its_premise():
+    """Putting b on a while c stands there fails; the lesson names where a is (the location moves with it)."""
+    cfg = config.compose(["domain=stack", "resolution=0.04"], registry())
+    problem = _solve.load(cfg, registry())
+    iface, task = problem.interface, problem.task
+    mc = MotionChecker(CheckerContext(problem.scene, {}, 0))
+    try:
+        st = iface.initial_state()
+        pick = next(a for a in task.actions if a.name == "pick-up" and a.args[0] == "b")
+        picked = mc.check(iface.query(pick, st))
+        assert picked.feasible, picked.reason
+        held = iface.advance(iface.query(pick, st), st, picked)
+        # the domain forbids this symbolically ((at c top-a_0_0)); the geometry must agree
+        place = next((a for a in task.actions if a.name == "put-down" and a.args[:2] == ("b", "top-a_0_0")))
+        q = iface.query(place, held)
+        r = mc.check(q)
+        assert not r.feasible and r.details["stage"] == "occupied" and r.culprits == ("c",)
+        lessons = iface.lessons([pick, place], 1, [task.init, task.apply(pick, task.init)], q, r)
+        assert [a for a, _ in lessons] == [place.index]
+        named = {arg for _, premise in lessons for i, _ in premise for arg in task.atoms[i][1]}
+        assert {"a", "c"} <= named
+    finally:
+        mc.close()

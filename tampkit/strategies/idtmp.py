@@ -300,7 +300,8 @@ class Idtmp:
         if mode == "state":
             premise = iface.full_premise(failure.atoms)
         else:
-            premise = iface.relevant_premise(failure.atoms, failure.query, failure.result.culprits)
+            premise = iface.relevant_premise(failure.atoms, failure.query, failure.result.culprits,
+                                             plan[failure.index])
         return ("forbid", plan[failure.index].index, tuple(premise))
 
     def _learn(self, planner: SmtPlanner, plan: list[GroundAction], failure: _Failure, iface) -> None:

@@ -151,20 +151,22 @@ class TaskMotionInterface:
 
     # -- failures as premises ----------------------------------------------------------------
     def relevant_premise(self, atoms_true: frozenset[int], query: FeasibilityQuery,
-                         culprits: tuple[str, ...]) -> list[tuple[int, bool]]:
+                         culprits: tuple[str, ...], action: GroundAction | None = None) -> list[tuple[int, bool]]:
         """The true atoms that mention the target body or a culprit: "where they were".
 
         A place on a location that lies on a movable body also keeps that body where it was: the
         target pose moves with it.
         """
-        return self.premise_of(atoms_true, (query.body, *culprits, *self._query_support(query)))
+        extra = self._location_support(action) if action is not None else ()
+        return self.premise_of(atoms_true, (query.body, *culprits, *extra))
 
-    def _query_support(self, query) -> tuple[str, ...]:
-        """The movable support of a place query's location, if any (from its action text)."""
-        if query.kind != "place" or not self._movable_support or not query.action:
+    def _location_support(self, action: GroundAction) -> tuple[str, ...]:
+        """The movable body that a place action's location lies on, if any."""
+        p = self._params.get(action.name)
+        if p is None or p[0] != "place" or p[2] is None:
             return ()
-        names = [t.strip("()") for t in query.action.split()]
-        return tuple(sup for t in names if t in self.disc.locations and (sup := self.support_of(t)))
+        sup = self.support_of(action.args[p[2]])
+        return (sup,) if sup is not None else ()
 
     def premise_of(self, atoms_true: frozenset[int], bodies) -> list[tuple[int, bool]]:
         """The true atoms that mention any of bodies (by their PDDL objects)."""
@@ -214,7 +216,7 @@ class TaskMotionInterface:
                     out.extend((a, premise) for a in self._places.get((query.body, loc), ()))
             if out:
                 return out
-        extra = self._query_support(query)
+        extra = self._location_support(plan[index])
         return [(plan[index].index, self.premise_of(trace[index], (query.body, *g, *extra))) for g in groups]
 
     def conflicting_locations(self, body: str, orientation, other: str, state: WorldState) -> list[str]:
