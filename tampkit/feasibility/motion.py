@@ -1,24 +1,33 @@
 """The motion checker: answers a pick or place query with a collision-free joint trajectory, or says why not.
 
-pick  body in direction d: for each grasp candidate of d, the grasp configuration (IK, collision-
-      free), the pre-grasp `approach_distance` out along d, a straight-line approach between them,
-      and an OMPL path from the current configuration (after backing the hand out by
-      `retreat_distance` along its approach axis, when that is free) to the pre-grasp.
+pick  body in direction d: fails at once if a body stands on it ("loaded"). For each grasp
+      candidate of d: the grasp configuration (IK, collision-free), the pre-grasp out along d, a
+      straight-line approach between them, the departure check (the body, held so, rises
+      straight out of its slot), and an OMPL path from the current configuration (after backing
+      the empty hand out, when that is free) to the pre-grasp.
       Trajectory: state.configuration ... pre-grasp ... grasp; attached None; grasp = the one used.
-place the held body at target_pose: lift it `lift_distance` straight up, an OMPL path carrying it to
-      the pre-place `lift_distance` above the target, and a straight descent until the body sits at
-      target_pose. Trajectory: state.configuration ... place; attached = body; grasp = state.grasp.
+place the held body at target_pose: fails at once if the target intersects a body ("occupied") or
+      no body would support it there ("unsupported"). Lift it straight up, an OMPL path carrying it
+      to the pre-place above the target, and a straight descent until it sits at target_pose.
+      Trajectory: state.configuration ... place; attached = body; grasp = state.grasp.
+
+Adaptive transfer: every straight segment clears the neighbouring bodies by `transfer_margin`
+(the lift until the carried body's bottom is above every body whose footprint comes within the
+margin of its own, the descent likewise at the target, a top approach with the fingertips above
+the grasped body's neighbours, the empty hand's retreat above the bodies around it); the fixed
+distances (`lift_distance`, `approach_distance`, `retreat_distance`) are minima.
 
 Culprits (why a step is infeasible) are the movable bodies that block it: every body that an in-limit
-IK answer collided with, that the straight approach hit, or (when no path was found) that the path
-found with the movable bodies removed passes through. They are a union over the alternatives
-tried, so moving any one of them may make the step feasible and moving none of them will not
-(for the alternatives sampled): that is what makes a constraint generalised over the other bodies
-sound. A place whose target pose intersects a box fails at once with that box as culprit.
+IK answer collided with, that a straight segment hit, or (when no path was found) that the path
+found with the movable bodies removed passes through: a union over the alternatives tried.
+`details["blocking"]` keeps them per alternative (the movable bodies that must all go for that
+alternative to work; alternatives that also hit a static body or the robot are left out): the step
+stays infeasible, for the alternatives sampled, while each of these sets has a body in place.
 
 Every answer is deterministic per (run seed, query): the query's random numbers (IK restarts,
 OMPL's seed) come from a generator seeded by the run seed and a stable hash of the query, so the
-answer does not depend on which queries came before it. Path planning is budgeted in validity
+answer does not depend on which queries came before it. IK restarts are counted (`ik_attempts`),
+straight segments are solved waypoint by waypoint, and path planning is budgeted in validity
 checks (`planning_checks`, all grasp candidates together), so the answer does not depend on the
 machine's load either; `planning_time` is only an outer wall-clock limit, and an answer it decided
 says so (`details["wall_clock_limited"]`).
@@ -27,9 +36,10 @@ Every failure names its kind in `details["failure"]` (the furthest stage any alt
 reached): "reach" (the target is beyond the arm's reach bound: no IK tried), "ik" (no IK answer
 within the joint limits), "collision" (every in-limit IK answer collides; `details["collisions"]`
 names with what, static bodies included), "approach" (the straight approach or descent is blocked
-or leaves the workspace), "path" (no path within the budget), "occupied" (a place's target pose
-intersects a body), "start" (the start configuration is invalid) and "hand" (holding the wrong
-thing).
+or leaves the workspace), "departure" (the body cannot rise out of its slot), "loaded", "path" (no
+path within the budget), "occupied", "unsupported", "start" (the start configuration is invalid)
+and "hand" (holding the wrong thing); and the part of the step in `details["stage"]`: "grasp",
+"departure", "transfer", "arrival", "occupied" or "start" (docs/learning.md: how each is learned).
 """
 
 from __future__ import annotations
