@@ -122,16 +122,27 @@ def test_an_occupied_target_forbids_every_location_that_meets_the_body():
         assert not r.feasible and r.details["stage"] == "occupied" and "target" in r.culprits
         trace = [task.init, task.apply(pick, task.init)]
         lessons = iface.lessons([pick, place], 1, trace, q, r)
-        forbidden = {task.actions[a].args[1] for a, _ in lessons}
+        at_target_now = {i for i in trace[1] if "target" in task.atoms[i][1]}
+        # (a) n anywhere its box would meet the target where it stands, while the target stays there
+        forbidden = {task.actions[a].args[1] for a, p in lessons
+                     if task.actions[a].args[0] == "n" and {i for i, _ in p} == at_target_now}
         assert "region1_0_0" in forbidden and len(forbidden) >= 9       # one learning step, many locations
-        # every one of them really intersects the target, and the premise is "target where it is"
         tb = Box(problem.scene.body("target").half_extents, st.poses["target"])
         for loc in forbidden:
             placed = Box(problem.scene.body("n").half_extents,
                          problem.discretisation.placed_pose(problem.scene, "n", loc, q.target_pose.orientation))
             assert penetration(placed, tb) > 0
-        premise_atoms = {task.atoms[i] for _, p in lessons for i, _ in p}
-        assert all("target" in args for _, args in premise_atoms)
+        # (b) n at region1_0_0 while the target is at any location near it, and (c) the target at
+        # those locations while n is at region1_0_0: the pair's conflict both ways round
+        near = {task.atoms[i][1][1] for a, p in lessons if a == place.index for i, _ in p
+                if task.atoms[i][1][0] == "target"}
+        back = {task.actions[a].args[1] for a, p in lessons if task.actions[a].args[0] == "target"}
+        assert len(near) >= 9 and near == back
+        for loc in near:
+            other = Box(tb.half_extents, problem.discretisation.placed_pose(problem.scene, "target", loc,
+                                                                           st.poses["target"].orientation))
+            assert penetration(Box(problem.scene.body("n").half_extents, q.target_pose), other) > 0
+        assert all(all(v for _, v in p) for _, p in lessons)
     finally:
         mc.close()
 

@@ -214,10 +214,44 @@ class TaskMotionInterface:
                 for loc in self.conflicting_locations(query.body, query.target_pose.orientation, other,
                                                       query.state):
                     out.extend((a, premise) for a in self._places.get((query.body, loc), ()))
+                if other in query.state.poses:
+                    out.extend(self._pair_conflicts(plan[index], query, other))
             if out:
                 return out
         extra = self._location_support(plan[index])
         return [(plan[index].index, self.premise_of(trace[index], (query.body, *g, *extra))) for g in groups]
+
+    def _pair_conflicts(self, action: GroundAction, query: FeasibilityQuery, other: str
+                        ) -> list[tuple[int, list[tuple[int, bool]]]]:
+        """The failed place of body at L conflicts with other at every location near L, both ways round.
+
+        For each location L2 at which other (as it is oriented now) would intersect the body placed
+        at L: the place at L is forbidden while other is at L2, and placing other at L2 is forbidden
+        while the body is at L. Pure geometry of two boxes at two grid locations, so the planner stops
+        choosing neighbouring locations for the pair one plan at a time.
+        """
+        p = self._params[action.name]
+        loc = action.args[p[2]]
+        if self.support_of(loc) is not None:
+            return []
+        me = self._objects_of_body.get(query.body, query.body)
+        them = self._objects_of_body.get(other, other)
+        placed = Box(self.scene.body(query.body).half_extents, query.target_pose)
+        orientation = query.state.poses[other].orientation
+        he = self.scene.body(other).half_extents
+        mine = set(self._atoms_mentioning.get(me, ())) & set(self._atoms_mentioning.get(loc, ()))
+        out = []
+        for name in self.disc.locations:
+            if self.support_of(name) is not None:
+                continue
+            box = Box(he, self.disc.placed_pose(self.scene, other, name, orientation))
+            if not (footprints_meet(placed, box) and penetration(placed, box) > _CONFLICT_DEPTH):
+                continue
+            for i in set(self._atoms_mentioning.get(them, ())) & set(self._atoms_mentioning.get(name, ())):
+                out.append((action.index, [(i, True)]))
+            for a in self._places.get((other, name), ()):
+                out.extend((a, [(i, True)]) for i in mine)
+        return out
 
     def conflicting_locations(self, body: str, orientation, other: str, state: WorldState) -> list[str]:
         """The grid locations at which body, placed with orientation, would intersect other (where it stands in state)."""
