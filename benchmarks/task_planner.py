@@ -11,7 +11,8 @@ Instances:
 Every planner runs as a whole process, as a user runs it, with a time limit:
 - ``tampkit solve DOMAIN PROBLEM --json`` (interpreter start-up, imports, parsing, grounding,
   planning, validation), with its in-process planning time (grounding + encoding + solving) read
-  from the plan document; default settings (optimality auto) and, on gripper, optimality=prove;
+  from the plan document; default settings (encoding and optimality auto), and also
+  encoding=ground on the grids and optimality=prove on gripper;
 - Fast Downward's own driver (up-fast-downward's binary) with ``--alias seq-opt-lmcut``
   (translator + optimal A* with LM-cut);
 - pyperplan BFS through unified-planning (not run on an instance of a family once a smaller one
@@ -129,8 +130,11 @@ def main(argv=None) -> int:
     ap.add_argument("--limit", type=float, default=120.0, help="seconds per planner run")
     ap.add_argument("--quick", action="store_true", help="fewer instances")
     ap.add_argument("--markdown", help="also write the tables to this file")
+    ap.add_argument("--families", default="classical,grid,gripper,unpack",
+                    help="comma-separated subset of classical,grid,gripper,unpack")
     args = ap.parse_args(argv)
     limit = args.limit
+    families = set(args.families.split(","))
     out: list[str] = []
 
     def emit(line: str = "") -> None:
@@ -157,6 +161,8 @@ def main(argv=None) -> int:
             rows.append((f"gripper {n} balls (optimal {optimal_length(n)})", None, d, p, "gripper"))
         timed_out: set[str] = set()
         for name, locs, dom, prob, family in rows:
+            if family not in families:
+                continue
             tk = tampkit([str(dom), str(prob)], limit)
             if tk.get("wall") and not tk.get("solved"):
                 tk["wall"] = None
@@ -174,6 +180,13 @@ def main(argv=None) -> int:
                  f"{fmt(tk, 'length', limit, '{}')} | {'yes' if tk.get('proven') else 'no' if tk.get('wall') else '-'} | "
                  f"{tk.get('encoding') or '-'} | {fmt(fd, 'wall', limit)} | {fmt(fd, 'length', limit, '{}')} | "
                  f"{ratio(tk, fd)} | {fmt(pp, 'wall', limit)} | {fmt(pp, 'length', limit, '{}')} |")
+            if family == "grid":
+                gr = tampkit([str(dom), str(prob), "strategy.encoding=ground"], limit)
+                if gr.get("wall") and not gr.get("solved"):
+                    gr["wall"] = None
+                emit(f"| {name}, encoding=ground | {locs} | {fmt(gr, 'plan', limit)} | {fmt(gr, 'wall', limit)} | "
+                     f"{fmt(gr, 'length', limit, '{}')} | {'yes' if gr.get('proven') else '-'} | "
+                     f"{gr.get('encoding') or '-'} | | | {ratio(gr, fd)} | | |")
             if family == "gripper":
                 pr = tampkit([str(dom), str(prob), "strategy.optimality=prove"], limit)
                 if pr.get("wall") and not pr.get("solved"):
@@ -182,11 +195,15 @@ def main(argv=None) -> int:
                      f"{fmt(pr, 'length', limit, '{}')} | {'yes' if pr.get('proven') else '-'} | "
                      f"{pr.get('encoding') or '-'} | | | {ratio(pr, fd)} | | |")
         emit()
+        if "unpack" not in families:
+            UNPACK_RUN: tuple = ()
+        else:
+            UNPACK_RUN = (0.02, 0.01) if args.quick else UNPACK
         emit("Unpack end to end (`tampkit solve unpack resolution=R`, plans checked; seconds):")
         emit()
         emit("| resolution | locations | idtmp total s | idtmp task s | idtmp motion s | replan total s | replan task s | replan / idtmp |")
         emit("|" + "---|" * 8)
-        for r in ((0.02, 0.01) if args.quick else UNPACK):
+        for r in UNPACK_RUN:
             a = tampkit(["unpack", f"resolution={r}"], limit)
             b = tampkit(["unpack", f"resolution={r}", "strategy=replan"], limit)
             locs = {0.02: 346, 0.01: 1402, 0.005: 5402}[r]

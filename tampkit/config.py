@@ -39,7 +39,7 @@ class Generalisation(enum.Enum):
 class DomainConfig:
     """Which problem: a registered domain by name, or files (file/problem/scene paths)."""
 
-    name: str = "unpack"
+    name: str = "unpack"             # a registered domain (`tampkit plugins`); domain=PATH sets file/problem/scene
     file: Optional[str] = None       # a domain.pddl path instead of a registered name
     problem: Optional[str] = None    # default: the pack's problem
     scene: Optional[str] = None      # default: the pack's scene (none for symbolic domains)
@@ -49,8 +49,8 @@ class DomainConfig:
 class FeasibilityConfig:
     """The checkers asked, in order; screens first, the refiner (e.g. motion) last."""
 
-    name: str = "motion"
-    pipeline: List[str] = field(default_factory=lambda: ["motion"])
+    name: str = "motion"             # the name the plan document records
+    pipeline: List[str] = field(default_factory=lambda: ["motion"])   # checker names in order: screens, then one refiner
 
 
 @dataclass
@@ -58,7 +58,7 @@ class RobotSetupConfig:
     """The robot of a dataset's scenes: a learned checker is trained for one robot set-up."""
 
     urdf: str = "iiwa_gripper"                   # a shipped robot by name, or a URDF path
-    base_position: List[float] = field(default_factory=lambda: [0.0, 0.0, 0.6])
+    base_position: List[float] = field(default_factory=lambda: [0.0, 0.0, 0.6])   # metres, world frame
     mount_size: List[float] = field(default_factory=lambda: [0.2, 0.2, 0.6])   # static box under the base; [] for none
 
 
@@ -93,7 +93,7 @@ class DatasetConfig:
     shard_size: int = 250
     workers: int = 0
     part: int = 0
-    parts: int = 1
+    parts: int = 1                   # cluster jobs: how many jobs share the shards
     robot: RobotSetupConfig = field(default_factory=RobotSetupConfig)
     sampler: SamplerConfig = field(default_factory=SamplerConfig)
 
@@ -104,12 +104,12 @@ class ModelConfig:
 
     name: str = "nfc"                         # nfc | dvh | dvh_wide
     image: Optional[str] = None               # object | desk | wide_desk
-    filters: Optional[List[int]] = None
-    kernels: Optional[List[int]] = None
-    strides: Optional[List[int]] = None
-    padding: Optional[List[int]] = None
-    pool: Optional[int] = None
-    hidden: Optional[List[int]] = None
+    filters: Optional[List[int]] = None       # channels of each convolution
+    kernels: Optional[List[int]] = None       # kernel size of each convolution
+    strides: Optional[List[int]] = None       # stride of each convolution
+    padding: Optional[List[int]] = None       # padding of each convolution
+    pool: Optional[int] = None                # max-pooling size after each convolution (1: none)
+    hidden: Optional[List[int]] = None        # widths of the fully connected layers
     canonical: Optional[bool] = None          # turn views into the canonical sector of the set-up's symmetry
 
 
@@ -117,17 +117,17 @@ class ModelConfig:
 class TrainConfig:
     """Training a learned checker (train_nfc, train_dvh)."""
 
-    epochs: int = 40
-    patience: int = 5
-    batch_size: int = 32
-    lr: float = 1e-3
-    split: float = 0.9
-    pos_weight: Any = "balance"
-    seed: int = 0
-    threads: int = 2
-    lr_decay: float = 0.5
-    lr_patience: int = 2
-    augment: str = "symmetry"
+    epochs: int = 40                          # at most this many passes over the training split
+    patience: int = 5                         # stop after this many epochs without a better validation loss
+    batch_size: int = 32                      # samples per optimiser step
+    lr: float = 1e-3                          # Adam learning rate
+    split: float = 0.9                        # share of the scenes used for training; the rest validate
+    pos_weight: Any = "balance"               # weight of feasible labels in the loss: a number, or balance (negatives/positives)
+    seed: int = 0                             # initial weights, split and batch order
+    threads: int = 2                          # torch CPU threads
+    lr_decay: float = 0.5                     # learning rate factor when validation stalls
+    lr_patience: int = 2                      # epochs without progress before the learning rate decays
+    augment: str = "symmetry"                 # symmetry: the set-up's 8 turns and mirrors; none
     output: Optional[str] = None              # the checkpoint file (default: NAME.safetensors in the run directory)
     model: ModelConfig = field(default_factory=ModelConfig)
 
@@ -143,13 +143,14 @@ class TampkitConfig:
     max_horizon: int = 30
     quick: bool = False
     verbose: bool = False
-    strategy: Dict[str, Any] = field(default_factory=lambda: {"name": "idtmp"})
+    strategy: Dict[str, Any] = field(default_factory=lambda: {"name": "idtmp"})   # the strategy group: name and settings
     feasibility: FeasibilityConfig = field(default_factory=FeasibilityConfig)
     domain: DomainConfig = field(default_factory=DomainConfig)
-    checkers: Dict[str, Any] = field(default_factory=dict)
+    checkers: Dict[str, Any] = field(default_factory=dict)   # checkers.NAME.KEY: every registered checker's settings
+    locations: Dict[str, Any] = field(default_factory=lambda: {"name": None})   # placement generator: name (null: the scene's) and locations.NAME.KEY
     dataset: DatasetConfig = field(default_factory=DatasetConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
-    experiment: Optional[Dict[str, Any]] = None
+    experiment: Optional[Dict[str, Any]] = None   # set by +experiment=NAME (conf/experiment/)
 
 
 def _has_yaml(group: str, name: str) -> bool:
@@ -173,7 +174,14 @@ def prepare_config_store(reg) -> None:
     schema = OmegaConf.structured(TampkitConfig)
     # Every registered checker's settings, so checkers.NAME.KEY=VALUE needs no "+".
     schema.checkers = {name: dict(r.spec.defaults) for name, r in sorted(reg.checkers.items())}
+    # Every placement generator's settings, null meaning "the scene's value, else the default",
+    # so that a scene's `locations:` section is overridden only by what the command line sets.
+    schema.locations = {"name": None, **{name: {k: None for k in r.spec.defaults}
+                                         for name, r in sorted(reg.locations.items())}}
     cs.store(name="tampkit_schema", node=schema)
+    cs.store(group="locations", name="scene", node={"name": None})
+    for name in reg.locations:
+        cs.store(group="locations", name=name, node={"name": name})
     for name, r in reg.strategies.items():
         if not _has_yaml("strategy", name):
             cs.store(group="strategy", name=name, node={"name": name, **dict(r.spec.defaults)})
@@ -187,8 +195,58 @@ def prepare_config_store(reg) -> None:
     _prepared = True
 
 
-def _explain(exc: BaseException, reg) -> InputError:
-    """A Hydra / OmegaConf composition error as an InputError naming the key."""
+def known_keys(reg) -> list[str]:
+    """Every settable dotted key of the schema with the plugins of registry reg (for "did you mean")."""
+    schema = OmegaConf.structured(TampkitConfig)
+    keys: list[str] = []
+
+    def walk(node, prefix: str) -> None:
+        for k in node.keys():
+            full = f"{prefix}{k}"
+            child = node._get_node(k)
+            keys.append(full)
+            if isinstance(child, DictConfig) and not child._is_none():
+                walk(child, full + ".")
+
+    walk(schema, "")
+    for name, r in reg.checkers.items():
+        keys.append(f"checkers.{name}")
+        keys.extend(f"checkers.{name}.{k}" for k in r.spec.defaults)
+    for r in reg.strategies.values():
+        keys.extend(f"strategy.{k}" for k in r.spec.defaults)
+    for name, r in getattr(reg, "locations", {}).items():
+        keys.extend(f"locations.{name}.{k}" for k in r.spec.defaults)
+    return sorted(set(keys))
+
+
+def did_you_mean(word: str, candidates, n: int = 1) -> str:
+    """' (did you mean X?)' for the candidates closest to word, or ''."""
+    import difflib
+
+    close = difflib.get_close_matches(word, list(candidates), n=n, cutoff=0.6)
+    if not close:
+        return ""
+    return " (did you mean " + " or ".join(close) + "?)"
+
+
+def _override_key(text: str) -> str:
+    return text.split("=", 1)[0].lstrip("+~")
+
+
+def _wrong_section(key: str, reg) -> InputError | None:
+    """The documented-elsewhere forms: feasibility.NAME.KEY (checker settings live in checkers.NAME.KEY)."""
+    parts = key.split(".")
+    if len(parts) >= 2 and parts[0] == "feasibility" and parts[1] in reg.checkers:
+        rest = ".".join(parts[2:])
+        right = f"checkers.{parts[1]}" + (f".{rest}" if rest else "")
+        return InputError(f"checker settings are not under feasibility.*: write {right}=VALUE "
+                          f"(feasibility=NAME picks the pipeline; checkers.NAME.KEY sets a checker; "
+                          f"`tampkit plugins` lists each checker's settings)", source=key)
+    return None
+
+
+def _explain(exc: BaseException, reg, overrides: list[str] = ()) -> InputError:
+    """A Hydra / OmegaConf composition error as an InputError naming the key (with a suggestion)."""
     cause = exc
     while cause.__cause__ is not None and not hasattr(cause, "full_key"):
         cause = cause.__cause__
@@ -200,15 +258,22 @@ def _explain(exc: BaseException, reg) -> InputError:
         inner = [l.strip() for l in str(cause).splitlines() if l.strip()]
         if inner:
             msg = inner[0]
-    if "is not in struct" in text or "not in struct" in msg:
-        missing = key or msg
-        msg = "unknown key (not a tampkit setting; see conf/config.yaml or `tampkit plugins`)"
-        key = missing
     m = re.search(r"Could not (?:find|load) '([\w/]+)/([^']+)'", text)
     if m:
         group, option = m.group(1).split("/")[-1], m.group(2)
-        return InputError(f"no option {option!r} (options: {', '.join(group_options(group, reg)) or 'none'})",
+        options = group_options(group, reg)
+        return InputError(f"no option {option!r}{did_you_mean(option, options)} (options: {', '.join(options) or 'none'})",
                           source=group)
+    if "not in struct" in text or re.search(r"Key '[^']+' not in '\w+'", text) or "Could not override" in text:
+        # the override as the user wrote it: the one whose key starts with the failing key
+        written = next((_override_key(o) for o in overrides
+                        if key and (_override_key(o) == key or _override_key(o).startswith(f"{key}."))), key or msg)
+        wrong = _wrong_section(str(written), reg)
+        if wrong is not None:
+            return wrong
+        hint = did_you_mean(str(written), known_keys(reg))
+        return InputError(f"unknown key{hint} (not a tampkit setting; docs/configuration.md lists every key, "
+                          f"`tampkit plugins` the checkers' settings)", source=str(written))
     return InputError(msg, source=str(key) if key else "overrides")
 
 
@@ -222,7 +287,7 @@ def group_options(group: str, reg) -> list[str]:
     except (FileNotFoundError, NotADirectoryError):
         pass
     names |= set({"strategy": reg.strategies, "feasibility": reg.checkers,
-                  "domain": reg.domains}.get(group, {}))
+                  "domain": reg.domains, "locations": {"scene": None, **reg.locations}}.get(group, {}))
     return sorted(names)
 
 
@@ -233,7 +298,10 @@ def compose(overrides: list[str], reg, domain: dict[str, Any] | None = None) -> 
     from hydra import initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
 
+    from tampkit.domain_pack import expand_domain_overrides
+
     prepare_config_store(reg)
+    overrides = expand_domain_overrides(list(overrides))      # domain=PATH names a pack's files
     if GlobalHydra.instance().is_initialized():
         GlobalHydra.instance().clear()
     try:
@@ -242,7 +310,7 @@ def compose(overrides: list[str], reg, domain: dict[str, Any] | None = None) -> 
     except InputError:
         raise
     except Exception as exc:  # hydra and omegaconf raise several kinds for bad overrides
-        raise _explain(exc, reg) from None
+        raise _explain(exc, reg, overrides) from None
     if domain:
         from omegaconf import open_dict
 
@@ -265,8 +333,8 @@ def _check_settings(values: dict, defaults: dict, where: str) -> None:
         if key == "name":
             continue
         if key not in defaults:
-            raise InputError(f"unknown setting (known: {', '.join(sorted(defaults)) or 'none'})",
-                             source=f"{where}.{key}")
+            raise InputError(f"unknown setting{did_you_mean(key, defaults)} "
+                             f"(known: {', '.join(sorted(defaults)) or 'none'})", source=f"{where}.{key}")
         d = defaults[key]
         if d is None or value is None:
             continue
@@ -299,8 +367,11 @@ def validate(cfg: DictConfig, reg) -> None:
         for key in section.keys():
             if key not in known:
                 prefix = "" if section is cfg else ("domain." if schema is DomainConfig else "feasibility.")
-                raise InputError("unknown key (not a tampkit setting; see conf/config.yaml)",
-                                 source=f"{prefix}{key}")
+                wrong = _wrong_section(f"{prefix}{key}", reg)
+                if wrong is not None:
+                    raise wrong
+                raise InputError(f"unknown key{did_you_mean(f'{prefix}{key}', known_keys(reg))} (not a tampkit "
+                                 "setting; docs/configuration.md lists every key)", source=f"{prefix}{key}")
     if cfg.resolution <= 0:
         raise InputError(f"must be positive, got {cfg.resolution}", source="resolution")
     if cfg.time_limit <= 0:
@@ -321,5 +392,31 @@ def validate(cfg: DictConfig, reg) -> None:
         if not isinstance(values, dict):
             raise InputError("expected a mapping of settings", source=f"checkers.{n}")
         _check_settings(values, dict(cspec.defaults), f"checkers.{n}")
+    locations = plain(cfg.locations) or {}
+    if locations.get("name") is not None:
+        reg.get("locations", locations["name"], key="locations")
+    for n, values in locations.items():
+        if n == "name":
+            continue
+        lspec = reg.get("locations", n, key=f"locations.{n}")
+        if not isinstance(values, dict):
+            raise InputError("expected a mapping of settings", source=f"locations.{n}")
+        _check_settings(values, dict(lspec.defaults), f"locations.{n}")
     if cfg.domain.file is None:
         reg.get("domains", cfg.domain.name, key="domain")
+
+
+def location_choice(cfg: DictConfig, scene_locations: dict, reg) -> tuple[Any, dict]:
+    """(generator spec, settings) for a scene: the command line's locations=NAME and
+    locations.NAME.KEY over the scene file's `locations:` section, over the generator's defaults."""
+    chosen = plain(cfg.locations) or {}
+    scene_locations = dict(scene_locations or {})
+    name = chosen.get("name") or scene_locations.get("generator") or "grid"
+    spec = reg.get("locations", name, key="locations" if chosen.get("name") else "scene: locations.generator")
+    settings = dict(spec.defaults)
+    if scene_locations.get("generator") == name:
+        from_scene = {k: v for k, v in scene_locations.items() if k != "generator"}
+        _check_settings(from_scene, dict(spec.defaults), "scene: locations")
+        settings.update(from_scene)
+    settings.update({k: v for k, v in (chosen.get(name) or {}).items() if v is not None})
+    return spec, settings

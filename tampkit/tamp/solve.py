@@ -14,7 +14,7 @@ from typing import Callable
 from omegaconf import DictConfig
 
 from tampkit.config import plain
-from tampkit.domain_pack import DomainSpec, resolve_problem_file
+from tampkit.domain_pack import DomainSpec, pddl_domain_name, resolve_problem_file
 from tampkit.errors import InputError
 from tampkit.tamp.pipeline import build_pipeline
 from tampkit.tamp.problem import TampProblem, build_problem
@@ -42,8 +42,11 @@ def resolve_domain(cfg: DictConfig, reg) -> tuple[DomainSpec, str, str | None]:
 
 def load(cfg: DictConfig, reg) -> TampProblem:
     """The problem the settings name, parsed, discretised and grounded."""
+    from tampkit.config import location_choice
+
     spec, problem_file, scene_file = resolve_domain(cfg, reg)
-    return build_problem(spec.name, spec.domain, problem_file, scene_file, float(cfg.resolution))
+    return build_problem(spec.name, spec.domain, problem_file, scene_file, float(cfg.resolution),
+                         lambda scene: location_choice(cfg, scene.locations, reg), int(cfg.seed))
 
 
 def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
@@ -78,8 +81,11 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
                            for n, c in pipeline.stats.items()}
     result.problem = {
         "domain": problem.name,
+        "pddl_domain": pddl_domain_name(problem.pddl.domain_file),
+        "domain_file": problem.pddl.domain_file,
         "problem_file": problem.pddl.problem_file,
         "resolution": problem.resolution,
+        "locations": problem.discretisation.generator if problem.discretisation is not None else None,
         "seed": seed,
         "strategy": strat_spec.name,
         "feasibility": str(cfg.feasibility.name) if problem.scene is not None else None,
