@@ -164,9 +164,9 @@ def _plank_pack(tmp_path):
 
 
 def test_a_body_that_cannot_leave_its_slot_fails_at_departure(tmp_path):
-    """The pick checks departure: the lid (movable, not touching the hand) is the culprit, and the
-    lesson forbids the pick while plank and lid stand where they are; a place that cannot get its
-    body out forbids the pick that took it, not one target location."""
+    """A lid hangs 5 mm over one end of the plank: the plank can be grasped, but not lifted out. The
+    place fails at departure (its straight lift hits the lid and no path gets the plank out), and
+    the lesson forbids the pick that took it, under "plank and lid where they are", not one target."""
     problem = _plank_pack(tmp_path)
     assert any("lid" in n and "stands in no region" in n for n in problem.notes)    # it floats: a warning
     iface, task = problem.interface, problem.task
@@ -174,25 +174,24 @@ def test_a_body_that_cannot_leave_its_slot_fails_at_departure(tmp_path):
     try:
         st = iface.initial_state()
         pick = next(a for a in task.actions if a.name == "pick-up" and a.args[0] == "plank")
-        r = mc.check(iface.query(pick, st))
-        assert not r.feasible and r.details["stage"] == "departure" and r.culprits == ("lid",)
-        (action, premise), = iface.lessons([pick], 0, [task.init], iface.query(pick, st), r)
-        assert action == pick.index and {task.atoms[i][1][0] for i, _ in premise} == {"plank"}
-        # without the lid the pick works; put the lid back while the plank is in hand: the place
-        # cannot lift it out, and the lesson goes to the pick
-        away = WorldState({**st.poses, "lid": Pose((0.45, 0.0, 0.611))}, st.configuration)
-        picked = mc.check(iface.query(pick, away))
+        picked = mc.check(iface.query(pick, st))
         assert picked.feasible, picked.reason
-        held = iface.advance(iface.query(pick, away), away, picked)
-        held = WorldState({**held.poses, "lid": st.poses["lid"]}, held.configuration, held.held, held.grasp,
-                          held.held_pose)
+        held = iface.advance(iface.query(pick, st), st, picked)
         place = next(a for a in task.actions if a.name == "put-down" and a.args[0] == "plank"
                      and a.args[1] == "region2_1_0")
         q = iface.query(place, held)
         r = mc.check(q)
         assert not r.feasible and r.details["stage"] == "departure", (r.reason, r.details.get("stage"))
+        assert "lid" in r.culprits
         lessons = iface.lessons([pick, place], 1, [task.init, task.apply(pick, task.init)], q, r)
         assert {a for a, _ in lessons} == {pick.index}
+        for _, premise in lessons:
+            named = {task.atoms[i][1][0] for i, _ in premise}
+            assert "plank" in named and all(v for _, v in premise)
+        # without the lid the same place works
+        away = WorldState({**held.poses, "lid": Pose((0.45, 0.0, 0.611))}, held.configuration, held.held,
+                          held.grasp, held.held_pose)
+        assert mc.check(iface.query(place, away)).feasible
     finally:
         mc.close()
 

@@ -2,12 +2,12 @@
 
 pick  body in direction d: fails at once if a body stands on it ("loaded"). For each grasp
       candidate of d: the grasp configuration (IK, collision-free), the pre-grasp out along d, a
-      straight-line approach between them, the departure check (the body, held so, rises
-      straight out of its slot), and an OMPL path from the current configuration (after backing
-      the empty hand out, when that is free) to the pre-grasp.
+      straight-line approach between them, and an OMPL path from the current configuration (after
+      backing the empty hand out, when that is free) to the pre-grasp.
       Trajectory: state.configuration ... pre-grasp ... grasp; attached None; grasp = the one used.
 place the held body at target_pose: fails at once if the target intersects a body ("occupied") or
-      no body would support it there ("unsupported"). Lift it straight up, an OMPL path carrying it
+      no body would support it there ("unsupported"). Lift it straight up (when that is blocked,
+      the path starts from the grasp: failing then is a "departure" failure), an OMPL path carrying it
       to the pre-place above the target, and a straight descent until it sits at target_pose.
       Trajectory: state.configuration ... place; attached = body; grasp = state.grasp.
 
@@ -374,7 +374,10 @@ class MotionChecker:
     def _rise(self, box: Box, bottom: float, state: WorldState, exclude: Iterable[str]) -> float:
         """How far to move straight up so that bottom clears every neighbour of box by the margin (at least lift_distance)."""
         s = self.settings
-        near = clearance_height(box, self._boxes(state, exclude), s["transfer_margin"])
+        # bodies entirely above the moving thing are overhead, not neighbours: rising to clear
+        # them would run into them (a shelf over a box); the straight segment meets them instead
+        beside = [o for o in self._boxes(state, exclude) if o.bottom < box.top - 1e-6]
+        near = clearance_height(box, beside, s["transfer_margin"])
         need = near + s["transfer_margin"] - bottom
         return float(min(max(s["lift_distance"], need), max(s["max_lift"], s["lift_distance"])))
 
@@ -444,17 +447,6 @@ class MotionChecker:
             # the grasp as achieved (IK is exact to ~1e-6 m, not 0): carrying the box from this
             # configuration then starts exactly where it stands, not microns inside its support
             held = Grasp(cand.grasp.direction, w.end_effector_pose(ik.configuration).inverse() * query.target_pose)
-            # departure: a pick is useful only if the body can then leave its slot straight up; the
-            # place that follows lifts it exactly so (same start, same line)
-            up, hit = self._line(ik.configuration, Pose((0.0, 0.0, lift)) * w.end_effector_pose(ik.configuration),
-                                 _Validity(w, query.body, held))
-            w.set_pose(query.body, query.target_pose)
-            if up is None:
-                fails.departure_failed += 1
-                fails.departure |= set(hit or ())
-                if hit:
-                    fails.alternatives.append(frozenset(hit))
-                continue
             approach_path = back[::-1]                 # pre-grasp ... grasp
             res = self._plan(prefix[-1], approach_path[0], free, budget, rng)
             if not res.ok:
