@@ -42,7 +42,9 @@ def test_solve_a_pack_folder_and_files(tampkit_cli, tmp_path, my_pack):
     out = tmp_path / "a.json"
     r = tampkit_cli("solve", str(my_pack), "resolution=0.1", "--json", str(out))
     assert r.returncode == 0, r.stderr
-    assert r.stdout.startswith("solved my_pack [PDDL domain unpack]")
+    # notes (e.g. a plan the dense replay turned down at a contact within micrometres) come first
+    assert [l for l in r.stdout.splitlines() if not l.startswith("note:")][0].startswith(
+        "solved my_pack [PDDL domain unpack]")
     doc = json.loads(out.read_text())
     assert doc["problem"]["domain"] == "my_pack" and doc["problem"]["pddl_domain"] == "unpack"
     # the same problem as files, the scene somewhere else
