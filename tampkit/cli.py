@@ -53,11 +53,20 @@ class _Help(Exception):
     """Raised by --help inside a command: print that command's help and exit 0."""
 
 
-def _output_path(value: str, option: str) -> Path:
-    """An output file's path, refused early if it names a folder (before any long work)."""
+def _output_path(value: str, option: str, inputs: tuple[str | None, ...] = ()) -> Path:
+    """An output file's path, refused before any long work: a folder, an input file, or a place
+    that cannot be written (so that a long solve never ends with its plan lost)."""
     p = Path(value)
     if p.is_dir():
         raise InputError("is a folder; give a file name", source=f"{option} {value}")
+    for f in inputs:
+        if f is not None and Path(f).exists() and p.exists() and p.resolve() == Path(f).resolve():
+            raise InputError("names an input file; it would be overwritten", source=f"{option} {value}")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"its folder {parent} does not exist", source=f"{option} {value}")
+    if not os.access(parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise InputError("cannot be written (permission denied)", source=f"{option} {value}")
     return p
 
 
@@ -185,9 +194,10 @@ def cmd_solve(argv: list[str]) -> int:
     if len(pos) > 2:
         raise InputError(f"unexpected arguments {pos[2:]} (usage: tampkit {COMMANDS['solve'].synopsis})",
                          source="command line")
-    if "json" in opts:
-        _output_path(str(opts["json"]), "--json")
     cfg = _compose_for(pos[0], pos[1] if len(pos) > 1 else None, opts.get("scene"), overrides)  # type: ignore[arg-type]
+    if "json" in opts:
+        d = cfg.domain
+        _output_path(str(opts["json"]), "--json", (*pos, opts.get("scene"), d.file, d.problem, d.scene))  # type: ignore[arg-type]
 
     live = sys.stderr.isatty() and not cfg.verbose and not opts.get("quiet")
 
@@ -626,6 +636,19 @@ _COMMAND_LIST = [
 COMMANDS: dict[str, Command] = {c.name: c for c in _COMMAND_LIST}
 
 
+def _terminate_as_interrupt() -> None:
+    """SIGTERM (a cluster scheduler, `kill`) takes the same path as Ctrl-C: cleanup, exit 130."""
+    import signal
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        signal.signal(signal.SIGTERM, handler)
+    except ValueError:               # not the main thread (tampkit called from a library)
+        pass
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `tampkit` console script."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -645,6 +668,7 @@ def main(argv: list[str] | None = None) -> int:
         close = difflib.get_close_matches(argv[0], list(COMMANDS), n=1)
         _err(f"unknown command {argv[0]!r}" + (f" (did you mean {close[0]!r}?)" if close else "") + f"\n{usage()}")
         return 2
+    _terminate_as_interrupt()
     try:
         return cmd.run(argv[1:])  # type: ignore[misc]
     except _Help:
