@@ -326,7 +326,7 @@ def cmd_replay(argv: list[str]) -> int:
         for p in problems[:20]:
             print(f"  - {p}")
     elif not opts.get("quiet"):
-        print(f"{pos[0]}: {len(doc['plan'])} steps replay collision-free")
+        print(f"{pos[0]}: {len(doc['plan'])} steps replay collision-free, every released body supported")
     if "gif" in opts:
         out = render_gif(doc, str(opts["gif"]), **kwargs)
         if not opts.get("quiet"):

@@ -12,7 +12,11 @@
             plan:     this prefix never again starts a plan
             state:    this action is never taken in exactly this symbolic state
             relevant: this action is never taken while the target and the culprit bodies are
-                      where they were (far fewer solver calls; see the note below)
+                      where they were (far fewer solver calls; see the note below), generalised
+                      by the failure's cause where the refiner names it (docs/learning.md):
+                      a body that cannot leave its slot forbids the pick that took it there;
+                      a target pose that intersects a body forbids every location of the body
+                      that intersects it, at once
         a plan whose every step is feasible is verified (unified-planning's validator and a dense
             geometric replay) and returned
     when the last horizon is exhausted, the soft constraints (the screens' verdicts) are lifted
@@ -72,6 +76,7 @@ class _Failure:
     result: FeasibilityResult
     atoms: frozenset[int]          # the symbolic state before the step
     screened: bool = False         # a screen's verdict (learned as a soft constraint)
+    trace: list[frozenset[int]] | None = None   # the symbolic state before every step of the plan
 
 
 @dataclass
@@ -135,6 +140,7 @@ class Idtmp:
         self._soft: list[tuple] = []          # what the screens rejected, while it is a soft constraint
         self._readmitted: set[tuple] = set()   # ... and once lifted: the refiner decides these alone
         self._screen_rejections = 0
+        self._wall_limited = 0                 # refiner answers that wall time, not a count, decided
         reason = ""
         steps: list[PlanStep] | None = None
         notes: list[str] = []
@@ -223,6 +229,11 @@ class Idtmp:
                 stats.motion_calls = st.calls
                 stats.motion_time = st.time
                 stats.feasibility_time += st.time
+        if self._wall_limited:
+            # the deterministic budgets decide every other answer; these may differ on a loaded machine
+            notes.append(f"{self._wall_limited} motion answer(s) were cut short by the wall-clock limit "
+                         "(checkers.motion.planning_time), not by the deterministic budget "
+                         "(planning_checks): the same seed may give another plan on a loaded machine")
         stats.total_time = time.perf_counter() - t_start   # solve() adds loading and set-up
         solved = steps is not None
         return SolveResult(solved, steps or [], stats, {}, "" if solved else reason, notes=notes)
@@ -247,7 +258,7 @@ class Idtmp:
                 queries.append(q)
                 state = iface.advance(q, state)
             for i, rejected in pipeline.screen_all(queries):
-                failure = _Failure(i, queries[i], rejected, atoms[i], screened=True)
+                failure = _Failure(i, queries[i], rejected, atoms[i], screened=True, trace=atoms)
                 if self._key(plan, failure, iface) not in self._readmitted:
                     return failure
         stats.plans_refined += 1
@@ -262,12 +273,14 @@ class Idtmp:
                     return None
                 q = iface.query(a, state)
                 res = pipeline.refine(q) if q is not None else None
+                if res is not None and res.details.get("wall_clock_limited"):
+                    self._wall_limited += 1
                 after = state if q is None else (iface.advance(q, state, res) if res.feasible else None)
                 entry = _Refined(q, res, after)
                 cache[key] = entry
             if entry.result is not None and not entry.result.feasible:
                 assert entry.query is not None
-                return _Failure(i, entry.query, entry.result, atoms[i])
+                return _Failure(i, entry.query, entry.result, atoms[i], trace=atoms)
             kind, body, direction = iface.describe(a)
             if entry.result is None:
                 steps.append(PlanStep(a.name, a.args, "other", trajectory=[list(state.configuration)]))
@@ -287,11 +300,18 @@ class Idtmp:
         if mode == "state":
             premise = iface.full_premise(failure.atoms)
         else:
-            premise = iface.relevant_premise(failure.atoms, failure.query, failure.result.culprits)
+            premise = iface.relevant_premise(failure.atoms, failure.query, failure.result.culprits,
+                                             plan[failure.index])
         return ("forbid", plan[failure.index].index, tuple(premise))
 
     def _learn(self, planner: SmtPlanner, plan: list[GroundAction], failure: _Failure, iface) -> None:
         key = self._key(plan, failure, iface)
+        if key[0] == "forbid" and not failure.screened and self.settings["generalisation"] == "relevant":
+            # the refiner said which part of the step failed: learn by cause (see TaskMotionInterface.lessons)
+            for action, premise in iface.lessons(plan, failure.index, failure.trace, failure.query,
+                                                 failure.result):
+                planner.forbid(action, premise)
+            return
         if key[0] == "plan":
             planner.block_plan(key[1], soft=failure.screened)
         else:
