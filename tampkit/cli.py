@@ -62,10 +62,12 @@ def _output_path(value: str, option: str, inputs: tuple[str | None, ...] = ()) -
     for f in inputs:
         if f is not None and Path(f).exists() and p.exists() and p.resolve() == Path(f).resolve():
             raise InputError("names an input file; it would be overwritten", source=f"{option} {value}")
-    parent = p.parent if str(p.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"its folder {parent} does not exist", source=f"{option} {value}")
-    if not os.access(parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
+    ancestor = p.absolute().parent       # missing folders are created; the nearest existing one decides
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise InputError(f"{ancestor} is a file, so no folder can be made there", source=f"{option} {value}")
+    if not os.access(ancestor, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
         raise InputError("cannot be written (permission denied)", source=f"{option} {value}")
     return p
 

@@ -43,5 +43,7 @@ def test_json_output_is_checked_before_solving(tampkit_cli, tmp_path):
     before = prob.read_text()
     r = tampkit_cli("solve", str(CLASSICAL / "gripper" / "domain.pddl"), str(prob), "--json", str(prob))
     assert r.returncode == 2 and "input file" in r.stderr and prob.read_text() == before
-    r = tampkit_cli("solve", "gripper", "p01", "--json", str(tmp_path / "missing" / "plan.json"))
-    assert r.returncode == 2 and "does not exist" in r.stderr and "Traceback" not in r.stderr
+    r = tampkit_cli("solve", "gripper", "p01", "--json", str(prob / "sub" / "plan.json"))
+    assert r.returncode == 2 and "is a file" in r.stderr and "Traceback" not in r.stderr
+    r = tampkit_cli("solve", "gripper", "p01", "--json", str(tmp_path / "new" / "plan.json"))
+    assert r.returncode == 0 and (tmp_path / "new" / "plan.json").is_file()
