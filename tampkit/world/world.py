@@ -353,17 +353,6 @@ class Reach:
     radius: float                                # inf: no bound (not a serial chain)
     wrist_in_tool: tuple[float, float, float]
 
-    def hand_box(self, q: Sequence[float] | None = None) -> Box:
-        """The world-aligned bounding box of the hand (the end-effector link and the links rigidly attached to it) at q."""
-        if q is not None:
-            self.set_configuration(q)
-        lo, hi = [math.inf] * 3, [-math.inf] * 3
-        for link in self.hand_links:
-            a, b = pb.getAABB(self.robot, link, physicsClientId=self.client)
-            lo = [min(u, v) for u, v in zip(lo, a)]
-            hi = [max(u, v) for u, v in zip(hi, b)]
-        return Box(tuple((v - u) / 2 for u, v in zip(lo, hi)), Pose(tuple((u + v) / 2 for u, v in zip(lo, hi))))
-
     def may_reach(self, tool: Pose, slack: float = 1e-3) -> bool:
         """Whether the wrist point of tool pose lies within the bound (slack metres of margin)."""
         if not math.isfinite(self.radius):
