@@ -66,7 +66,8 @@ def tampkit(args: list[str], limit: float) -> dict:
             return {"wall": None}
         doc = json.loads(out.read_text())
     st = doc["stats"]
-    return {"wall": wall, "solved": doc["solved"], "length": len(doc["plan"]) if doc["solved"] else None,
+    # an unsolved run counts as past the limit in the tables
+    return {"wall": wall if doc["solved"] else None, "solved": doc["solved"], "length": len(doc["plan"]) if doc["solved"] else None,
             "plan": st["ground_time"] + st["task_time"], "total": st["total_time"],
             "proven": st.get("proven_shortest"), "encoding": st.get("encoding"),
             "motion": st.get("motion_time", 0.0)}
@@ -164,8 +165,6 @@ def main(argv=None) -> int:
             if family not in families:
                 continue
             tk = tampkit([str(dom), str(prob)], limit)
-            if tk.get("wall") and not tk.get("solved"):
-                tk["wall"] = None
             fd = fast_downward(dom, prob, limit)
             pp = None
             if family not in timed_out:
@@ -180,20 +179,12 @@ def main(argv=None) -> int:
                  f"{fmt(tk, 'length', limit, '{}')} | {'yes' if tk.get('proven') else 'no' if tk.get('wall') else '-'} | "
                  f"{tk.get('encoding') or '-'} | {fmt(fd, 'wall', limit)} | {fmt(fd, 'length', limit, '{}')} | "
                  f"{ratio(tk, fd)} | {fmt(pp, 'wall', limit)} | {fmt(pp, 'length', limit, '{}')} |")
-            if family == "grid":
-                gr = tampkit([str(dom), str(prob), "strategy.encoding=ground"], limit)
-                if gr.get("wall") and not gr.get("solved"):
-                    gr["wall"] = None
-                emit(f"| {name}, encoding=ground | {locs} | {fmt(gr, 'plan', limit)} | {fmt(gr, 'wall', limit)} | "
-                     f"{fmt(gr, 'length', limit, '{}')} | {'yes' if gr.get('proven') else '-'} | "
-                     f"{gr.get('encoding') or '-'} | | | {ratio(gr, fd)} | | |")
-            if family == "gripper":
-                pr = tampkit([str(dom), str(prob), "strategy.optimality=prove"], limit)
-                if pr.get("wall") and not pr.get("solved"):
-                    pr["wall"] = None
-                emit(f"| {name}, optimality=prove | - | {fmt(pr, 'plan', limit)} | {fmt(pr, 'wall', limit)} | "
-                     f"{fmt(pr, 'length', limit, '{}')} | {'yes' if pr.get('proven') else '-'} | "
-                     f"{pr.get('encoding') or '-'} | | | {ratio(pr, fd)} | | |")
+            extra = {"grid": "strategy.encoding=ground", "gripper": "strategy.optimality=prove"}.get(family)
+            if extra is not None:
+                ex = tampkit([str(dom), str(prob), extra], limit)
+                emit(f"| {name}, {extra.split('.', 1)[1]} | {locs or '-'} | {fmt(ex, 'plan', limit)} | "
+                     f"{fmt(ex, 'wall', limit)} | {fmt(ex, 'length', limit, '{}')} | "
+                     f"{'yes' if ex.get('proven') else '-'} | {ex.get('encoding') or '-'} | | | {ratio(ex, fd)} | | |")
         emit()
         if "unpack" not in families:
             UNPACK_RUN: tuple = ()
@@ -208,9 +199,6 @@ def main(argv=None) -> int:
             b = tampkit(["unpack", f"resolution={r}", "strategy=replan"], limit)
             locs = {0.02: 346, 0.01: 1402, 0.005: 5402}[r]
             task = lambda d: "-" if not d.get("wall") else f"{d['total'] - d['motion']:.2f}"  # noqa: E731
-            for d in (a, b):
-                if d.get("wall") and not d.get("solved"):
-                    d["wall"] = None           # unsolved within the limit
             rr = f"{b['total'] / a['total']:.1f}" if a.get("wall") and b.get("wall") else "-"
             emit(f"| {r:g} m | {locs} | {fmt(a, 'total', limit)} | {task(a)} | {fmt(a, 'motion', limit)} | "
                  f"{fmt(b, 'total', limit)} | {task(b)} | {rr} |")
