@@ -8,14 +8,20 @@ file, line or key; no traceback).
 
 from __future__ import annotations
 
-import os
-import sys
-import textwrap
-from dataclasses import dataclass
-from pathlib import Path
-from typing import Callable
+import time
 
-from tampkit.errors import InputError, TampkitError
+# time_limit bounds the whole command, start-up included: its clock starts when the CLI is imported
+_STARTED = time.perf_counter()
+
+import os  # noqa: E402
+import sys  # noqa: E402
+import textwrap  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Callable  # noqa: E402
+
+from tampkit.limits import LimitReached, TimeLimitOverrun  # noqa: E402
+from tampkit.errors import InputError, TampkitError  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -211,7 +217,7 @@ def cmd_solve(argv: list[str]) -> int:
             print(f"\r  plans tried {ev['plans_tried']}, horizon {ev['horizon']}, solver calls "
                   f"{ev['solver_calls']} ... ", end="", file=sys.stderr, flush=True)
 
-    result = solve(cfg, registry(), progress)
+    result = solve(cfg, registry(), progress, started=_STARTED)
     if live:
         print("\r\033[K", end="", file=sys.stderr, flush=True)
     # the document first: a reader that stops early (`| head`) must not cost the user the plan
@@ -676,6 +682,9 @@ def main(argv: list[str] | None = None) -> int:
     except _Help:
         print(command_help(cmd))
         return 0
+    except (LimitReached, TimeLimitOverrun) as exc:   # a limit cut short work outside a solve (`check`)
+        _err(f"no plan within the limits: {exc}")
+        return 1
     except TampkitError as exc:      # bad input, or a request this machine cannot serve (no display)
         _err(str(exc))
         return 2

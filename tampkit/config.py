@@ -140,6 +140,8 @@ class TampkitConfig:
     seed: int = 0
     resolution: float = 0.04
     time_limit: float = 300.0
+    max_locations: int = 100_000
+    max_ground_actions: int = 1_000_000
     generalisation: Generalisation = Generalisation.relevant
     max_horizon: int = 30
     quick: bool = False
@@ -382,6 +384,9 @@ def validate(cfg: DictConfig, reg) -> None:
                              f"got {cfg[key]}", source=key)
     if cfg.max_horizon < 0:
         raise InputError(f"must be >= 0, got {cfg.max_horizon}", source="max_horizon")
+    for key in ("max_locations", "max_ground_actions"):
+        if cfg[key] < 1:
+            raise InputError(f"must be a positive number, got {cfg[key]}", source=key)
     strat = plain(cfg.strategy)
     spec = reg.get("strategies", strat.get("name", ""), key="strategy")
     _check_settings(strat, dict(spec.defaults), "strategy")

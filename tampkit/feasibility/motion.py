@@ -51,6 +51,7 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
+from tampkit import limits
 from tampkit.errors import InputError
 from tampkit.feasibility.protocol import (CheckerContext, CheckerSpec, Configuration, FeasibilityQuery,
                                           FeasibilityResult, Grasp, WorldState)
@@ -326,7 +327,10 @@ class MotionChecker:
         return res
 
     def _budget(self) -> "_Budget":
-        return _Budget(self.settings["planning_checks"], time.perf_counter() + self.settings["planning_time"])
+        # planning_time per query, and never past the solve's time_limit (a slow RRTstar query
+        # would otherwise overrun it by its whole planning_time)
+        end = min(time.perf_counter() + self.settings["planning_time"], time.perf_counter() + limits.remaining())
+        return _Budget(self.settings["planning_checks"], end)
 
     def _path_blockers(self, start: Configuration, goal: Configuration, attached: str | None,
                        grasp: Grasp | None, keep: Iterable[str], rng: np.random.Generator) -> set[str]:

@@ -17,6 +17,7 @@ import itertools
 from dataclasses import dataclass, field
 from typing import Iterator, Union
 
+from tampkit import limits
 from tampkit.errors import InputError, UnsupportedFeature
 
 Atom = tuple[str, tuple[str, ...]]            # (predicate, object names)
@@ -409,12 +410,19 @@ class Grounder:
         cache: dict[tuple, Formula] = {}
         accepted: dict[tuple, tuple] = {}            # (schema, binding) -> (pre, effects)
         pending_effects: list[tuple] = []            # conditional adds not yet reachable
+        size_limits = limits.sizes()
+        tried = 0
         changed = True
         while changed:
             changed = False
             new_atoms: list[Atom] = []
             for si, sch in enumerate(self.schemas):
-                for binding in list(self._bindings(sch, index, facts)):
+                for binding in self._bindings(sch, index, facts):
+                    tried += 1
+                    if not tried & 1023:
+                        # the work and the memory grow with the bindings: stop at the limits
+                        limits.check("grounding")
+                        size_limits.refuse_ground_actions(len(accepted))
                     key = (si, binding)
                     if key in accepted:
                         continue
@@ -479,8 +487,11 @@ class Grounder:
             return _conj(parts) if f[0] == "and" else _disj(parts)
 
         actions: list[GroundAction] = []
+        limits.sizes().refuse_ground_actions(len(accepted))
         for (si, binding), (pre, effects) in sorted(accepted.items(),
                                                    key=lambda kv: (self.schemas[kv[0][0]].name, kv[0][1])):
+            if not len(actions) & 4095:
+                limits.check("grounding")
             p = index_formula(pre)
             if p is False:
                 continue

@@ -29,6 +29,7 @@ from collections import defaultdict
 
 import numpy as np
 
+from tampkit import limits
 from tampkit.pddl.grounding import Atom, Formula, GroundAction, GroundTask
 from tampkit.planning.clauses import at_most_one, ground_formula
 from tampkit.planning.invariants import Invariant, choose_partition, find_invariants, is_simple, simple_literals
@@ -336,11 +337,14 @@ class FactoredEncoding:
                 body.append(self._condition(t, c, args))
             body.extend(self._effects(t, s, schema, guard, args, changes_g, changes_add, changes_del))
             out.append(m.Implies(guard, m.And(body)))
+        limits.check(f"encoding step {t} of the task")
         for g in range(len(self.groups)):
             now, nxt = self.val[t][g], self.val[t + 1][g]
             cause = m.Or(changes_g[g]) if changes_g[g] else m.FALSE()
             out.append(m.Implies(m.Not(m.Equals(nxt, now)), cause))
-        for i in self.bool_atoms:
+        for n, i in enumerate(self.bool_atoms):
+            if not n & 1023:
+                limits.check(f"encoding step {t} of the task")
             now, nxt = self.boo[t][i], self.boo[t + 1][i]
             out.append(m.Implies(m.And(nxt, m.Not(now)), m.Or(changes_add[i]) if changes_add[i] else m.FALSE()))
             out.append(m.Implies(m.And(now, m.Not(nxt)), m.Or(changes_del[i]) if changes_del[i] else m.FALSE()))

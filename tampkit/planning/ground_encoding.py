@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 
+from tampkit import limits
 from tampkit.pddl.grounding import Formula, GroundAction, GroundTask
 from tampkit.planning.clauses import at_most_one, ground_formula
 
@@ -99,6 +100,8 @@ class GroundEncoding:
         if t > 0:   # no-ops only as a suffix, so a blocked prefix cannot reappear shifted
             clauses.append(m.Implies(self.noop(t - 1), self.noop(t)))
         for a in acts:
+            if not a.index & 1023:
+                limits.check(f"encoding step {t} of the task")
             body = [self.lit(t, i, v) for i, v in a.pre]
             if a.pre_rest is not True:
                 body.append(self.formula(t, a.pre_rest))

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from tampkit import limits
 from tampkit.pddl.grounding import GroundTask
 
 
@@ -32,6 +33,7 @@ def h2_mutexes(task: GroundTask, max_work: float = MAX_WORK) -> np.ndarray | Non
     if n == 0 or n * n > 4e8:           # the matrices alone would take gigabytes
         return None
     work = 0.0
+    visits = 0
     r1 = np.zeros(n, dtype=bool)
     r2 = np.zeros((n, n), dtype=bool)
     init = np.fromiter(sorted(task.init), dtype=np.int64, count=len(task.init))
@@ -54,6 +56,9 @@ def h2_mutexes(task: GroundTask, max_work: float = MAX_WORK) -> np.ndarray | Non
             work += n
             if work > max_work:
                 return None
+            visits += 1
+            if not visits & 1023:
+                limits.check("computing h2 mutexes")
             if len(pre) and (not r1[pre].all() or not r2[np.ix_(pre, pre)].all()):
                 continue
             if len(add) == 0:

@@ -45,6 +45,7 @@ from typing import Any, Callable, Mapping
 from tampkit.config import Generalisation
 from tampkit.errors import InputError
 from tampkit.feasibility.protocol import FeasibilityQuery, FeasibilityResult
+from tampkit.limits import LimitReached
 from tampkit.pddl.grounding import GroundAction
 from tampkit.pddl.problem import validate_plan
 from tampkit.planning.smt import SmtPlanner
@@ -130,10 +131,10 @@ class Idtmp:
         t_start = time.perf_counter()
         task = problem.task
         iface = problem.interface
-        planner = self._make_planner(task)
         stats = SolveStats(parse_time=problem.parse_time, ground_time=problem.ground_time,
                            atoms=len(task.atoms), ground_actions=len(task.actions),
                            locations=len(problem.discretisation.locations) if problem.discretisation else 0)
+        planner = self._make_planner(task)
         cache: dict[tuple[int, ...], _Refined] = {}
         cleared_seen = lifts_seen = 0
         screens_on = True
@@ -146,66 +147,71 @@ class Idtmp:
         notes: list[str] = []
         if task.goal is False:
             reason = "the goal can never hold: relaxed reachability rules it out"
-        while task.goal is not False:
-            plan = planner.next_plan(deadline)
-            if plan is None:
-                reason = (f"time limit reached at horizon {planner.k}"
-                          if planner.timed_out or time.perf_counter() > deadline
-                          else f"no plan up to the maximum horizon {planner.max_horizon}")
-                break
-            stats.plans_tried += 1
-            if planner.stats.lifts != lifts_seen:
-                # The last horizon was exhausted with screens' verdicts in force: the actions they
-                # rejected are re-admitted, and the refiner decides them from now on.
-                lifts_seen = planner.stats.lifts
-                self._readmitted.update(self._soft)
-                notes.append(f"horizon {planner.max_horizon} exhausted: {len(self._soft)} screen rejection(s) "
-                             "re-admitted, the refiner decides them")
-                self._soft = []
-            if planner.stats.cleared != cleared_seen:
-                # Constraints were cleared at the last horizon: plans excluded by an over-general
-                # premise or a blocked prefix come back, failed steps are asked again, and what the
-                # screens rejected is left to the refiner alone (a learned screen may prune, never
-                # make a solvable problem unsolvable).
-                cleared_seen = planner.stats.cleared
-                cache = {k: v for k, v in cache.items() if v.after is not None}
-                if pipeline is not None and pipeline.screens and screens_on:
-                    screens_on = False
-                    notes.append("learned constraints cleared at the last horizon: screens "
-                                 f"{[c.name for c in pipeline.screens]} switched off, the refiner decides alone")
-            if iface is None or pipeline is None:
-                steps = [PlanStep(a.name, a.args) for a in plan]
-                failure = None
-            else:
-                outcome = self._check(problem, pipeline, plan, cache, stats, screens_on, deadline)
-                if outcome is None:
-                    reason = f"time limit reached while refining a plan at horizon {planner.k}"
+        try:
+            while task.goal is not False:
+                plan = planner.next_plan(deadline)
+                if plan is None:
+                    reason = (f"time limit reached at horizon {planner.k}"
+                              if planner.timed_out or time.perf_counter() > deadline
+                              else f"no plan up to the maximum horizon {planner.max_horizon}")
                     break
-                if isinstance(outcome, _Failure):
-                    failure, steps = outcome, None
+                stats.plans_tried += 1
+                if planner.stats.lifts != lifts_seen:
+                    # The last horizon was exhausted with screens' verdicts in force: the actions they
+                    # rejected are re-admitted, and the refiner decides them from now on.
+                    lifts_seen = planner.stats.lifts
+                    self._readmitted.update(self._soft)
+                    notes.append(f"horizon {planner.max_horizon} exhausted: {len(self._soft)} screen rejection(s) "
+                                 "re-admitted, the refiner decides them")
+                    self._soft = []
+                if planner.stats.cleared != cleared_seen:
+                    # Constraints were cleared at the last horizon: plans excluded by an over-general
+                    # premise or a blocked prefix come back, failed steps are asked again, and what the
+                    # screens rejected is left to the refiner alone (a learned screen may prune, never
+                    # make a solvable problem unsolvable).
+                    cleared_seen = planner.stats.cleared
+                    cache = {k: v for k, v in cache.items() if v.after is not None}
+                    if pipeline is not None and pipeline.screens and screens_on:
+                        screens_on = False
+                        notes.append("learned constraints cleared at the last horizon: screens "
+                                     f"{[c.name for c in pipeline.screens]} switched off, the refiner decides alone")
+                if iface is None or pipeline is None:
+                    steps = [PlanStep(a.name, a.args) for a in plan]
+                    failure = None
                 else:
-                    failure, steps = None, outcome
-            if failure is None:
-                assert steps is not None
-                ok, why, dt = validate_plan(task, plan)
-                stats.validation_time += dt
-                if not ok:
-                    # The SMT encoding and the validator disagree: a bug, never a returned plan.
-                    raise RuntimeError(f"internal error: plan {[str(a) for a in plan]} is invalid: {why}")
-                if iface is not None:
-                    geo = self._verify_geometry(problem, steps)
-                    if geo:
-                        notes.append(f"dense replay rejected a plan: {geo[0]}")
-                        planner.block_plan(plan)
-                        steps = None
-                        continue
-                break
-            self._learn(planner, plan, failure, iface)
-            if progress is not None:
-                progress({"plans_tried": stats.plans_tried, "horizon": planner.k,
-                          "solver_calls": planner.stats.solver_calls,
-                          "failed": str(plan[failure.index]), "reason": failure.result.reason,
-                          "culprits": list(failure.result.culprits)})
+                    outcome = self._check(problem, pipeline, plan, cache, stats, screens_on, deadline)
+                    if outcome is None:
+                        reason = f"time limit reached while refining a plan at horizon {planner.k}"
+                        break
+                    if isinstance(outcome, _Failure):
+                        failure, steps = outcome, None
+                    else:
+                        failure, steps = None, outcome
+                if failure is None:
+                    assert steps is not None
+                    ok, why, dt = validate_plan(task, plan)
+                    stats.validation_time += dt
+                    if not ok:
+                        # The SMT encoding and the validator disagree: a bug, never a returned plan.
+                        raise RuntimeError(f"internal error: plan {[str(a) for a in plan]} is invalid: {why}")
+                    if iface is not None:
+                        geo = self._verify_geometry(problem, steps)
+                        if geo:
+                            notes.append(f"dense replay rejected a plan: {geo[0]}")
+                            planner.block_plan(plan)
+                            steps = None
+                            continue
+                    break
+                self._learn(planner, plan, failure, iface)
+                if progress is not None:
+                    progress({"plans_tried": stats.plans_tried, "horizon": planner.k,
+                              "solver_calls": planner.stats.solver_calls,
+                              "failed": str(plan[failure.index]), "reason": failure.result.reason,
+                              "culprits": list(failure.result.culprits)})
+        except LimitReached as exc:
+            # the encoding or the grounding of a motion query passed time_limit: the plan so far
+            # is not verified, so no plan
+            reason, steps = str(exc), None
         # statistics
         ps = planner.stats
         stats.solver_calls = ps.solver_calls

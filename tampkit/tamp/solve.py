@@ -14,11 +14,12 @@ from typing import Callable
 from omegaconf import DictConfig
 
 from tampkit.config import plain
+from tampkit.limits import Deadline, LimitReached, SizeLimits, TimeLimitOverrun, current, solving
 from tampkit.domain_pack import DomainSpec, pddl_domain_name, resolve_problem_file
 from tampkit.errors import InputError
 from tampkit.tamp.pipeline import build_pipeline
 from tampkit.tamp.problem import TampProblem, build_problem
-from tampkit.tamp.result import SolveResult
+from tampkit.tamp.result import SolveResult, SolveStats
 
 
 def resolve_domain(cfg: DictConfig, reg) -> tuple[DomainSpec, str, str | None]:
@@ -40,51 +41,99 @@ def resolve_domain(cfg: DictConfig, reg) -> tuple[DomainSpec, str, str | None]:
     return spec, problem, scene
 
 
+def size_limits(cfg: DictConfig) -> SizeLimits:
+    """The size limits the settings name (max_locations, max_ground_actions)."""
+    return SizeLimits(int(cfg.max_locations), int(cfg.max_ground_actions))
+
+
 def load(cfg: DictConfig, reg) -> TampProblem:
-    """The problem the settings name, parsed, discretised and grounded."""
+    """The problem the settings name, parsed, discretised and grounded, within time_limit and the size limits.
+
+    Inside a solve the solve's deadline applies; called alone (a sweep loading once for its runs,
+    `tampkit check`), time_limit counts from this call.
+    """
     from tampkit.config import location_choice
 
     spec, problem_file, scene_file = resolve_domain(cfg, reg)
-    return build_problem(spec.name, spec.domain, problem_file, scene_file, float(cfg.resolution),
-                         lambda scene: location_choice(cfg, scene.locations, reg), int(cfg.seed))
+    with solving(current() or Deadline(float(cfg.time_limit)), size_limits(cfg)):
+        return build_problem(spec.name, spec.domain, problem_file, scene_file, float(cfg.resolution),
+                             lambda scene: location_choice(cfg, scene.locations, reg), int(cfg.seed))
 
 
 def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
-          problem: TampProblem | None = None) -> SolveResult:
-    """Solve the problem the settings name with the strategy and feasibility pipeline of registry reg."""
+          problem: TampProblem | None = None, started: float | None = None) -> SolveResult:
+    """Solve the problem the settings name with the strategy and feasibility pipeline of registry reg.
+
+    time_limit counts from started (a time.perf_counter() value; default: now) and bounds every
+    phase: loading, checker set-up, search and motion. A phase it cuts short, or an input that
+    grows past a size limit, gives an unsolved result that says so.
+    """
     # unified-planning's engines take about a second to import (ConfigSpace, SciPy): process
     # start-up, not solving, so it happens before the clock starts
     import unified_planning.io  # noqa: F401
     import unified_planning.shortcuts  # noqa: F401
 
     t0 = time.perf_counter()
+    deadline = Deadline(float(cfg.time_limit), t0 if started is None else started)
     seed = int(cfg.seed)
     random.seed(seed)
     strat_settings = plain(cfg.strategy)
     strat_spec = reg.get("strategies", strat_settings.pop("name"), key="strategy")
     preloaded = problem is not None
-    if problem is None:
-        problem = load(cfg, reg)
-    deadline = t0 + float(cfg.time_limit)
-    strategy = strat_spec.factory(strat_settings, seed)
     pipeline = None
-    notes = list(problem.notes)
-    if problem.scene is not None:
-        pipeline, pnotes = build_pipeline(list(plain(cfg.feasibility.pipeline)), reg, problem.scene,
-                                          plain(cfg.checkers) or {}, seed)
-        notes.extend(pnotes)
-    elif strat_spec.needs_scene:
-        raise InputError(f"strategy {strat_spec.name!r} needs a scene; domain {problem.name!r} has none",
-                         source="strategy")
     try:
-        result = strategy.solve(problem, pipeline, deadline, progress)
+        with solving(deadline, size_limits(cfg)):
+            try:
+                if problem is None:
+                    problem = load(cfg, reg)
+                strategy = strat_spec.factory(strat_settings, seed)
+                notes = list(problem.notes)
+                if problem.scene is not None:
+                    pipeline, pnotes = build_pipeline(list(plain(cfg.feasibility.pipeline)), reg, problem.scene,
+                                                      plain(cfg.checkers) or {}, seed)
+                    notes.extend(pnotes)
+                elif strat_spec.needs_scene:
+                    raise InputError(f"strategy {strat_spec.name!r} needs a scene; domain {problem.name!r} "
+                                     "has none", source="strategy")
+                deadline.check("setting up the checkers")
+                result = strategy.solve(problem, pipeline, deadline, progress)
+            except (LimitReached, TimeLimitOverrun) as exc:
+                # cut short before the strategy had an answer: what was measured so far, and why
+                result = SolveResult(False, [], SolveStats(), {}, reason=str(exc))
+                notes = list(problem.notes) if problem is not None else []
+                if problem is not None:
+                    result.stats.parse_time, result.stats.ground_time = problem.parse_time, problem.ground_time
     finally:
-        if pipeline is not None:
+        if pipeline is not None:      # after the alarm is off: closing is never cut short
             pipeline.close()
     if pipeline is not None:
         result.checkers = {n: {"calls": c.calls, "rejected": c.rejected, "time": round(c.time, 6)}
                            for n, c in pipeline.stats.items()}
-    result.problem = {
+    result.problem = _problem_section(cfg, reg, problem, seed, strat_spec.name, strat_settings, pipeline)
+    # total: from the call to the answer, set-up of checkers included; a problem loaded earlier
+    # (and shared by the runs of a sweep) is charged its parse and ground time
+    result.stats.total_time = time.perf_counter() - t0 + (
+        problem.parse_time + problem.ground_time if preloaded and problem is not None else 0.0)
+    result.notes = notes + result.notes
+    if problem is not None and problem.scene is not None:
+        from tampkit.world.replay import scene_document
+
+        result.scene = scene_document(problem.scene)
+    return result
+
+
+def _problem_section(cfg: DictConfig, reg, problem: TampProblem | None, seed: int, strategy: str,
+                     strat_settings: dict, pipeline) -> dict:
+    """The plan document's `problem` section (from the settings where loading was cut short)."""
+    if problem is None:
+        spec, problem_file, scene_file = resolve_domain(cfg, reg)
+        return {"domain": spec.name, "pddl_domain": pddl_domain_name(spec.domain), "domain_file": spec.domain,
+                "problem_file": problem_file, "resolution": float(cfg.resolution) if scene_file else None,
+                "locations": None, "seed": seed, "strategy": strategy,
+                "feasibility": str(cfg.feasibility.name) if scene_file else None,
+                "pipeline": list(plain(cfg.feasibility.pipeline)) if scene_file else [],
+                "generalisation": strat_settings.get("generalisation")}
+    return {
         "domain": problem.name,
         "pddl_domain": pddl_domain_name(problem.pddl.domain_file),
         "domain_file": problem.pddl.domain_file,
@@ -92,18 +141,8 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
         "resolution": problem.resolution,
         "locations": problem.discretisation.generator if problem.discretisation is not None else None,
         "seed": seed,
-        "strategy": strat_spec.name,
+        "strategy": strategy,
         "feasibility": str(cfg.feasibility.name) if problem.scene is not None else None,
         "pipeline": pipeline.names if pipeline is not None else [],
         "generalisation": strat_settings.get("generalisation"),
     }
-    # total: from the call to the answer, set-up of checkers included; a problem loaded earlier
-    # (and shared by the runs of a sweep) is charged its parse and ground time
-    result.stats.total_time = time.perf_counter() - t0 + (
-        problem.parse_time + problem.ground_time if preloaded else 0.0)
-    result.notes = notes + result.notes
-    if problem.scene is not None:
-        from tampkit.world.replay import scene_document
-
-        result.scene = scene_document(problem.scene)
-    return result

@@ -54,6 +54,9 @@ class LocationsSpec:
     description: str = ""
     defaults: Mapping[str, Any] = field(default_factory=dict)
     settings_help: Mapping[str, str] = field(default_factory=dict)   # setting -> one line (docs, `tampkit plugins`)
+    # how many locations generate(context) would make, without making them (refuses huge inputs
+    # before their memory is spent; None: counted as they are made)
+    count: Callable[[LocationContext], float] | None = None
 
 
 def grid_locations(ctx: LocationContext) -> list[Location]:
@@ -64,6 +67,14 @@ def grid_locations(ctx: LocationContext) -> list[Location]:
     cx, cy, cz = region.center
     return [Location(f"{region.name}_{i}_{j}", region.name, (i, j), (cx + i * s, cy + j * s, cz))
             for i in range(-nx, nx + 1) for j in range(-ny, ny + 1)]
+
+
+def grid_count(ctx: LocationContext) -> float:
+    """The number of grid points grid_locations makes (a float: inf for absurd resolutions)."""
+    hx, hy = ctx.region.half_extents[0], ctx.region.half_extents[1]
+    per_side = [2 * math.floor(h / ctx.resolution + 1e-9) + 1 if math.isfinite(h / ctx.resolution) else math.inf
+                for h in (hx, hy)]
+    return float(per_side[0]) * float(per_side[1])
 
 
 def _stable_seed(*parts: object) -> int:
@@ -100,12 +111,18 @@ def _check_sampled(settings: Mapping[str, Any]) -> None:
         raise InputError(f"expected a non-empty list of angles in degrees, got {yaws!r}", source="locations.sampled.yaws")
 
 
+def _sampled_count(ctx: LocationContext) -> float:
+    _check_sampled(ctx.settings)
+    return float(ctx.settings["count"]) * len(ctx.settings["yaws"])
+
+
 def _sampled(ctx: LocationContext) -> list[Location]:
     _check_sampled(ctx.settings)
     return sampled_locations(ctx)
 
 
-GRID = LocationsSpec("grid", grid_locations, "regions cut into a grid at `resolution` metres: <region>_<i>_<j>")
+GRID = LocationsSpec("grid", grid_locations, "regions cut into a grid at `resolution` metres: <region>_<i>_<j>",
+                     count=grid_count)
 SAMPLED = LocationsSpec("sampled", _sampled,
                         "count seeded random placements per region, each at every yaw in yaws (degrees): "
                         "<region>_s<k>[_y<j>]; resolution is not used",
@@ -113,5 +130,6 @@ SAMPLED = LocationsSpec("sampled", _sampled,
                         {"count": "placements sampled per region (seeded by the run's seed and the region's name)",
                          "yaws": "degrees about the vertical: one location per placement and yaw (several: the "
                                  "body is turned to each)",
-                         "margin": "metres kept free inside the region's edges"})
+                         "margin": "metres kept free inside the region's edges"},
+                        count=_sampled_count)
 SPECS = [GRID, SAMPLED]

@@ -18,6 +18,7 @@ from typing import Any
 
 import yaml
 
+from tampkit import limits
 from tampkit.errors import InputError
 from tampkit.world.locations import GRID, Location, LocationContext, LocationsSpec, grid_locations
 from tampkit.world.pose import Pose, quat_from_euler
@@ -190,13 +191,19 @@ def discretise(scene: Scene, resolution: float, generator: LocationsSpec | None 
                          source="resolution")
     gen = generator or GRID
     merged = {**dict(gen.defaults), **(settings or {})}
+    contexts = [LocationContext(region, float(resolution), int(seed), merged) for region in scene.regions]
+    why = f"resolution={resolution:g} m over {len(contexts)} region(s)" if gen is GRID else f"generator {gen.name!r}"
+    if gen.count is not None:
+        limits.sizes().refuse_locations(sum(gen.count(c) for c in contexts), why)
     locations: dict[str, Location] = {}
-    for region in scene.regions:
-        for loc in gen.generate(LocationContext(region, float(resolution), int(seed), merged)):
+    for ctx in contexts:
+        limits.check("discretising the regions")
+        for loc in gen.generate(ctx):
             if loc.name in locations:
                 raise InputError(f"location generator {gen.name!r} named two locations {loc.name!r}",
                                  source=f"locations.{gen.name}")
             locations[loc.name] = loc
+        limits.sizes().refuse_locations(len(locations), why)   # a plugin's generator without count()
     initial: dict[str, str] = {}
     for body in scene.movable:
         region = _region_containing(scene, body)

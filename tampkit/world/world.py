@@ -34,6 +34,7 @@ from typing import Iterable, Sequence
 
 from tampkit.world.bullet import pb
 
+from tampkit import limits
 from tampkit.errors import InputError
 from tampkit.feasibility.protocol import Grasp, WorldState
 from tampkit.world.geometry import Box
@@ -63,10 +64,12 @@ class World:
             self._load_robot()
             self._ids: dict[str, int] = {}
             self._names: dict[int, str] = {self.robot: SELF}
-            for spec in scene.bodies:
+            for k, spec in enumerate(scene.bodies):
+                if not k & 255:
+                    limits.check("loading the scene's bodies into a checker")
                 self._ids[spec.name] = create_box(self.client, spec)
                 self._names[self._ids[spec.name]] = spec.name
-        except Exception:
+        except BaseException:       # a time limit or Ctrl-C too: the pybullet client is released
             self.close()
             raise
         self._index_bodies()
