@@ -58,7 +58,7 @@ from tampkit.feasibility.protocol import (CheckerContext, CheckerSpec, Configura
 from tampkit.motion.grasps import DIRECTIONS, grasp_candidates, pregrasp
 from tampkit.motion.ik import cartesian_path, solve_ik
 from tampkit.motion.planner import first_invalid, interpolate, plan_path, planner_class
-from tampkit.world.geometry import Box, clearance_height, footprints_meet, rests_on
+from tampkit.world.geometry import Box, aabb_arrays, clearance_height, footprints_meet, footprints_meeting, rests_on
 from tampkit.world.pose import Pose
 from tampkit.world.world import SELF, World
 
@@ -252,6 +252,7 @@ class MotionChecker:
         self.seed = int(context.seed)
         self.scene = context.scene
         self.world = World(context.scene, tolerance=self.settings["collision_tolerance"])
+        self._statics = None            # (scene, names, boxes, lower, upper) of the static bodies
 
     def close(self) -> None:
         """Release the pybullet client."""
@@ -360,19 +361,21 @@ class MotionChecker:
 
     # -- geometry of departure and arrival ------------------------------------------------------
 
-    def _boxes(self, state: WorldState, exclude: Iterable[str]) -> list[Box]:
-        """Every body of the state (static ones and the movable ones standing somewhere) but those in exclude."""
+    def _boxes(self, state: WorldState, exclude: Iterable[str], near: Box, margin: float) -> list[Box]:
+        """The bodies of the state (static ones, and the movable ones standing somewhere) but those in
+        exclude whose footprints come within margin of near's."""
         skip = set(exclude)
-        out = []
+        if self._statics is None or self._statics[0] is not self.scene:
+            # static bodies never move: their bounding boxes are computed once per scene
+            boxes = [Box(b.half_extents, b.pose) for b in self.scene.bodies if not b.movable]
+            names = [b.name for b in self.scene.bodies if not b.movable]
+            self._statics = (self.scene, names, boxes, *aabb_arrays(boxes))
+        _, names, boxes, lo, hi = self._statics
+        nlo, nhi = near.aabb()
+        out = [boxes[i] for i in footprints_meeting(lo, hi, nlo, nhi, margin + 1e-6) if names[i] not in skip]
         for b in self.scene.bodies:
-            if b.name in skip:
-                continue
-            if b.movable:
-                if b.name not in state.poses:
-                    continue
+            if b.movable and b.name not in skip and b.name in state.poses:
                 out.append(Box(b.half_extents, state.poses[b.name]))
-            else:
-                out.append(Box(b.half_extents, b.pose))
         return out
 
     def _rise(self, box: Box, bottom: float, state: WorldState, exclude: Iterable[str]) -> float:
@@ -380,7 +383,7 @@ class MotionChecker:
         s = self.settings
         # bodies entirely above the moving thing are overhead, not neighbours: rising to clear
         # them would run into them (a shelf over a box); the straight segment meets them instead
-        beside = [o for o in self._boxes(state, exclude) if o.bottom < box.top - 1e-6]
+        beside = [o for o in self._boxes(state, exclude, box, s["transfer_margin"]) if o.bottom < box.top - 1e-6]
         near = clearance_height(box, beside, s["transfer_margin"])
         need = near + s["transfer_margin"] - bottom
         return float(min(max(s["lift_distance"], need), max(s["max_lift"], s["lift_distance"])))
@@ -493,7 +496,7 @@ class MotionChecker:
                               collisions=sorted(blocked))
         spec = self.scene.body(body)
         there = Box(spec.half_extents, query.target_pose)
-        if not any(rests_on(there, other, _RESTING_GAP) for other in self._boxes(st, [body])):
+        if not any(rests_on(there, other, _RESTING_GAP) for other in self._boxes(st, [body], there, 0.0)):
             # never a floating release: a location on a body that is not where the location says
             return self._fail(f"nothing would support {body} at its target pose", failure="unsupported",
                               stage="arrival", blocking=[])

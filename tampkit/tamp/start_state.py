@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from tampkit.errors import InputError
 from tampkit.pddl.grounding import GroundTask
-from tampkit.world.geometry import Box, footprints_meet, penetration
+from tampkit.world.geometry import Box, aabb_arrays, footprints_meet, footprints_meeting, penetration
 from tampkit.world.scene import Discretisation, Scene
 
 START_DEPTH = 1e-4      # metres: deeper interpenetration at the start is a scene error
@@ -24,14 +24,22 @@ def check_start_state(scene: Scene, disc: Discretisation, task: GroundTask) -> l
     src = scene.path
     bodies = list(scene.bodies)
     index = {b.name: i for i, b in enumerate(bodies)}
+    boxes = [Box(b.half_extents, b.pose) for b in bodies]
+    lo, hi = aabb_arrays(boxes)
+    # pairs with a movable body (the static furniture is the user's to arrange) whose footprints
+    # meet: one vectorised screen per movable body, so a scene of 100,000 static boxes stays linear
+    pairs = set()
     for i, a in enumerate(bodies):
-        for b in bodies[i + 1:]:
-            if not (a.movable or b.movable):
-                continue            # the static furniture is the user's to arrange
-            ba, bb = Box(a.half_extents, a.pose), Box(b.half_extents, b.pose)
-            if footprints_meet(ba, bb) and (depth := penetration(ba, bb)) > START_DEPTH:
-                raise InputError(f"bodies[{index[b.name]}] ({b.name}) intersects bodies[{index[a.name]}] "
-                                 f"({a.name}) by {depth * 1000:.1f} mm at the start", source=src)
+        if a.movable:
+            for j in footprints_meeting(lo, hi, lo[i], hi[i]):
+                if j != i:
+                    pairs.add((min(i, int(j)), max(i, int(j))))
+    for i, j in sorted(pairs):
+        a, b = bodies[i], bodies[j]
+        ba, bb = boxes[i], boxes[j]
+        if footprints_meet(ba, bb) and (depth := penetration(ba, bb)) > START_DEPTH:
+            raise InputError(f"bodies[{index[b.name]}] ({b.name}) intersects bodies[{index[a.name]}] "
+                             f"({a.name}) by {depth * 1000:.1f} mm at the start", source=src)
     up = task.problem
     movable = {b.name for b in scene.movable}
     for name, binding in scene.bindings.actions.items():

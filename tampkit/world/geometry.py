@@ -9,6 +9,7 @@ same rules to check that every released box is supported. Every box is a BodySpe
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
@@ -99,3 +100,28 @@ def clearance_height(footprint: Box, others: list[Box], margin: float) -> float:
     """The highest top among the boxes whose footprint comes within margin of footprint's (-inf if none)."""
     tops = [o.top for o in others if footprints_meet(footprint, o, margin)]
     return max(tops) if tops else -np.inf
+
+
+def aabb_arrays(boxes: Sequence[Box]) -> tuple[np.ndarray, np.ndarray]:
+    """The world-aligned bounding boxes of many boxes at once: (N, 3) lower and (N, 3) upper corners.
+
+    One numpy pass instead of a Box.aabb() call per box: scenes with tens of thousands of bodies
+    are screened with these before any exact test.
+    """
+    if not boxes:
+        return np.zeros((0, 3)), np.zeros((0, 3))
+    q = np.array([b.pose.orientation for b in boxes], dtype=float)
+    x, y, z, w = q.T
+    rot = np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+                    np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+                    np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1)], 1)
+    half = np.einsum("nij,nj->ni", np.abs(rot), np.array([b.half_extents for b in boxes], dtype=float))
+    centre = np.array([b.pose.position for b in boxes], dtype=float)
+    return centre - half, centre + half
+
+
+def footprints_meeting(lo: np.ndarray, hi: np.ndarray, box_lo, box_hi, margin: float = 0.0) -> np.ndarray:
+    """Indices of the bounding boxes (lo, hi) whose xy footprint comes closer than margin to (box_lo, box_hi)'s."""
+    box_lo, box_hi = np.asarray(box_lo), np.asarray(box_hi)
+    meet = np.all(lo[:, :2] - margin < box_hi[:2], axis=1) & np.all(box_lo[:2] - margin < hi[:, :2], axis=1)
+    return np.flatnonzero(meet)

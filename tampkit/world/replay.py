@@ -244,9 +244,33 @@ class _Rebuilt:
                 self.initial_poses[name] = pose
                 if body.get("movable"):
                     self.movable.add(name)
-        except Exception:
+            self._index_bodies()
+        except BaseException:
             pb.disconnect(physicsClientId=c)
             raise
+
+    # -- broad phase: the bodies' bounding boxes, kept in numpy arrays -------------------------
+    # Every exact query (getClosestPoints) is asked only of the bodies whose bounding boxes meet,
+    # so a scene with 100,000 static boxes costs a few vectorised comparisons per waypoint.
+
+    def _index_bodies(self) -> None:
+        c = self.client
+        self._order = list(self.bodies)
+        self._row = {n: i for i, n in enumerate(self._order)}
+        boxes = [pb.getAABB(self.bodies[n], physicsClientId=c) for n in self._order]
+        self._lo = np.array([b[0] for b in boxes], dtype=float).reshape(-1, 3)
+        self._hi = np.array([b[1] for b in boxes], dtype=float).reshape(-1, 3)
+        self._robot_links = range(-1, pb.getNumJoints(self.robot, physicsClientId=c))
+
+    def _near(self, lo, hi, margin: float = 1e-3) -> list[str]:
+        """The bodies whose bounding boxes come within margin of the box (lo, hi), in scene order."""
+        meet = (np.all(self._lo < np.asarray(hi) + margin, axis=1)
+                & np.all(np.asarray(lo) - margin < self._hi, axis=1))
+        return [self._order[i] for i in np.flatnonzero(meet)]
+
+    def _robot_aabb(self) -> tuple[np.ndarray, np.ndarray]:
+        boxes = [pb.getAABB(self.robot, link, physicsClientId=self.client) for link in self._robot_links]
+        return np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
 
     def close(self) -> None:
         try:
@@ -265,6 +289,8 @@ class _Rebuilt:
     def set_pose(self, name: str, pose: Pose) -> None:
         pb.resetBasePositionAndOrientation(self.bodies[name], pose.position, pose.orientation,
                                            physicsClientId=self.client)
+        lo, hi = pb.getAABB(self.bodies[name], physicsClientId=self.client)
+        self._lo[self._row[name]], self._hi[self._row[name]] = lo, hi
 
     def unsupported(self, body: str, gap: float, tol: float) -> list[str]:
         """Why a released body would not rest where it is: nothing under it, or it ends inside another body."""
@@ -272,18 +298,18 @@ class _Rebuilt:
         lo, hi = pb.getAABB(self.bodies[body], physicsClientId=c)
         centre = pb.getBasePositionAndOrientation(self.bodies[body], physicsClientId=c)[0]
         out = []
-        best = None
-        for name, bid in self.bodies.items():
+        for name in self._near(lo, hi):
             if name == body:
                 continue
-            for pt in pb.getClosestPoints(self.bodies[body], bid, 0.0, physicsClientId=c):
+            for pt in pb.getClosestPoints(self.bodies[body], self.bodies[name], 0.0, physicsClientId=c):
                 if pt[8] < -tol:
                     out.append(f"released {body} ends inside {name} ({-pt[8] * 1000:.1f} mm)")
                     break
-            olo, ohi = pb.getAABB(bid, physicsClientId=c)
-            if olo[0] <= centre[0] <= ohi[0] and olo[1] <= centre[1] <= ohi[1] and ohi[2] <= lo[2] + gap:
-                drop = lo[2] - ohi[2]
-                best = drop if best is None else min(best, drop)
+        # the nearest body below: its footprint under the centre, its top below the bottom (+ gap)
+        below = ((self._lo[:, 0] <= centre[0]) & (centre[0] <= self._hi[:, 0])
+                 & (self._lo[:, 1] <= centre[1]) & (centre[1] <= self._hi[:, 1]) & (self._hi[:, 2] <= lo[2] + gap))
+        below[self._row[body]] = False
+        best = float(np.min(lo[2] - self._hi[below, 2])) if below.any() else None
         if best is None or best > gap:
             what = "nothing below it" if best is None else f"{best * 1000:.1f} mm above the nearest body below it"
             out.append(f"released {body} is not supported ({what})")
@@ -292,24 +318,24 @@ class _Rebuilt:
     def resting_overlaps(self, tol: float) -> list[str]:
         """Pairs of bodies that interpenetrate where they stand (static pairs excluded)."""
         c, out = self.client, []
-        names = sorted(self.bodies)
-        for i, a in enumerate(names):
-            for b in names[i + 1:]:
-                if a not in self.movable and b not in self.movable:
-                    continue
-                for pt in pb.getClosestPoints(self.bodies[a], self.bodies[b], 0.0, physicsClientId=c):
-                    if pt[8] < -tol:
-                        out.append(f"{a} and {b} interpenetrate by {-pt[8] * 1000:.1f} mm")
-                        break
+        pairs = set()
+        for a in self.movable:
+            row = self._row[a]
+            pairs.update(tuple(sorted((a, b))) for b in self._near(self._lo[row], self._hi[row]) if b != a)
+        for a, b in sorted(pairs):
+            for pt in pb.getClosestPoints(self.bodies[a], self.bodies[b], 0.0, physicsClientId=c):
+                if pt[8] < -tol:
+                    out.append(f"{a} and {b} interpenetrate by {-pt[8] * 1000:.1f} mm")
+                    break
         return out
 
     def penetrations(self, held: str | None, tol: float) -> list[tuple[str, str, float]]:
         """(what, with what, depth) for every pair penetrating deeper than tol in the current state."""
         c, out = self.client, []
-        for name, bid in self.bodies.items():
+        for name in self._near(*self._robot_aabb()):
             if name == held:
                 continue
-            for pt in pb.getClosestPoints(self.robot, bid, 0.0, physicsClientId=c):
+            for pt in pb.getClosestPoints(self.robot, self.bodies[name], 0.0, physicsClientId=c):
                 if pt[8] < -tol:
                     out.append((f"robot link {self.link_names[pt[3]]}", name, -pt[8]))
                     break
@@ -320,9 +346,10 @@ class _Rebuilt:
                     break
         if held is not None:
             hid = self.bodies[held]
-            for name, bid in self.bodies.items():
+            row = self._row[held]
+            for name in self._near(self._lo[row], self._hi[row]):
                 if name != held:
-                    for pt in pb.getClosestPoints(hid, bid, 0.0, physicsClientId=c):
+                    for pt in pb.getClosestPoints(hid, self.bodies[name], 0.0, physicsClientId=c):
                         if pt[8] < -tol:
                             out.append((f"carried {held}", name, -pt[8]))
                             break
