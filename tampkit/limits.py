@@ -151,6 +151,11 @@ def sizes() -> "SizeLimits":
     return _SIZES.get() or SizeLimits()
 
 
+def mark(phase: str) -> None:
+    """Record the phase now running (what the alarm names) without checking the time."""
+    _PHASE[0] = phase
+
+
 def remaining(default: float = math.inf) -> float:
     """Seconds left before the current deadline (default outside a solve)."""
     d = _CURRENT.get()

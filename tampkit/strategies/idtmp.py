@@ -45,6 +45,7 @@ from typing import Any, Callable, Mapping
 from tampkit.config import Generalisation
 from tampkit.errors import InputError
 from tampkit.feasibility.protocol import FeasibilityQuery, FeasibilityResult
+from tampkit import limits
 from tampkit.limits import LimitReached
 from tampkit.pddl.grounding import GroundAction
 from tampkit.pddl.problem import validate_plan
@@ -149,6 +150,7 @@ class Idtmp:
             reason = "the goal can never hold: relaxed reachability rules it out"
         try:
             while task.goal is not False:
+                limits.mark(f"searching for a task plan at horizon {planner.k}")
                 plan = planner.next_plan(deadline)
                 if plan is None:
                     reason = (f"time limit reached at horizon {planner.k}"
@@ -179,6 +181,7 @@ class Idtmp:
                     steps = [PlanStep(a.name, a.args) for a in plan]
                     failure = None
                 else:
+                    limits.mark("checking a plan's steps")
                     outcome = self._check(problem, pipeline, plan, cache, stats, screens_on, deadline)
                     if outcome is None:
                         reason = f"time limit reached while refining a plan at horizon {planner.k}"
@@ -195,6 +198,7 @@ class Idtmp:
                         # The SMT encoding and the validator disagree: a bug, never a returned plan.
                         raise RuntimeError(f"internal error: plan {[str(a) for a in plan]} is invalid: {why}")
                     if iface is not None:
+                        limits.mark("re-checking a plan densely")
                         geo = self._verify_geometry(problem, steps)
                         if geo:
                             notes.append(f"dense replay rejected a plan: {geo[0]}")

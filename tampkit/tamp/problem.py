@@ -39,29 +39,31 @@ def build_problem(name: str, domain_file: str, problem_file: str, scene_file: st
     import unified_planning.shortcuts  # noqa: F401
 
     t0 = time.perf_counter()
-    limits.check("starting to parse the PDDL")
-    pddl = load_problem(domain_file, problem_file)
+    # each check names the phase that starts: what a time limit, or the alarm, reports
     limits.check("parsing the PDDL")
+    pddl = load_problem(domain_file, problem_file)
     scene = disc = None
     if scene_file is not None:
-        scene = load_scene(scene_file)
         limits.check("loading the scene")
+        scene = load_scene(scene_file)
+        limits.check("discretising the regions")
         gen, settings = locations(scene) if locations is not None else (None, None)
         disc = discretise(scene, resolution if resolution is not None else 0.04, gen, settings, seed)
-        limits.check("discretising the regions")
+        limits.check("adding the locations to the PDDL problem")
         pddl.add_objects(sorted(disc.locations), scene.bindings.location_type,
                          source=f"{scene.path}: bindings.location_type")
         for key, facts in initial_facts(scene, disc).items():
             limits.check("adding the locations' facts")
             pddl.add_facts(facts, source=f"{scene.path}: {key}")
     t1 = time.perf_counter()
+    limits.check("grounding")
     task = pddl.ground()
     t2 = time.perf_counter()
-    limits.check("grounding")
+    limits.check("connecting the task to the scene")
     interface = TaskMotionInterface(task, scene, disc) if scene is not None else None
     notes = list(pddl.notes)
     if scene is not None:
-        notes.extend(check_start_state(scene, disc, task))
         limits.check("checking the start state")
+        notes.extend(check_start_state(scene, disc, task))
     return TampProblem(name, pddl, task, scene, disc, interface,
                        disc.resolution if disc else None, t1 - t0, t2 - t1, notes)

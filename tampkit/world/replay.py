@@ -23,6 +23,7 @@ from typing import Any, Sequence
 import numpy as np
 from tampkit.world.bullet import pb
 
+from tampkit import limits
 from tampkit.errors import InputError, TampkitError
 from tampkit.io import write_atomic
 from tampkit.world.pose import Pose
@@ -427,6 +428,7 @@ def check_plan_document(doc: dict, tolerance: float = 1e-5, max_step: float = 0.
             # dense replay
             first, count = None, 0
             for k, (a, b) in enumerate(zip([traj[0]] + traj[:-1], traj)):
+                limits.check("re-checking a plan densely")     # inside a solve: its time limit
                 for q in ([a] if k == 0 else _dense(a, b, max_step)):
                     world.set_q(q)
                     if attached is not None and grasp is not None:
