@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from tampkit.errors import InputError
@@ -13,6 +14,20 @@ from tampkit.tamp.result import SolveResult, SolveStats
 STAT_FIELDS = list(SolveStats().to_json())
 FIELDS = ["experiment", "variant", "domain", "resolution", "seed", "strategy", "feasibility",
           "generalisation", "solved", "plan_length", "reason", *STAT_FIELDS]
+# The columns every complete row has; statistics added by later versions may be missing from old files.
+KEY_FIELDS = ("experiment", "variant", "resolution", "seed", "solved", "reason")
+_NUMBERS = {f.name for f in fields(SolveStats) if f.type in ("int", "float", "int | None", "float | None")}
+_NUMBERS |= {"resolution", "seed", "plan_length"}   # resolution is empty for a domain without a scene
+INTERRUPTED = "an interrupted run"
+
+
+@dataclass
+class ResultsFile:
+    """The rows of a results.csv, and the lines that are not a complete result (line number, why)."""
+
+    rows: list[dict] = field(default_factory=list)
+    lines: list[int] = field(default_factory=list)          # the line of each row in the file
+    rejected: list[tuple[int, str]] = field(default_factory=list)
 
 
 def result_row(experiment: str, variant: str, result: SolveResult) -> dict:
@@ -37,27 +52,82 @@ def write_rows(path: Path, rows: list[dict]) -> None:
     write_atomic(path, buf.getvalue())
 
 
-def read_rows(path: Path) -> list[dict]:
-    """Rows of a results.csv, with numbers and booleans parsed."""
+def _parse(value: str):
+    if value in ("True", "False"):
+        return value == "True"
+    try:
+        return int(value)
+    except ValueError:
+        try:
+            return float(value)
+        except ValueError:
+            return value
+
+
+def row_problem(row: dict) -> str | None:
+    """Why a parsed row is not a complete, valid result (None when it is one)."""
+    missing = [k for k in KEY_FIELDS if k not in row]
+    if missing:
+        return f"missing column {missing[0]!r}"
+    if not isinstance(row["solved"], bool):
+        return f"solved: expected True or False, got {row['solved']!r}"
+    if isinstance(row["seed"], bool) or not isinstance(row["seed"], int):
+        return f"seed: expected an integer, got {row['seed']!r}"
+    for k in _NUMBERS & set(row):
+        v = row[k]
+        if v != "" and (isinstance(v, bool) or not isinstance(v, (int, float))):
+            return f"{k}: expected a number, got {v!r}"
+    if not str(row["variant"]):
+        return "variant: empty"
+    # Older versions recorded an interrupted run as an unsolved row; it is no result.
+    if not row["solved"] and "interrupt" in str(row["reason"]).lower():
+        return INTERRUPTED
+    return None
+
+
+def load_results(path: Path) -> ResultsFile:
+    """A results.csv's rows with numbers and booleans parsed; rows that are not a complete result
+    are set aside in `rejected`. A file that cannot be read as CSV text is an InputError."""
+    out = ResultsFile()
     if not path.is_file():
-        return []
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    out = []
-    for i, r in enumerate(rows, start=2):
+        return out
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            reader = csv.DictReader(f)
+            raw = []
+            for r in reader:
+                raw.append((reader.line_num, r))
+            header = reader.fieldnames or []
+    except UnicodeDecodeError as exc:
+        raise InputError(f"not UTF-8 text (byte {exc.start}: {exc.reason}); not a results.csv tampkit wrote",
+                         source=str(path)) from None
+    except csv.Error as exc:
+        raise InputError(f"not a CSV file ({exc})", source=str(path), line=reader.line_num) from None
+    except OSError as exc:
+        raise InputError(f"cannot be read ({exc.strerror or exc})", source=str(path)) from None
+    if raw and not set(KEY_FIELDS) & set(header):
+        raise InputError(f"no results.csv header (expected columns {', '.join(KEY_FIELDS)})",
+                         source=str(path), line=1)
+    for line, r in raw:
         if None in r or any(v is None for v in r.values()):
-            raise InputError("malformed row (wrong number of fields)", source=str(path), line=i)
-        parsed = {}
-        for k, v in r.items():
-            if v in ("True", "False"):
-                parsed[k] = v == "True"
-            else:
-                try:
-                    parsed[k] = int(v)
-                except ValueError:
-                    try:
-                        parsed[k] = float(v)
-                    except ValueError:
-                        parsed[k] = v
-        out.append(parsed)
+            out.rejected.append((line, "wrong number of fields"))
+            continue
+        parsed = {k: _parse(v) for k, v in r.items()}
+        why = row_problem(parsed)
+        if why is not None:
+            out.rejected.append((line, why))
+        else:
+            out.rows.append(parsed)
+            out.lines.append(line)
     return out
+
+
+def read_rows(path: Path) -> list[dict]:
+    """Rows of a results.csv, with numbers and booleans parsed; InputError at the first bad row
+    (rows of interrupted runs, which older versions wrote, are left out: they are no result)."""
+    loaded = load_results(path)
+    for line, why in loaded.rejected:
+        if why != INTERRUPTED:
+            raise InputError(why if why != "wrong number of fields" else "malformed row (wrong number of fields)",
+                             source=str(path), line=line)
+    return loaded.rows

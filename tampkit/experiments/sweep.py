@@ -15,12 +15,15 @@ Configured by conf/experiment/*.yaml (e.g. unpack_sweep.yaml):
 Every run is composed anew from the command line's overrides plus the variant's, so a variant may
 change anything (feasibility=nfc, strategy.reuse_prefixes=false, ...). results.csv is rewritten
 atomically after every run; running the same command with hydra.run.dir=DIR resumes, skipping
-the runs DIR/results.csv already holds.
+the runs DIR/results.csv already holds (rows that are no complete result are dropped and run again;
+other settings than the rows were made with are refused: tampkit/experiments/settings.py). An
+interrupted run (Ctrl-C, SIGTERM) writes no row: the interrupt ends the sweep, exit status 130.
 """
 
 from __future__ import annotations
 
 import gc
+import signal
 import sys
 import time
 
@@ -29,7 +32,7 @@ from omegaconf import DictConfig
 from tampkit.config import plain
 from tampkit.errors import InputError
 from tampkit.experiments import ExperimentSpec, RunContext
-from tampkit.experiments.results import read_rows, result_row, write_rows
+from tampkit.experiments.results import load_results, result_row, write_rows
 from tampkit.io import write_json
 from tampkit.tamp.result import SolveResult
 
@@ -80,20 +83,21 @@ def run_sweep(ctx: RunContext) -> int:
     resolutions, seeds, variants = _grid(cfg)
     base = _base_overrides()
     results_path = out / "results.csv"
-    rows = read_rows(results_path)
+    console = Console(stderr=True)
+    rows = _resume_rows(results_path, name, console)
     done = {(r["variant"], float(r["resolution"]), int(r["seed"])) for r in rows}
     runs = [(v, r, s) for v in variants for r in resolutions for s in seeds]
     todo = [x for x in runs if (x[0], x[1], x[2]) not in done]
-    console = Console(stderr=True)
-    if done:
-        console.print(f"resuming {name}: {len(done)} of {len(runs)} runs already in {results_path}")
+    if rows:
+        console.print(f"resuming {name}: skipping {len(runs) - len(todo)} of {len(runs)} runs already in "
+                      f"{results_path}", soft_wrap=True)
     problems: dict[tuple, object] = {}
     warmed: set[tuple] = set()
     (out / "plans").mkdir(exist_ok=True)
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TimeElapsedColumn(), console=console, transient=False) as progress:
         bar = progress.add_task(name, total=len(runs), completed=len(runs) - len(todo))
-        for variant, res, seed in todo:
+        for i, (variant, res, seed) in enumerate(todo, start=len(runs) - len(todo) + 1):
             run_cfg = ctx.compose([*base, *variants[variant], f"resolution={res}", f"seed={seed}"])
             progress.update(bar, description=f"{name}: {variant} r={res:g} seed={seed}")
             key = (str(run_cfg.domain.name), run_cfg.domain.file, run_cfg.domain.problem,
@@ -104,13 +108,16 @@ def run_sweep(ctx: RunContext) -> int:
             t0 = time.perf_counter()
             result = solve_isolated(run_cfg, ctx.registry, problems[key])
             row = result_row(name, variant, result)
+            # the run's place in the grid, also where the problem has no use for it (a domain
+            # without a scene has no resolution), so that a resume finds it
+            row["resolution"], row["seed"] = res, seed
             rows.append(row)
             write_rows(results_path, rows)
             write_json(out / "plans" / f"{variant}_r{res:g}_s{seed}.json", result.document())
             s = result.stats
             verdict = f"{len(result.steps)} actions" if result.solved else f"NOT SOLVED ({result.reason})"
             progress.console.print(
-                f"{variant:>10s} r={res:<5g} seed={seed}: {verdict}; solver calls {s.solver_calls}, "
+                f"[{i}/{len(runs)}] {variant:>10s} r={res:<5g} seed={seed}: {verdict}; solver calls {s.solver_calls}, "
                 f"motion calls {s.motion_calls}, plans refined {s.plans_refined}, "
                 f"task {s.task_time:.1f} s, motion {s.motion_time:.1f} s, total {s.total_time:.1f} s "
                 f"(wall {time.perf_counter() - t0:.1f} s)", soft_wrap=True)
@@ -118,6 +125,32 @@ def run_sweep(ctx: RunContext) -> int:
     for p in rebuild(out):
         console.print(f"wrote {p}", soft_wrap=True)
     return 0 if all(r["solved"] for r in rows) else 1
+
+
+def _resume_rows(path, name: str, console) -> list[dict]:
+    """The complete results of path to keep; rows that are none (interrupted, unparsable, another
+    experiment's, a repeat) are dropped with a note and, being missing, run again."""
+    loaded = load_results(path)
+    rows, dropped, seen = [], list(loaded.rejected), {}
+    for line, r in zip(loaded.lines, loaded.rows):
+        key = (str(r["variant"]), r["resolution"], r["seed"])
+        if isinstance(r["resolution"], bool) or not isinstance(r["resolution"], (int, float)):
+            dropped.append((line, f"resolution: expected a number, got {r['resolution']!r}"))
+        elif str(r["experiment"]) != name:
+            dropped.append((line, f"a row of experiment {r['experiment']!r}, not {name!r}"))
+        elif key in seen:
+            dropped.append((line, f"a repeat of line {seen[key]}"))
+        else:
+            seen[key] = line
+            rows.append(r)
+    if dropped:
+        dropped.sort()
+        shown = "; ".join(f"line {line}: {why}" for line, why in dropped[:5])
+        more = f"; and {len(dropped) - 5} more" if len(dropped) > 5 else ""
+        console.print(f"note: {path}: dropping {len(dropped)} row(s) that are not a complete result, to run "
+                      f"again ({shown}{more})", soft_wrap=True)
+        write_rows(path, rows)
+    return rows
 
 
 def _warm(cfg: DictConfig, registry, problem, warmed: set) -> None:
@@ -157,10 +190,15 @@ def solve_isolated(cfg: DictConfig, registry, problem) -> SolveResult:
     receive, send = ctx.Pipe(duplex=False)
 
     def child() -> None:
+        # SIGTERM ends the child at once (it writes nothing); the parent, which holds the rows,
+        # turns its own SIGTERM into an interrupt
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
         try:
             send.send(("ok", solve(cfg, registry, problem=problem)))
         except TampkitError as exc:
             send.send(("input", str(exc)))
+        except KeyboardInterrupt:
+            send.send(("interrupt", ""))
         except BaseException as exc:     # noqa: BLE001 - reported to the parent, which raises
             send.send(("crash", f"{type(exc).__name__}: {exc}"))
 
@@ -168,15 +206,28 @@ def solve_isolated(cfg: DictConfig, registry, problem) -> SolveResult:
     proc.start()
     send.close()
     try:
-        kind, value = receive.recv()
-    except EOFError:
+        try:
+            kind, value = receive.recv()
+        except EOFError:
+            proc.join()
+            if proc.exitcode in (-signal.SIGINT, -signal.SIGTERM):
+                raise KeyboardInterrupt from None      # killed like the sweep: an interrupt
+            raise RuntimeError(f"a sweep run died (exit status {proc.exitcode})") from None
+    except BaseException:
+        # Ctrl-C, SIGTERM or a crash while the run is in progress: the run is abandoned. A child
+        # busy inside z3 or OMPL may not see a signal until that call returns, so it is killed
+        # rather than waited for.
+        if proc.is_alive():
+            proc.kill()
         proc.join()
-        raise RuntimeError(f"a sweep run died (exit status {proc.exitcode})") from None
+        raise
     finally:
         receive.close()
     proc.join()
     if kind == "input":
         raise InputError(value)
+    if kind == "interrupt":
+        raise KeyboardInterrupt
     if kind == "crash":
         raise RuntimeError(f"a sweep run failed: {value}")
     return value
