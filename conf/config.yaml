@@ -55,3 +55,11 @@ dataset:
 hydra:
   job:
     chdir: false
+  # Each run gets a folder of its own, also when several start in the same second (the process id).
+  run:
+    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}-${tampkit.pid:}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}-${tampkit.pid:}
+  callbacks:
+    exit_status:              # a multirun's exit status is the worst of its jobs, wherever they ran
+      _target_: tampkit.experiments.runner.ExitStatusCallback

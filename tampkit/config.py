@@ -164,6 +164,20 @@ def _has_yaml(group: str, name: str) -> bool:
 _prepared = False
 
 
+def register_resolvers() -> None:
+    """The resolvers conf/config.yaml uses, registered before Hydra composes (once per process)."""
+    import os
+
+    if not OmegaConf.has_resolver("tampkit.pid"):
+        # The default run and sweep folders end in the launching process's id: two runs started
+        # in the same second get folders of their own. Cached, so that every job of a multirun
+        # (and a launcher's worker processes, which get the cache with the config) sees one value.
+        OmegaConf.register_new_resolver("tampkit.pid", lambda: str(os.getpid()), use_cache=True)
+
+
+register_resolvers()
+
+
 def prepare_config_store(reg) -> None:
     """Register the schema and the plugins' group options (of registry reg) with Hydra's ConfigStore (once)."""
     global _prepared

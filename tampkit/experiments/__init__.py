@@ -37,3 +37,5 @@ class ExperimentSpec:
     run: Callable[[RunContext], int]
     description: str = ""
     report: Callable | None = None     # report(out_dir): rebuild summary and figures from results.csv
+    # settings the runner varies itself (dotted keys): a resume may differ in these and nothing else
+    varies: tuple[str, ...] = ()

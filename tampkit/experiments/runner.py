@@ -1,64 +1,137 @@
 """`tampkit run`: Hydra's main over conf/config.yaml; one job solves once or runs an experiment.
 
-Overrides are validated before Hydra starts (a sweep's first value stands in for the sweep), so a
-wrong key or value is an exit-2 error naming the key, as for every other command.
+Overrides are validated before Hydra starts, every value of a multirun sweep included, and the run
+(or sweep) folder is made first, so a wrong key, value or folder is an exit-2 error naming it, as for
+every other command, and no job starts. A job's exit status reaches the launching process directly
+when the job runs in it, and through a file in the sweep folder when a launcher runs it elsewhere
+(ExitStatusCallback); nothing is left in the system's temporary folder.
 """
 
 from __future__ import annotations
 
 import os
 import sys
-import tempfile
 from pathlib import Path
+from typing import Any
 
+from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-from tampkit.config import compose, prepare_config_store
+from tampkit.config import compose, prepare_config_store, validate
 from tampkit.errors import InputError, TampkitError
 from tampkit.experiments import RunContext
+from tampkit.experiments import settings as run_settings
 from tampkit.io import write_atomic
 from tampkit.plugins.manager import registry
 
-_STATUS_ENV = "TAMPKIT_JOB_STATUS_FILE"
+_STATUS_NAME = ".tampkit-exit-status"
+_GROUPS = ("domain", "strategy", "feasibility", "locations", "experiment")
+_codes: list[int] = []                 # exit statuses of the jobs that ran in this process (not a multirun)
+_multirun_status: list[Path] = []      # the status file of the multirun this process launched
 
 
-def _prevalidate(argv: list[str]) -> None:
+class ExitStatusCallback(Callback):
+    """Hydra callback (hydra.callbacks in conf/config.yaml): a multirun's jobs append their exit
+    status to a file in the sweep folder, which the launching process reads and removes."""
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        """Create the (empty) status file before any job starts."""
+        path = Path(str(config.hydra.sweep.dir)).absolute() / _STATUS_NAME
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text("")
+        _multirun_status.append(path)
+
+
+def _make_folder(value: str, key: str) -> None:
+    """Create the run or sweep folder now, so that one that cannot be made is bad input."""
+    if "${" in value:
+        return                        # an interpolation: Hydra resolves it
+    p = Path(value).expanduser()
+    if p.exists() and not p.is_dir():
+        raise InputError("is a file, not a folder", source=f"{key}={value}")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        if not os.access(p, os.W_OK | os.X_OK):
+            raise PermissionError(13, "permission denied")
+    except OSError as exc:
+        raise InputError(f"cannot make or write this folder ({exc.strerror or exc})", source=f"{key}={value}") from None
+
+
+def _prevalidate(argv: list[str], reg) -> None:
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
     plain = [a for a in argv if not a.startswith("-")]
+    multirun = any(a in ("-m", "--multirun") for a in argv)
     try:
         parsed = OverridesParser.create().parse_overrides(plain)
     except Exception as exc:
         raise InputError(str(exc).splitlines()[0], source="overrides") from None
-    check = []
+    first, sweeps, folders = [], [], {}
     for o, text in zip(parsed, plain):
         key = o.get_key_element()
         if key.lstrip("+~").startswith("hydra"):
+            if key in ("hydra.run.dir", "hydra.sweep.dir") and isinstance(o.value(), str):
+                folders[key] = o.value()
             continue
         if o.is_sweep_override():
-            first = next(iter(o.sweep_string_iterator()), None)
-            if first is None:
+            values = list(dict.fromkeys(o.sweep_string_iterator()))
+            if not values:
                 continue
-            check.append(f"{key}={first}")
+            first.append(f"{key}={values[0]}")
+            sweeps.append((len(first) - 1, key, values[1:]))
         else:
-            check.append(text)
-    compose(check, registry())
+            first.append(text)
+    cfg = compose(first, reg)              # a sweep's first values stand in for the sweep
+    for index, key, rest in sweeps:        # ... and each of its other values is checked in turn
+        for value in rest:
+            _check_value(cfg, first, index, key, value, reg)
+    want = "hydra.sweep.dir" if multirun else "hydra.run.dir"
+    if want in folders:
+        _make_folder(folders[want], want)
+
+
+def _check_value(cfg: DictConfig, first: list[str], index: int, key: str, value: str, reg) -> None:
+    """One value of a multirun sweep: a group choice is composed; a plain setting is set on the
+    composed settings and validated (much faster, for range(0,1000))."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    bare = key.lstrip("+~")
+    if key != bare or bare.split(".")[0] in _GROUPS and "." not in bare:
+        trial = list(first)
+        trial[index] = f"{key}={value}"
+        compose(trial, reg)
+        return
+    parsed = OverridesParser.create().parse_overrides([f"{key}={value}"])[0].value()
+    copy = cfg.copy()
+    try:
+        OmegaConf.update(copy, bare, parsed, merge=True)
+    except Exception as exc:       # omegaconf's validation errors
+        raise InputError(f"{str(exc).splitlines()[0]} (in the multirun sweep over {bare})", source=bare) from None
+    validate(copy, reg)
 
 
 def run_job(cfg: DictConfig) -> int:
-    """One Hydra job: write the composed config, then solve once or run the experiment."""
+    """One Hydra job: check the folder, record the settings, then solve once or run the experiment."""
     from hydra.core.hydra_config import HydraConfig
 
     out = Path(HydraConfig.get().runtime.output_dir)
     out.mkdir(parents=True, exist_ok=True)
+    reg = registry()
+    spec = None
+    if cfg.experiment is not None:
+        runner = cfg.experiment.get("runner") or cfg.experiment.get("name")
+        spec = reg.get("experiments", runner, key="experiment.runner")
+    varies = spec.varies if spec is not None else ()
+    current = run_settings.of_config(cfg, varies)
+    # before anything is written: results made otherwise are neither mixed with nor replaced
+    run_settings.check(out, current, varies)
+    run_settings.record(out, current)
     write_atomic(out / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
-    ctx = RunContext(cfg, out, registry())
-    if cfg.experiment is None:
+    ctx = RunContext(cfg, out, reg)
+    if spec is None:
         from tampkit.experiments.sweep import run_single
 
         return run_single(ctx)
-    runner = cfg.experiment.get("runner") or cfg.experiment.get("name")
-    spec = ctx.registry.get("experiments", runner, key="experiment.runner")
     return int(spec.run(ctx) or 0)
 
 
@@ -68,15 +141,11 @@ def main_with_hydra(argv: list[str]) -> int:
 
     from tampkit.domain_pack import expand_domain_overrides
 
-    prepare_config_store(registry())
+    reg = registry()
+    prepare_config_store(reg)
     argv = expand_domain_overrides(argv)          # domain=PATH: a pack folder or a domain file
     if not any(a in ("--help", "-h", "--hydra-help", "--info") or a.startswith("--cfg") for a in argv):
-        _prevalidate(argv)
-
-    # Jobs may run in other processes (joblib, submitit): each appends its exit status to a file.
-    fd, status_file = tempfile.mkstemp(prefix="tampkit-status-", suffix=".txt")
-    os.close(fd)
-    os.environ[_STATUS_ENV] = status_file
+        _prevalidate(argv, reg)
 
     @hydra.main(config_path="pkg://tampkit.conf", config_name="config", version_base="1.3")
     def _task(cfg: DictConfig) -> None:
@@ -90,18 +159,39 @@ def main_with_hydra(argv: list[str]) -> int:
 
     saved = sys.argv
     sys.argv = ["tampkit run", *argv]
+    _codes.clear()
+    _multirun_status.clear()
     try:
         _task()
     finally:
         sys.argv = saved
-        codes = [int(x) for x in Path(status_file).read_text().split() if x.strip().isdigit()]
-        os.unlink(status_file)
-        os.environ.pop(_STATUS_ENV, None)
+        codes = list(_codes)
+        for path in _multirun_status:
+            try:
+                codes += [int(x) for x in path.read_text().split() if x.strip().isdigit()]
+            except OSError:
+                pass
+            path.unlink(missing_ok=True)
+        _codes.clear()
+        _multirun_status.clear()
     return max(codes, default=0)
 
 
 def _record(code: int) -> None:
-    path = os.environ.get(_STATUS_ENV)
-    if path:
-        with open(path, "a") as f:
-            f.write(f"{int(code)}\n")
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    hc = HydraConfig.get()
+    if hc.mode != RunMode.MULTIRUN:
+        _codes.append(int(code))
+        return
+    path = Path(str(hc.sweep.dir)).absolute() / _STATUS_NAME
+    try:
+        # never created here: a job that outlives its launcher (killed) leaves no file behind
+        fd = os.open(path, os.O_WRONLY | os.O_APPEND)
+    except OSError:
+        return
+    try:
+        os.write(fd, f"{int(code)}\n".encode())
+    finally:
+        os.close(fd)

@@ -249,4 +249,8 @@ def run_single(ctx: RunContext) -> int:
 
 
 SPECS = [ExperimentSpec("sweep", run_sweep,
-                        "solve over resolutions x seeds x variants (unpack_sweep, ...)")]
+                        "solve over resolutions x seeds x variants (unpack_sweep, ...)",
+                        # a row records its resolution and seed; quick=true and longer lists of
+                        # resolutions or seeds only choose which rows to make
+                        varies=("resolution", "seed", "quick", "experiment.resolutions",
+                                "experiment.seeds", "experiment.quick"))]

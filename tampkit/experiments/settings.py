@@ -1,0 +1,129 @@
+"""settings.json: the settings a run directory's results were made with, so that a resume may not mix
+rows made with other settings, and no run replaces another experiment's results.
+
+A run directory belongs to one experiment with one set of settings: the composed config, less what
+the experiment varies itself (a sweep's resolutions and seeds) and what never changes a result
+(what is printed, worker counts). Running into a directory that already holds results (results.csv
+or summary.md) is a resume when both match, and bad input (exit 2) naming the keys when not.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+from tampkit.errors import InputError
+from tampkit.io import write_json
+
+SETTINGS_FILE = "settings.json"
+RESULT_FILES = ("results.csv", "summary.md")
+# Keys that never change a result: how much is printed, and how many local processes share the work.
+IGNORED = ("verbose", "dataset.workers")
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """What made a run directory's results: the experiment's name and its settings, flattened."""
+
+    experiment: str                  # the experiment's name; "solve" for a run without one
+    values: dict[str, Any]           # dotted key -> value (lists as lists)
+
+    def to_json(self) -> dict:
+        """The settings.json document."""
+        return {"experiment": self.experiment, "settings": self.values}
+
+
+def _flatten(node: Any, prefix: str = "") -> dict[str, Any]:
+    if isinstance(node, dict) and node:
+        out: dict[str, Any] = {}
+        for k, v in node.items():
+            out.update(_flatten(v, f"{prefix}{k}."))
+        return out
+    return {prefix[:-1]: node}
+
+
+def _skipped(key: str, skip: tuple[str, ...]) -> bool:
+    return any(key == s or key.startswith(s + ".") for s in skip)
+
+
+def of_config(cfg: DictConfig | dict, varies: tuple[str, ...] = ()) -> RunSettings:
+    """The settings of a composed config, less the keys in varies and IGNORED."""
+    data = OmegaConf.to_container(cfg, resolve=True, enum_to_str=True) if isinstance(cfg, DictConfig) else cfg
+    data = {k: v for k, v in dict(data).items() if k != "hydra"}
+    exp = data.get("experiment")
+    name = str(exp.get("name") or "experiment") if isinstance(exp, dict) else "solve"
+    values = {k: v for k, v in _flatten(data).items() if not _skipped(k, (*IGNORED, *varies))}
+    return RunSettings(name, values)
+
+
+def recorded(out_dir: Path, varies: tuple[str, ...] = ()) -> RunSettings | None:
+    """The settings out_dir's results were made with: settings.json, else (a folder written before
+    settings.json existed) its config.yaml; None when out_dir holds no results."""
+    if not any((out_dir / f).is_file() for f in RESULT_FILES):
+        return None
+    path = out_dir / SETTINGS_FILE
+    try:
+        if path.is_file():
+            doc = json.loads(path.read_text(encoding="utf-8"))
+            if not (isinstance(doc, dict) and isinstance(doc.get("settings"), dict)):
+                raise ValueError("expected {experiment, settings}")
+            values = {k: v for k, v in doc["settings"].items() if not _skipped(k, (*IGNORED, *varies))}
+            return RunSettings(str(doc.get("experiment")), values)
+        path = out_dir / "config.yaml"
+        if path.is_file():
+            return of_config(OmegaConf.to_container(OmegaConf.load(path), resolve=False), varies)
+    except Exception as exc:       # json, yaml and decoding errors: a damaged record
+        raise InputError(f"cannot be read ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__}), so "
+                         "it is unknown what settings the results here were made with; use a new folder",
+                         source=str(path)) from None
+    raise InputError("holds results but no settings.json or config.yaml, so it is unknown what settings they "
+                     "were made with; use a new folder", source=str(out_dir))
+
+
+def _show(value: Any) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, list):
+        return "[" + ",".join(_show(v) for v in value) + "]"
+    return str(value)
+
+
+def check(out_dir: Path, current: RunSettings, varies: tuple[str, ...] = ()) -> bool:
+    """Refuse (InputError) a run whose results would mix with or replace results made otherwise;
+    True when out_dir holds results made with the same settings (a resume)."""
+    before = recorded(out_dir, varies)
+    if before is None:
+        return False
+    held = ", ".join(f for f in RESULT_FILES if (out_dir / f).is_file())
+    if before.experiment != current.experiment:
+        raise InputError(f"holds the results of {_what(before.experiment)} ({held}); this run is "
+                         f"{_what(current.experiment)} and would replace them; use a new folder "
+                         "(hydra.run.dir=DIR)", source=str(out_dir))
+    keys = sorted(k for k in set(before.values) | set(current.values)
+                  if before.values.get(k, _ABSENT) != current.values.get(k, _ABSENT))
+    if keys:
+        def side(values: dict) -> str:
+            shown = ", ".join(f"{k}={_show(values[k])}" if k in values else f"no {k}" for k in keys[:5])
+            return shown + (f" (and {len(keys) - 5} more)" if len(keys) > 5 else "")
+        first = "results.csv" if (out_dir / "results.csv").is_file() else held
+        raise InputError(f"was made with {side(before.values)}; this run has {side(current.values)}; "
+                         "use a new folder or the same settings", source=str(out_dir / first))
+    return True
+
+
+_ABSENT = object()
+
+
+def _what(experiment: str) -> str:
+    return "a single solve" if experiment == "solve" else f"experiment {experiment}"
+
+
+def record(out_dir: Path, current: RunSettings) -> None:
+    """Write settings.json (atomically) before the first result."""
+    write_json(out_dir / SETTINGS_FILE, current.to_json())
