@@ -613,7 +613,7 @@ _COMMAND_LIST = [
             run=cmd_view),
     Command("report", "report RUN_DIR", "rebuild an experiment's summary.md and figures from its results.csv",
             "Rebuild summary.md and the figures of an experiment's run directory from its results.csv.",
-            (), ("tampkit report outputs/2026-01-01/12-00-00",), run=cmd_report),
+            (), ("tampkit report outputs/2026-01-01/12-00-00-4242",), run=cmd_report),
     Command("dataset", "dataset info|verify|show DIR [INDEX] [--png OUT.png] [--pack OUT_DIR]",
             "inspect a feasibility dataset: info, verify, show one sample",
             "info: a feasibility dataset's size, label rates and failure reasons. verify: check every shard "
