@@ -181,3 +181,19 @@ def test_bad_run_folders_and_multirun_values_are_bad_input(tampkit_cli, tmp_path
     assert r.returncode == 2 and "nonesuch" in r.stderr and not (tmp_path / "n").exists()
     r = tampkit_cli("run", "-m", "domain=gripper", "resolution=0.1,-1", f"hydra.sweep.dir={tmp_path}/o")
     assert r.returncode == 2 and "resolution" in r.stderr and not (tmp_path / "o").exists()
+
+
+def test_a_multirun_leaves_no_status_file(tampkit_cli, tmp_path):
+    """Job exit statuses reach `tampkit run -m` without a file in the temporary folder; the one in
+    the sweep folder (for launchers that run jobs elsewhere) is removed."""
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    env = {"TMPDIR": str(tmp)}
+    r = tampkit_cli("run", "-m", "domain=blocksworld", "domain.problem=p01,unsolvable", "max_horizon=4",
+                    f"hydra.sweep.dir={tmp_path}/m", env=env)
+    assert r.returncode == 1, r.stderr[-2000:]
+    r = tampkit_cli("run", "-m", "domain=gripper", "seed=0,1", f"hydra.sweep.dir={tmp_path}/n", env=env)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert not list(tmp.iterdir())
+    assert not list((tmp_path / "m").glob(".tampkit*")) and not list((tmp_path / "n").glob(".tampkit*"))
+    assert (tmp_path / "n" / "1" / "settings.json").is_file()
