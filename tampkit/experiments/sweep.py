@@ -34,6 +34,7 @@ from tampkit.errors import InputError
 from tampkit.experiments import ExperimentSpec, RunContext
 from tampkit.experiments.results import load_results, result_row, write_rows
 from tampkit.io import write_json
+from tampkit.limits import Deadline, LimitReached, TimeLimitOverrun, solving
 from tampkit.tamp.result import SolveResult
 
 def _base_overrides() -> list[str]:
@@ -103,8 +104,14 @@ def run_sweep(ctx: RunContext) -> int:
             key = (str(run_cfg.domain.name), run_cfg.domain.file, run_cfg.domain.problem,
                    run_cfg.domain.scene, res)
             if key not in problems:
-                problems[key] = load(run_cfg, ctx.registry)
-            _warm(run_cfg, ctx.registry, problems[key], warmed)
+                try:
+                    problems[key] = load(run_cfg, ctx.registry)
+                except (LimitReached, TimeLimitOverrun):
+                    # too big or too slow to load within the limits: each run loads it for itself,
+                    # within its own limits, and its row says why it has no plan
+                    problems[key] = None
+            if problems[key] is not None:
+                _warm(run_cfg, ctx.registry, problems[key], warmed)
             t0 = time.perf_counter()
             result = solve_isolated(run_cfg, ctx.registry, problems[key])
             row = result_row(name, variant, result)
@@ -166,7 +173,12 @@ def _warm(cfg: DictConfig, registry, problem, warmed: set) -> None:
     if problem.scene is None or names in warmed:
         return
     warmed.add(names)
-    pipeline, _ = build_pipeline(list(names), registry, problem.scene, plain(cfg.checkers) or {}, int(cfg.seed))
+    try:
+        with solving(Deadline(float(cfg.time_limit))):   # a huge scene: the runs meet the limit themselves
+            pipeline, _ = build_pipeline(list(names), registry, problem.scene, plain(cfg.checkers) or {},
+                                         int(cfg.seed))
+    except (LimitReached, TimeLimitOverrun):
+        return
     pipeline.close()
 
 
