@@ -32,3 +32,18 @@ class InputError(TampkitError):
 
 class UnsupportedFeature(InputError):
     """The problem uses a PDDL feature that no part of the front end supports."""
+
+
+def brief(value: object, limit: int = 80) -> str:
+    """A repr of user data short enough for a message: bounded work and length, whatever the value's size.
+
+    Messages quote what the user wrote; a value may be huge (a long list, or a YAML alias that
+    stands for megabytes), and a plain repr would build all of it first.
+    """
+    import reprlib
+
+    r = reprlib.Repr()
+    r.maxlevel, r.maxlist, r.maxtuple, r.maxdict, r.maxset = 3, 8, 8, 6, 6
+    r.maxstring, r.maxother, r.maxlong = limit, limit, 40
+    text = r.repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."

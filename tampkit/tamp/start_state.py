@@ -24,14 +24,16 @@ def check_start_state(scene: Scene, disc: Discretisation, task: GroundTask) -> l
     src = scene.path
     bodies = list(scene.bodies)
     index = {b.name: i for i, b in enumerate(bodies)}
-    for i, a in enumerate(bodies):
-        for b in bodies[i + 1:]:
-            if not (a.movable or b.movable):
-                continue            # the static furniture is the user's to arrange
-            ba, bb = Box(a.half_extents, a.pose), Box(b.half_extents, b.pose)
-            if footprints_meet(ba, bb) and (depth := penetration(ba, bb)) > START_DEPTH:
-                raise InputError(f"bodies[{index[b.name]}] ({b.name}) intersects bodies[{index[a.name]}] "
-                                 f"({a.name}) by {depth * 1000:.1f} mm at the start", source=src)
+    # pairs with a movable body only (the static furniture is the user's to arrange), found from
+    # the movable side: a scene of 100,000 static boxes and a few movable ones costs 100,000s of pairs, not 10^10
+    moving = [i for i, b in enumerate(bodies) if b.movable]
+    pairs = sorted({(min(i, k), max(i, k)) for i in moving for k in range(len(bodies)) if k != i})
+    for i, k in pairs:
+        a, b = bodies[i], bodies[k]
+        ba, bb = Box(a.half_extents, a.pose), Box(b.half_extents, b.pose)
+        if footprints_meet(ba, bb) and (depth := penetration(ba, bb)) > START_DEPTH:
+            raise InputError(f"bodies[{k}] ({b.name}) intersects bodies[{i}] "
+                             f"({a.name}) by {depth * 1000:.1f} mm at the start", source=src)
     up = task.problem
     movable = {b.name for b in scene.movable}
     for name, binding in scene.bindings.actions.items():

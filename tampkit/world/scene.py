@@ -18,7 +18,8 @@ from typing import Any
 
 import yaml
 
-from tampkit.errors import InputError
+from tampkit.errors import InputError, brief
+from tampkit.safe_yaml import load_yaml
 from tampkit.world.locations import GRID, Location, LocationContext, LocationsSpec, grid_locations
 from tampkit.world.pose import Pose, quat_from_euler
 
@@ -283,26 +284,34 @@ class _Reader:
         return data[key]
 
     def unknown(self, data: dict, allowed: set[str], where: str) -> None:
-        extra = sorted(set(data) - allowed)
+        extra = sorted(set(data) - allowed, key=str)     # YAML keys may be numbers or null too
         if extra:
             import difflib
 
             close = difflib.get_close_matches(str(extra[0]), sorted(allowed), n=1)
             hint = f"did you mean {close[0]!r}? " if close else ""
-            raise self.fail(f"{where}.{extra[0]}" if where else extra[0],
+            name = extra[0] if isinstance(extra[0], str) and len(extra[0]) <= 80 else brief(extra[0])
+            raise self.fail(f"{where}.{name}" if where else name,
                             f"unknown key ({hint}expected one of: {', '.join(sorted(allowed))})")
 
-    def numbers(self, value: Any, n: int, key: str, positive: bool = False) -> tuple[float, ...]:
+    def numbers(self, value: Any, n: int, key: str, positive: bool = False,
+                within: tuple[float, float] | None = None) -> tuple[float, ...]:
+        """n finite numbers (YAML's .inf and .nan are numbers too, and would reach pybullet and the
+        planner); positive: all > 0; within: all in [lo, hi]."""
         if not isinstance(value, (list, tuple)) or len(value) != n or not all(
                 isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
-            raise self.fail(key, f"expected a list of {n} numbers, got {value!r}")
+            raise self.fail(key, f"expected a list of {n} numbers, got {brief(value)}")
+        if not all(math.isfinite(v) for v in value):
+            raise self.fail(key, f"expected finite numbers, got {brief(value)}")
         if positive and not all(v > 0 for v in value):
-            raise self.fail(key, f"expected positive numbers, got {value!r}")
+            raise self.fail(key, f"expected positive numbers, got {brief(value)}")
+        if within is not None and not all(within[0] <= v <= within[1] for v in value):
+            raise self.fail(key, f"expected numbers from {within[0]:g} to {within[1]:g}, got {brief(value)}")
         return tuple(float(v) for v in value)
 
     def string(self, value: Any, key: str) -> str:
         if not isinstance(value, str) or not value:
-            raise self.fail(key, f"expected a non-empty string, got {value!r}")
+            raise self.fail(key, f"expected a non-empty string, got {brief(value)}")
         return value
 
     def orientation(self, data: dict, key: str) -> tuple[float, float, float, float]:
@@ -327,14 +336,10 @@ def load_scene(path: str | Path) -> Scene:
     if not path.is_file():
         raise InputError("scene file not found", source=src)
     try:
-        data = yaml.safe_load(path.read_text())
+        text = path.read_text()
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read the scene file ({exc})", source=src) from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        raise InputError(f"YAML syntax error: {getattr(exc, 'problem', exc)}", source=src,
-                         line=mark.line + 1 if mark else None,
-                         column=mark.column + 1 if mark else None) from None
+    data = load_yaml(text, src)          # refuses alias bombs before they are expanded
     rd = _Reader(src)
     data = rd.mapping(data, "(top level)")
     rd.unknown(data, {"description", "robot", "bodies", "regions", "bindings", "locations"}, "")
@@ -343,20 +348,25 @@ def load_scene(path: str | Path) -> Scene:
     if not isinstance(bodies_raw, list):
         raise rd.fail("bodies", "expected a list of bodies")
     bodies = tuple(_load_body(rd, b, f"bodies[{i}]") for i, b in enumerate(bodies_raw))
-    names = [b.name for b in bodies]
-    for i, n in enumerate(names):
-        if n in names[:i]:
-            raise rd.fail(f"bodies[{i}].name", f"duplicate body name {n!r}")
+    # names in a dict, not a list: a scene of 100,000 boxes loads in seconds, not minutes
+    by_name: dict[str, BodySpec] = {}
+    for i, b in enumerate(bodies):
+        if b.name in by_name:
+            raise rd.fail(f"bodies[{i}].name", f"duplicate body name {brief(b.name)}")
+        by_name[b.name] = b
     regions_raw = data.get("regions", []) or []
     if not isinstance(regions_raw, list):
         raise rd.fail("regions", "expected a list of regions")
-    regions = tuple(_load_region(rd, r, f"regions[{i}]", bodies) for i, r in enumerate(regions_raw))
-    rnames = [r.name for r in regions]
-    for i, n in enumerate(rnames):
-        if n in rnames[:i] or n in names:
-            raise rd.fail(f"regions[{i}].name", f"duplicate name {n!r}")
-    bindings = _load_bindings(rd, rd.mapping(rd.require(data, "bindings", ""), "bindings"), bodies)
+    regions = tuple(_load_region(rd, r, f"regions[{i}]", by_name) for i, r in enumerate(regions_raw))
+    rnames: set[str] = set()
+    for i, r in enumerate(regions):
+        if r.name in rnames or r.name in by_name:
+            raise rd.fail(f"regions[{i}].name", f"duplicate name {brief(r.name)}")
+        rnames.add(r.name)
+    bindings = _load_bindings(rd, rd.mapping(rd.require(data, "bindings", ""), "bindings"), by_name)
     desc = data.get("description", "")
+    if desc is not None and not isinstance(desc, str):
+        raise rd.fail("description", f"expected text, got {type(desc).__name__}")
     locations = rd.mapping(data.get("locations", {}) or {}, "locations")
     if locations and not isinstance(locations.get("generator"), str):
         raise rd.fail("locations.generator", "missing: name the placement generator (grid, sampled, "
@@ -377,7 +387,7 @@ def _load_robot(rd: _Reader, data: dict, base_dir: Path) -> RobotSpec:
         p = Path(urdf_name)
         p = p if p.is_absolute() else (base_dir / p)
         if not p.is_file():
-            raise rd.fail("robot.urdf", f"no shipped robot and no file called {urdf_name!r} "
+            raise rd.fail("robot.urdf", f"no shipped robot and no file called {brief(urdf_name)} "
                           f"(shipped: {', '.join(robots.ROBOTS)})")
         urdf, defaults = str(p.resolve()), None
     base_pos = rd.numbers(data.get("base_position", [0, 0, 0]), 3, "robot.base_position")
@@ -385,6 +395,10 @@ def _load_robot(rd: _Reader, data: dict, base_dir: Path) -> RobotSpec:
         base_q = quat_from_euler(*rd.numbers(data["base_rpy"], 3, "robot.base_rpy"))
     else:
         base_q = rd.numbers(data.get("base_orientation", [0, 0, 0, 1]), 4, "robot.base_orientation")
+        norm = math.sqrt(sum(v * v for v in base_q))
+        if norm < 1e-9:
+            raise rd.fail("robot.base_orientation", "quaternion has zero length")
+        base_q = tuple(v / norm for v in base_q)
     joints = data.get("joints", list(defaults.joints) if defaults else None)
     if not isinstance(joints, list) or not joints or not all(isinstance(j, str) for j in joints):
         raise rd.fail("robot.joints", "expected a list of joint names")
@@ -403,7 +417,7 @@ def _load_body(rd: _Reader, data: Any, key: str) -> BodySpec:
     name = rd.string(rd.require(data, "name", key), f"{key}.name")
     shape = data.get("shape", "box")
     if shape != "box":
-        raise rd.fail(f"{key}.shape", f"unsupported shape {shape!r} (supported: box)")
+        raise rd.fail(f"{key}.shape", f"unsupported shape {brief(shape)} (supported: box)")
     if "size" in data and "half_extents" in data:
         raise rd.fail(key, "give either size or half_extents, not both")
     if "size" in data:
@@ -414,22 +428,22 @@ def _load_body(rd: _Reader, data: Any, key: str) -> BodySpec:
     q = rd.orientation(data, key)
     movable = data.get("movable", False)
     if not isinstance(movable, bool):
-        raise rd.fail(f"{key}.movable", f"expected true or false, got {movable!r}")
+        raise rd.fail(f"{key}.movable", f"expected true or false, got {brief(movable)}")
     color = data.get("color", [0.6, 0.6, 0.6, 1.0])
     if isinstance(color, list) and len(color) == 3:
         color = [*color, 1.0]
-    color = rd.numbers(color, 4, f"{key}.color")
+    color = rd.numbers(color, 4, f"{key}.color", within=(0.0, 1.0))     # RGBA, as pybullet takes it
     return BodySpec(name, he, Pose(pos, q), movable, color, shape)  # type: ignore[arg-type]
 
 
-def _load_region(rd: _Reader, data: Any, key: str, bodies: tuple[BodySpec, ...]) -> RegionSpec:
+def _load_region(rd: _Reader, data: Any, key: str, bodies: dict[str, BodySpec]) -> RegionSpec:
     data = rd.mapping(data, key)
     rd.unknown(data, {"name", "support", "center", "half_extents", "size"}, key)
     name = rd.string(rd.require(data, "name", key), f"{key}.name")
     support = rd.string(rd.require(data, "support", key), f"{key}.support")
-    sup = next((b for b in bodies if b.name == support), None)
+    sup = bodies.get(support)
     if sup is None:
-        raise rd.fail(f"{key}.support", f"no body called {support!r}")
+        raise rd.fail(f"{key}.support", f"no body called {brief(support)}")
     if "size" in data:
         he = tuple(v / 2 for v in rd.numbers(data["size"], 2, f"{key}.size", positive=True))
     else:
@@ -440,18 +454,18 @@ def _load_region(rd: _Reader, data: Any, key: str, bodies: tuple[BodySpec, ...])
     return RegionSpec(name, support, (c[0], c[1], top), he)  # type: ignore[arg-type]
 
 
-def _load_bindings(rd: _Reader, data: dict, bodies: tuple[BodySpec, ...]) -> Bindings:
+def _load_bindings(rd: _Reader, data: dict, bodies: dict[str, BodySpec]) -> Bindings:
     rd.unknown(data, {"objects", "directions", "default_direction", "actions", "location_type",
                       "location_facts", "body_facts"}, "bindings")
-    body_names = {b.name for b in bodies}
+    body_names = set(bodies)
     objects_raw = data.get("objects", {}) or {}
     rd.mapping(objects_raw, "bindings.objects")
     objects: dict[str, str] = {}
     for obj, body in objects_raw.items():
         if not isinstance(body, str):
-            raise rd.fail(f"bindings.objects.{obj}", f"expected a body name, got {body!r}")
+            raise rd.fail(f"bindings.objects.{obj}", f"expected a body name, got {brief(body)}")
         if body not in body_names:
-            raise rd.fail(f"bindings.objects.{obj}", f"no body called {body!r}")
+            raise rd.fail(f"bindings.objects.{obj}", f"no body called {brief(body)}")
         objects[str(obj)] = str(body)
     directions_raw = data.get("directions", {}) or {}
     rd.mapping(directions_raw, "bindings.directions")
@@ -459,12 +473,12 @@ def _load_bindings(rd: _Reader, data: dict, bodies: tuple[BodySpec, ...]) -> Bin
     for obj, d in directions_raw.items():
         if not isinstance(d, str) or d not in DIRECTIONS:
             raise rd.fail(f"bindings.directions.{obj}",
-                          f"unknown direction {d!r} (expected one of {', '.join(DIRECTIONS)})")
+                          f"unknown direction {brief(d)} (expected one of {', '.join(DIRECTIONS)})")
         directions[str(obj)] = d
     default_direction = data.get("default_direction", "+z")
     if default_direction not in DIRECTIONS:
         raise rd.fail("bindings.default_direction",
-                      f"unknown direction {default_direction!r} (expected one of {', '.join(DIRECTIONS)})")
+                      f"unknown direction {brief(default_direction)} (expected one of {', '.join(DIRECTIONS)})")
     actions_raw = rd.mapping(rd.require(data, "actions", "bindings"), "bindings.actions")
     actions: dict[str, ActionBinding] = {}
     for name, spec in actions_raw.items():
@@ -473,7 +487,7 @@ def _load_bindings(rd: _Reader, data: dict, bodies: tuple[BodySpec, ...]) -> Bin
         rd.unknown(spec, {"kind", "body", "location", "direction"}, key)
         kind = spec.get("kind")
         if not isinstance(kind, str) or kind not in ACTION_KINDS:
-            raise rd.fail(f"{key}.kind", f"expected one of {', '.join(ACTION_KINDS)}, got {kind!r}")
+            raise rd.fail(f"{key}.kind", f"expected one of {', '.join(ACTION_KINDS)}, got {brief(kind)}")
         idx = {}
         for part in ("body", "location", "direction"):
             v = spec.get(part)
@@ -493,12 +507,12 @@ def _load_bindings(rd: _Reader, data: dict, bodies: tuple[BodySpec, ...]) -> Bin
             raise rd.fail(f"bindings.{key}", "expected a list of fact templates like \"(at {body} {location})\"")
         for i, t in enumerate(raw):
             if not (t.strip().startswith("(") and t.strip().endswith(")")) or t.count("(") != t.count(")"):
-                raise rd.fail(f"bindings.{key}[{i}]", f"expected one fact in parentheses, got {t!r}")
+                raise rd.fail(f"bindings.{key}[{i}]", f"expected one fact in parentheses, got {brief(t)}")
             try:
                 t.format(**{k: "x" for k in allowed})
             except (KeyError, IndexError, ValueError, AttributeError) as exc:
                 raise rd.fail(f"bindings.{key}[{i}]",
-                              f"bad template {t!r} ({exc}); placeholders: {', '.join(sorted(allowed))}") from None
+                              f"bad template {brief(t)} ({exc}); placeholders: {', '.join(sorted(allowed))}") from None
         return tuple(raw)
 
     return Bindings(objects, directions, default_direction, actions, loc_type,

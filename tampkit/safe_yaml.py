@@ -1,0 +1,94 @@
+"""Reading YAML written by users (scene files) with a bound on what aliases may expand to.
+
+YAML aliases (`*name`) repeat an anchored node without copying it, so a few kilobytes of nested
+aliases stand for gigabytes once anything walks the data (str(), a message quoting a value, a
+copy): the "billion laughs" file. The composed node graph is measured, aliases counted as the
+copies they stand for, before any Python object is built, and a document that aliases would
+blow up is refused as bad input.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import yaml
+
+from tampkit.errors import InputError
+
+# Nodes that aliases may add to a document when expanded (every shipped scene adds none; one
+# that repeats a 20-node body through aliases 10,000 times adds 200,000). Nodes written out in
+# the file itself do not count: their number is bounded by the file's size.
+MAX_ALIAS_NODES = 1_000_000
+
+_Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)     # libyaml when present: 10x faster on big scenes
+
+
+def load_yaml(text: str, source: str) -> Any:
+    """Parse one YAML document safely; InputError (naming the file and line) on a syntax error, on a
+    recursive alias, or when aliases expand it by more than MAX_ALIAS_NODES nodes."""
+    loader = _Loader(text)
+    try:
+        try:
+            node = loader.get_single_node()
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            raise InputError(f"YAML syntax error: {getattr(exc, 'problem', None) or exc}", source=source,
+                             line=mark.line + 1 if mark else None,
+                             column=mark.column + 1 if mark else None) from None
+        except RecursionError:
+            raise InputError("YAML nested too deeply to read", source=source) from None
+        if node is None:
+            return None
+        _check_expansion(node, source)
+        try:
+            return loader.construct_document(node)
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            raise InputError(f"YAML error: {getattr(exc, 'problem', None) or exc}", source=source,
+                             line=mark.line + 1 if mark else None,
+                             column=mark.column + 1 if mark else None) from None
+        except RecursionError:
+            raise InputError("YAML nested too deeply to read", source=source) from None
+    finally:
+        loader.dispose()
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    return []
+
+
+def _check_expansion(root: yaml.Node, source: str) -> None:
+    """Refuse a node graph whose aliases (shared nodes) expand it by more than MAX_ALIAS_NODES nodes.
+
+    Sizes are computed once per distinct node (post-order, iteratively: no recursion limit), so
+    the check itself costs time linear in the file, not in the expansion.
+    """
+    size: dict[int, int] = {}
+    on_path: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        key = id(node)
+        if done:
+            on_path.discard(key)
+            total = 1 + sum(size[id(c)] for c in _children(node))
+            size[key] = total
+            if total - len(size) > MAX_ALIAS_NODES:
+                raise InputError(
+                    f"YAML aliases expand this document to at least {total:,} nodes from the {len(size):,} "
+                    f"written (at most {MAX_ALIAS_NODES:,} more are allowed): refused before it fills the "
+                    "memory (nested aliases, a 'billion laughs' file?)",
+                    source=source, line=node.start_mark.line + 1, column=node.start_mark.column + 1)
+            continue
+        if key in size:
+            continue
+        if key in on_path:
+            raise InputError("a YAML alias refers to a node that contains it (a recursive structure)",
+                             source=source, line=node.start_mark.line + 1, column=node.start_mark.column + 1)
+        on_path.add(key)
+        stack.append((node, True))
+        stack.extend((c, False) for c in _children(node) if id(c) not in size)
