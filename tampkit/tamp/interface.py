@@ -51,6 +51,7 @@ class TaskMotionInterface:
                                      f"({len(params)} parameters)", source=scene.path)
                 idx.append(v)
             self._params[name] = (b.kind, idx[0], idx[1], idx[2])
+        _check_every_motion_bound(up, scene, set(self._params))
         movable = {b.name for b in scene.movable}
         for obj, body in scene.bindings.objects.items():
             if body not in movable:
@@ -274,6 +275,29 @@ class TaskMotionInterface:
 
 
 _CONFLICT_DEPTH = 1e-4      # metres of interpenetration that make a location conflict with a body
+
+
+def _check_every_motion_bound(up, scene: Scene, bound: set[str]) -> None:
+    """A geometric plan must get its geometric check: refuse a scene that binds none of the domain's
+    actions, or leaves unbound an action that moves bodies (changes a predicate of bindings.body_facts).
+
+    An unbound action is of kind "other": no query, no trajectory, nothing for the motion checker
+    or the replay to check, so such a scene would yield "solved" plans that no geometry ever saw.
+    """
+    names = ", ".join(a.name for a in up.actions) or "none"
+    if not bound:
+        raise InputError(f"bindings.actions: binds none of the domain's actions ({names}): bind its pick and "
+                         "place actions, or solve without a scene", source=scene.path)
+    located = {t.strip().lstrip("(").split()[0] for t in scene.bindings.body_facts if t.strip().lstrip("(").split()}
+    for action in up.actions:
+        if action.name in bound:
+            continue
+        changed = {e.fluent.fluent().name for e in getattr(action, "effects", ()) if e.fluent.is_fluent_exp()}
+        moved = sorted(changed & located)
+        if moved:
+            raise InputError(f"bindings.actions: action {action.name!r} changes {moved[0]!r} (where bodies stand: "
+                             "bindings.body_facts) but is not bound as a pick or place, so its steps would "
+                             "have no geometric check", source=scene.path)
 
 
 def minimal_hitting_sets(families, limit: int = 64, max_bodies: int = 12) -> list[tuple[str, ...]] | None:
