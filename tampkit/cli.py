@@ -322,7 +322,7 @@ def cmd_replay(argv: list[str]) -> int:
     if "gif" in opts:
         _output_path(str(opts["gif"]), "--gif")
     doc = load_plan_document(pos[0], require_plan=True)
-    problems = check_plan_document(doc)
+    problems = check_plan_document(doc, source=pos[0])
     if problems:
         print(f"{pos[0]}: the dense replay found {len(problems)} problem(s):")
         for p in problems[:20]:

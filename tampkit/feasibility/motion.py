@@ -59,6 +59,7 @@ from tampkit.motion.ik import cartesian_path, solve_ik
 from tampkit.motion.planner import first_invalid, interpolate, plan_path, planner_class
 from tampkit.world.geometry import Box, clearance_height, footprints_meet, rests_on
 from tampkit.world.pose import Pose
+from tampkit.world.replay import MAX_WAYPOINT_STEP
 from tampkit.world.world import SELF, World
 
 DEFAULTS: dict[str, Any] = {
@@ -68,7 +69,7 @@ DEFAULTS: dict[str, Any] = {
     "ik_attempts": 8,               # IK tries per grasp candidate: the current configuration, then random
     "collision_tolerance": 1e-5,    # metres of penetration that still count as contact, not collision
     "check_resolution": 0.01,       # radians per joint between densely re-checked configurations
-    "interpolation": 0.05,          # radians per joint between returned waypoints; 0 keeps planner vertices
+    "interpolation": 0.05,          # radians per joint between returned waypoints, at most 0.25; 0: planner vertices split at 0.25
     "simplify": True,               # shortcut planner paths (deterministic)
     "grasp_depth": 0.025,           # metres the fingertips reach past the grasped face
     "grasp_offset": 0.0,            # metres the whole hand stands off the face
@@ -102,6 +103,10 @@ def _validate(settings: Mapping[str, Any]) -> dict[str, Any]:
                 if int(v) != v:
                     raise InputError(f"expected a whole number, got {v!r}", source=f"checkers.motion.{key}")
                 s[key] = int(v)
+    if s["interpolation"] > MAX_WAYPOINT_STEP:
+        raise InputError(f"expected at most {MAX_WAYPOINT_STEP} radians (no plan's waypoints may be further apart: "
+                         f"the replay refuses bigger steps), got {s['interpolation']!r}",
+                         source="checkers.motion.interpolation")
     if not isinstance(s["planner"], str):
         raise InputError(f"expected a planner name, got {s['planner']!r}", source="checkers.motion.planner")
     planner_class(s["planner"], key="checkers.motion.planner")   # an unknown name fails before any query
@@ -320,7 +325,8 @@ class MotionChecker:
         lo, hi = self.world.joint_limits
         res = plan_path(start, goal, valid, lo, hi, planner=s["planner"], time_limit=budget.seconds_left(),
                         seed=int(rng.integers(1, 2**31 - 1)), simplify=s["simplify"],
-                        max_step=s["interpolation"] or None, check_step=s["check_resolution"],
+                        max_step=min(s["interpolation"] or MAX_WAYPOINT_STEP, MAX_WAYPOINT_STEP),
+                        check_step=s["check_resolution"],
                         max_checks=max(1, budget.checks))
         budget.checks -= res.checks
         return res

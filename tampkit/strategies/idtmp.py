@@ -324,7 +324,8 @@ class Idtmp:
         from tampkit.world.replay import check_plan_document, scene_document
 
         doc = {"plan": [s.to_json() for s in steps], "scene": scene_document(problem.scene)}
-        return list(check_plan_document(doc))
+        # a fault here comes from the scene file (its document is built from it), not from a user's document
+        return list(check_plan_document(doc, source=f"{problem.scene.path} (as the plan document's scene)"))
 
 
 SPEC = StrategySpec(

@@ -23,7 +23,7 @@ from typing import Any, Sequence
 import numpy as np
 from tampkit.world.bullet import pb
 
-from tampkit.errors import InputError, TampkitError
+from tampkit.errors import InputError, TampkitError, brief
 from tampkit.io import write_atomic
 from tampkit.world.pose import Pose
 
@@ -31,6 +31,11 @@ _JOINT_TOLERANCE = 1e-6      # radians: continuity and limits of waypoints
 _HOLD_POSITION = 1e-3        # metres: a held body must sit this close to EE * grasp
 _HOLD_ANGLE = 1e-2           # radians
 SUPPORT_GAP = 2e-3           # metres: a released body rests on another when its bottom is this close above its top
+# radians: the most any joint may move between two consecutive waypoints of a trajectory. The
+# motion checker's waypoints are 0.05 rad apart (checkers.motion.interpolation, at most this
+# bound) and its straight tool lines refuse IK jumps above it; a bigger step is a jump that no
+# dense check between waypoints makes safe (a real controller would not follow that straight line).
+MAX_WAYPOINT_STEP = 0.25
 
 
 def scene_document(scene) -> dict:
@@ -102,7 +107,32 @@ def load_plan_document(path: str | os.PathLike, require_plan: bool = False) -> d
             raise InputError("a symbolic plan (no scene): there is no geometry to replay", source=src)
     if "scene" in doc:
         validate_plan_document(doc, src)
+        check_urdf(doc["scene"]["robot"]["urdf"], src)
     return doc
+
+
+def check_urdf(path: str, src: str) -> None:
+    """Refuse, as bad input naming scene.robot.urdf, a robot file that is missing or not a URDF (an XML <robot>).
+
+    pybullet answers any other file with a bare "Cannot load URDF file" (a text file, an image,
+    a mesh); this says which key and what the file is instead. Only the first element is read.
+    """
+    import xml.etree.ElementTree as ET
+
+    key = "scene.robot.urdf"
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{key}: no file {brief(path)}", source=src)
+    try:
+        with p.open("rb") as f:
+            _, root = next(ET.iterparse(f, events=("start",)))
+    except (ET.ParseError, StopIteration, UnicodeDecodeError, ValueError) as exc:
+        raise InputError(f"{key}: {brief(path)} is not a URDF file (not XML: {brief(str(exc))})", source=src) from None
+    except OSError as exc:
+        raise InputError(f"{key}: cannot read {brief(path)} ({exc.strerror or exc})", source=src) from None
+    if root.tag != "robot":
+        raise InputError(f"{key}: {brief(path)} is not a URDF file (its XML root is <{brief(root.tag, 40)}>, "
+                         "not <robot>)", source=src)
 
 
 def _numbers(value: Any, n: int | None, key: str, src: str, positive: bool = False) -> None:
@@ -112,8 +142,10 @@ def _numbers(value: Any, n: int | None, key: str, src: str, positive: bool = Fal
         ok = all(v > 0 for v in value)
     if not ok:
         what = f"{n} " if n is not None else ""
-        raise InputError(f"{key}: expected a list of {what}{'positive ' if positive else ''}numbers, got {value!r}",
-                         source=src)
+        finite = "finite " if isinstance(value, list) and any(
+            isinstance(v, float) and not math.isfinite(v) for v in value) else ""
+        raise InputError(f"{key}: expected a list of {what}{'positive ' if positive else ''}{finite}numbers, "
+                         f"got {brief(value)}", source=src)
 
 
 def validate_plan_document(doc: Any, src: str = "plan document") -> None:
@@ -154,11 +186,19 @@ def validate_plan_document(doc: Any, src: str = "plan document") -> None:
             _numbers(body["orientation"], 4, f"{where}.orientation", src)
         if body.get("color") is not None:
             _numbers(body["color"], None, f"{where}.color", src)
+            if not 3 <= len(body["color"]) <= 4 or not all(0 <= v <= 1 for v in body["color"]):
+                raise InputError(f"{where}.color: expected 3 or 4 numbers from 0 to 1 (RGBA), got "
+                                 f"{brief(body['color'])}", source=src)
+        if not isinstance(body.get("movable", False), bool):
+            raise InputError(f"{where}.movable: expected true or false, got {brief(body['movable'])}", source=src)
     names = {b["name"] for b in bodies}
     for i, step in enumerate(doc["plan"]):
         where = f"plan[{i}]"
         if not isinstance(step, dict):
             raise InputError(f"{where}: expected an object", source=src)
+        for key in ("action", "body", "attached"):
+            if step.get(key) is not None and not isinstance(step[key], str):
+                raise InputError(f"{where}.{key}: expected a string, got {brief(step[key])}", source=src)
         traj = step.get("trajectory") or []
         if not isinstance(traj, list):
             raise InputError(f"{where}.trajectory: expected a list of configurations", source=src)
@@ -166,7 +206,7 @@ def validate_plan_document(doc: Any, src: str = "plan document") -> None:
             _numbers(q, n, f"{where}.trajectory[{j}]", src)
         held = step.get("attached")
         if held is not None and held not in names:
-            raise InputError(f"{where}.attached: no body called {held!r}", source=src)
+            raise InputError(f"{where}.attached: no body called {brief(held)}", source=src)
         grasp = step.get("grasp")
         if grasp is not None:
             if not isinstance(grasp, dict):
@@ -180,8 +220,9 @@ def validate_plan_document(doc: Any, src: str = "plan document") -> None:
 class _Rebuilt:
     """A plan document's scene rebuilt in a fresh pybullet client."""
 
-    def __init__(self, doc: dict, mode: int = pb.DIRECT):
-        validate_plan_document(doc)        # every key used below is then present and well-typed
+    def __init__(self, doc: dict, mode: int = pb.DIRECT, source: str = "plan document"):
+        validate_plan_document(doc, source)        # every key used below is then present and well-typed
+        check_urdf(doc["scene"]["robot"]["urdf"], source)
         scene = doc["scene"]
         robot = scene["robot"]
         self.client = pb.connect(mode)
@@ -191,10 +232,12 @@ class _Rebuilt:
         c = self.client
         try:
             urdf = robot["urdf"]
-            if not Path(urdf).is_file():
-                raise InputError(f"scene.robot.urdf: no file {urdf!r}", source="plan document")
-            self.robot = pb.loadURDF(urdf, robot["base_position"], robot["base_orientation"], useFixedBase=True,
-                                     physicsClientId=c)
+            try:
+                self.robot = pb.loadURDF(urdf, robot["base_position"], robot["base_orientation"], useFixedBase=True,
+                                         physicsClientId=c)
+            except pb.error:          # XML with a <robot> root that pybullet still cannot build
+                raise InputError(f"scene.robot.urdf: pybullet cannot load {brief(urdf)} as a robot",
+                                 source=source) from None
             joints, links, parent, fixed, lower, upper = {}, {}, {}, {}, {}, {}
             links[pb.getBodyInfo(self.robot, physicsClientId=c)[0].decode()] = -1
             for j in range(pb.getNumJoints(self.robot, physicsClientId=c)):
@@ -206,11 +249,10 @@ class _Rebuilt:
             names = robot["joints"]
             for n in names:
                 if n not in joints:
-                    raise InputError(f"scene.robot.joints: the URDF has no joint {n!r}", source="plan document")
+                    raise InputError(f"scene.robot.joints: the URDF has no joint {brief(n)}", source=source)
             ee = robot["end_effector_link"]
             if ee not in links:
-                raise InputError(f"scene.robot.end_effector_link: the URDF has no link {ee!r}",
-                                 source="plan document")
+                raise InputError(f"scene.robot.end_effector_link: the URDF has no link {brief(ee)}", source=source)
             self.joint_indices = [joints[n] for n in names]
             self.lower = [lower[j] for j in self.joint_indices]
             self.upper = [upper[j] for j in self.joint_indices]
@@ -339,23 +381,31 @@ def _pose_gap(a: Pose, b: Pose) -> tuple[float, float]:
 
 
 def _dense(a: Sequence[float], b: Sequence[float], max_step: float):
-    n = max(1, math.ceil(max(abs(y - x) for x, y in zip(a, b)) / max_step - 1e-12))
+    # at most the samples a segment within MAX_WAYPOINT_STEP needs: a longer one (which the replay
+    # reports, and does not replay) costs no more, however far apart its waypoints are (1e6 rad)
+    cap = math.ceil(MAX_WAYPOINT_STEP / max_step) + 1
+    n = max(1, min(cap, math.ceil(max(abs(y - x) for x, y in zip(a, b)) / max_step - 1e-12)))
     for k in range(1, n + 1):
         t = k / n
         yield [x + t * (y - x) for x, y in zip(a, b)]
 
 
 def check_plan_document(doc: dict, tolerance: float = 1e-5, max_step: float = 0.01,
-                        support_gap: float = SUPPORT_GAP) -> list[str]:
+                        support_gap: float = SUPPORT_GAP, source: str = "plan document") -> list[str]:
     """Problems found by a dense geometric replay of a plan document (empty: the plan is geometrically valid).
 
     Besides collisions along the trajectories, the replay checks physics at rest: every body a
     place releases must stand on another body (its bottom within support_gap of that body's top,
     its centre above that body's footprint), and after the last step no two bodies interpenetrate.
     """
-    world = _Rebuilt(doc)
+    world = _Rebuilt(doc, source=source)
     problems: list[str] = []
     try:
+        # every waypoint is checked (limits, steps) before anything is interpolated: a step with a
+        # fault is reported and not replayed, so no waypoint can make the replay's work unbounded
+        faulty = _waypoint_faults(doc, world)
+        for faults in faulty.values():
+            problems.extend(faults)
         poses = dict(world.initial_poses)
         for name, pose in poses.items():
             world.set_pose(name, pose)
@@ -373,12 +423,6 @@ def check_plan_document(doc: dict, tolerance: float = 1e-5, max_step: float = 0.
             if gap > _JOINT_TOLERANCE:
                 problems.append(f"{label}: starts {gap:.3g} rad away from where the previous step ended"
                                 if i else f"{label}: does not start at the initial configuration ({gap:.3g} rad away)")
-            for k, q in enumerate(traj):
-                bad = [j for j, v in enumerate(q)
-                       if not world.lower[j] - _JOINT_TOLERANCE <= v <= world.upper[j] + _JOINT_TOLERANCE]
-                if bad:
-                    problems.append(f"{label}: waypoint {k} outside the limits of joint {bad[0]}")
-                    break
             attached = step.get("attached")
             grasp = Pose.from_json(step["grasp"]) if step.get("grasp") else None
             if attached is not None:
@@ -399,7 +443,7 @@ def check_plan_document(doc: dict, tolerance: float = 1e-5, max_step: float = 0.
                 problems.append(f"{label}: the robot moves while holding {held} but does not carry it")
             # dense replay
             first, count = None, 0
-            for k, (a, b) in enumerate(zip([traj[0]] + traj[:-1], traj)):
+            for k, (a, b) in enumerate(zip([traj[0]] + traj[:-1], traj) if i not in faulty else ()):
                 for q in ([a] if k == 0 else _dense(a, b, max_step)):
                     world.set_q(q)
                     if attached is not None and grasp is not None:
@@ -436,6 +480,41 @@ def check_plan_document(doc: dict, tolerance: float = 1e-5, max_step: float = 0.
     finally:
         world.close()
     return problems
+
+
+def _waypoint_faults(doc: dict, world: _Rebuilt) -> dict[int, list[str]]:
+    """Per step index, its waypoints outside the URDF's joint limits or more than MAX_WAYPOINT_STEP from the one before."""
+    names = doc["scene"]["robot"]["joints"]
+    out: dict[int, list[str]] = {}
+
+    def outside(q) -> int | None:
+        return next((j for j, v in enumerate(q)
+                     if not world.lower[j] - _JOINT_TOLERANCE <= v <= world.upper[j] + _JOINT_TOLERANCE), None)
+
+    j = outside(world.initial)
+    if j is not None:
+        out[-1] = [f"scene.robot.initial_configuration: joint {j} ({names[j]}) at {world.initial[j]:.6g} rad is "
+                   f"outside its limits [{world.lower[j]:.4g}, {world.upper[j]:.4g}]"]
+    for i, step in enumerate(doc["plan"]):
+        traj = step.get("trajectory") or []
+        label = f"step {i} ({step.get('action') or step.get('kind', 'other')})"
+        faults = []
+        for k, q in enumerate(traj):
+            j = outside(q)
+            if j is not None:
+                faults.append(f"{label}: waypoint {k}: joint {j} ({names[j]}) at {q[j]:.6g} rad is outside its "
+                              f"limits [{world.lower[j]:.4g}, {world.upper[j]:.4g}]")
+                break
+        for k in range(1, len(traj)):
+            moves = [abs(b - a) for a, b in zip(traj[k - 1], traj[k])]
+            j = max(range(len(moves)), key=moves.__getitem__)
+            if moves[j] > MAX_WAYPOINT_STEP + _JOINT_TOLERANCE:
+                faults.append(f"{label}: waypoint {k}: joint {j} ({names[j]}) moves {moves[j]:.3g} rad from "
+                              f"waypoint {k - 1} (at most {MAX_WAYPOINT_STEP} rad between waypoints)")
+                break
+        if faults:
+            out[i] = faults
+    return out
 
 
 def _frames(doc: dict, world: _Rebuilt, max_step: float):
