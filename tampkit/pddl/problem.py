@@ -9,7 +9,7 @@ from typing import Sequence
 
 from tampkit.errors import InputError
 from tampkit.pddl.grounding import GroundAction, GroundTask, ground
-from tampkit.pddl.reader import read_problem
+from tampkit.pddl.reader import parse_pddl, read_problem
 from tampkit.pddl.support import check_supported
 
 
@@ -97,9 +97,7 @@ def load_problem(domain_file: str | Path, problem_file: str | Path) -> PddlProbl
         notes = check_supported(up, source=str(problem_file))
     except InputError:
         # name the domain file when the domain alone already uses the feature
-        from unified_planning.io import PDDLReader
-
-        check_supported(PDDLReader().parse_problem(str(domain_file)), source=str(domain_file))
+        check_supported(parse_pddl(domain_file), source=str(domain_file))
         raise
     return PddlProblem(str(domain_file), str(problem_file), up, notes)
 

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import re
+import sys
+import threading
 from pathlib import Path
 
 from tampkit.errors import InputError
+from tampkit.pddl.declarations import MAX_NESTING, check_declarations
 
 _LINE = re.compile(r"line:?\s*(\d+),?\s*col:?\s*(\d+)")
 
@@ -90,22 +93,62 @@ def _check_file(path: Path, what: str) -> None:
         raise InputError(f"cannot read {what} file ({exc})", source=str(path)) from None
 
 
+# unified-planning's parser (pyparsing) recurses about 40 Python frames per parenthesis level, so
+# the default limit of 1,000 fails near 25 levels. Parsing runs in a thread with a big stack and a
+# limit sized for MAX_NESTING levels (deeper files are refused before parsing).
+_PARSE_FRAMES = 60 * MAX_NESTING + 2000
+_PARSE_STACK = 512 * 1024 * 1024      # bytes of (virtual) stack for the parsing thread
+_parse_lock = threading.Lock()
+
+
+def parse_pddl(domain_file: str | Path, problem_file: str | Path | None = None):
+    """unified-planning's PDDLReader.parse_problem, with room for formulas MAX_NESTING parentheses deep."""
+    from unified_planning.io import PDDLReader
+
+    args = [str(domain_file)] + ([str(problem_file)] if problem_file is not None else [])
+    out: dict = {}
+
+    def run() -> None:
+        try:
+            out["problem"] = PDDLReader().parse_problem(*args)
+        except BaseException as exc:           # handed to the calling thread
+            out["error"] = exc
+
+    with _parse_lock:                           # the recursion limit is one for the whole process
+        old_limit, old_stack = sys.getrecursionlimit(), threading.stack_size()
+        try:
+            sys.setrecursionlimit(max(old_limit, _PARSE_FRAMES))
+            threading.stack_size(_PARSE_STACK)
+            worker = threading.Thread(target=run, name="pddl-parse", daemon=True)
+            worker.start()
+        finally:
+            threading.stack_size(old_stack)
+        try:
+            worker.join()
+        finally:
+            sys.setrecursionlimit(old_limit)
+    if "error" in out:
+        raise out["error"]
+    return out["problem"]
+
+
 def read_problem(domain_file: str | Path, problem_file: str | Path):
     """Parse a PDDL domain and problem into a unified-planning Problem.
 
-    On a fault the domain is parsed on its own, so that the fault is reported against the right file.
+    Declarations are checked first (tampkit.pddl.declarations: names, types, the domain's name,
+    nesting), with file, line and column. On a parser fault the domain is parsed on its own, so
+    that the fault is reported against the right file.
     """
-    from unified_planning.io import PDDLReader
-
     _quiet_environment()
     domain_file, problem_file = Path(domain_file), Path(problem_file)
     _check_file(domain_file, "domain")
     _check_file(problem_file, "problem")
+    check_declarations(domain_file, problem_file)
     try:
-        return PDDLReader().parse_problem(str(domain_file), str(problem_file))
+        return parse_pddl(domain_file, problem_file)
     except Exception as fault:  # unified-planning raises many kinds; all are faults of a file
         try:
-            domain = PDDLReader().parse_problem(str(domain_file))
+            domain = parse_pddl(domain_file)
         except Exception as exc:
             raise _fault(exc, str(domain_file)) from None
         raise _fault(fault, str(problem_file), domain) from None
