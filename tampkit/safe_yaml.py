@@ -19,6 +19,7 @@ from tampkit.errors import InputError
 # that repeats a 20-node body through aliases 10,000 times adds 200,000). Nodes written out in
 # the file itself do not count: their number is bounded by the file's size.
 MAX_ALIAS_NODES = 1_000_000
+STRING_CHARS = 100      # a string scalar counts as one node per this many characters
 
 _Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)     # libyaml when present: 10x faster on big scenes
 
@@ -55,10 +56,15 @@ def load_yaml(text: str, source: str) -> Any:
 
 def _children(node: yaml.Node) -> list[yaml.Node]:
     if isinstance(node, yaml.SequenceNode):
-        return list(node.value)
+        return node.value
     if isinstance(node, yaml.MappingNode):
         return [n for pair in node.value for n in pair]
     return []
+
+
+def _scalar_size(node: yaml.Node) -> int:
+    # a long string counts by its length: one string aliased many times is as big as many nodes
+    return 1 + len(node.value) // STRING_CHARS
 
 
 def _check_expansion(root: yaml.Node, source: str) -> None:
@@ -67,7 +73,11 @@ def _check_expansion(root: yaml.Node, source: str) -> None:
     Sizes are computed once per distinct node (post-order, iteratively: no recursion limit), so
     the check itself costs time linear in the file, not in the expansion.
     """
-    size: dict[int, int] = {}
+    if isinstance(root, yaml.ScalarNode):
+        return
+    size: dict[int, int] = {}          # expanded size of each distinct collection node
+    written = 0                        # the size of the file's nodes, each counted once
+    seen_scalars: set[int] = set()
     on_path: set[int] = set()
     stack: list[tuple[yaml.Node, bool]] = [(root, False)]
     while stack:
@@ -75,11 +85,20 @@ def _check_expansion(root: yaml.Node, source: str) -> None:
         key = id(node)
         if done:
             on_path.discard(key)
-            total = 1 + sum(size[id(c)] for c in _children(node))
+            total = 1
+            for c in _children(node):
+                if isinstance(c, yaml.ScalarNode):
+                    total += _scalar_size(c)
+                    if id(c) not in seen_scalars:
+                        seen_scalars.add(id(c))
+                        written += _scalar_size(c)
+                else:
+                    total += size[id(c)]
             size[key] = total
-            if total - len(size) > MAX_ALIAS_NODES:
+            written += 1
+            if total - written > MAX_ALIAS_NODES:
                 raise InputError(
-                    f"YAML aliases expand this document to at least {total:,} nodes from the {len(size):,} "
+                    f"YAML aliases expand this document to at least {total:,} nodes from the {written:,} "
                     f"written (at most {MAX_ALIAS_NODES:,} more are allowed): refused before it fills the "
                     "memory (nested aliases, a 'billion laughs' file?)",
                     source=source, line=node.start_mark.line + 1, column=node.start_mark.column + 1)
@@ -91,4 +110,5 @@ def _check_expansion(root: yaml.Node, source: str) -> None:
                              source=source, line=node.start_mark.line + 1, column=node.start_mark.column + 1)
         on_path.add(key)
         stack.append((node, True))
-        stack.extend((c, False) for c in _children(node) if id(c) not in size)
+        stack.extend((c, False) for c in _children(node)
+                     if not isinstance(c, yaml.ScalarNode) and id(c) not in size)
