@@ -46,12 +46,14 @@ class SExp:
         return self.items[0].text.lower() if self.items and isinstance(self.items[0], Atom) else ""
 
 
-def read_sexps(text: str, source: str) -> list:
-    """The file's top-level s-expressions (comments dropped); InputError beyond MAX_NESTING.
+def read_sexps(text: str, source: str) -> tuple[list, bool]:
+    """The file's top-level s-expressions (comments dropped) and whether its parentheses balance;
+    InputError beyond MAX_NESTING.
 
     Unbalanced parentheses are left to unified-planning's parser, which reports them with a place.
     """
     top: list = []
+    balanced = True
     stack: list[SExp] = []
     line, col, i, n = 1, 1, 0, len(text)
     while i < n:
@@ -80,6 +82,8 @@ def read_sexps(text: str, source: str) -> list:
         if c == ")":
             if stack:
                 stack.pop()
+            else:
+                balanced = False
             col, i = col + 1, i + 1
             continue
         j = i
@@ -87,7 +91,7 @@ def read_sexps(text: str, source: str) -> list:
             j += 1
         (stack[-1].items if stack else top).append(Atom(text[i:j], line, col))
         col, i = col + (j - i), j
-    return top
+    return top, balanced and not stack
 
 
 def _typed(items: list) -> list[tuple[Atom, Atom | SExp | None]]:
@@ -147,8 +151,10 @@ def _read(path: Path) -> str:
 def check_declarations(domain_file: str | Path, problem_file: str | Path | None = None) -> None:
     """Raise InputError (file:line:col) for the faults listed in this module's docstring."""
     dsrc = str(domain_file)
-    dtree = read_sexps(_read(Path(domain_file)), dsrc)
-    ptree = read_sexps(_read(Path(problem_file)), str(problem_file)) if problem_file is not None else []
+    dtree, dok = read_sexps(_read(Path(domain_file)), dsrc)
+    ptree, pok = read_sexps(_read(Path(problem_file)), str(problem_file)) if problem_file is not None else ([], True)
+    if not (dok and pok):
+        return                          # a syntax error comes first: unified-planning's parser names its place
     ddef, dname = _define(dtree, "domain", dsrc)
     if ddef is None:
         return                          # not a domain: unified-planning's parser says what is wrong
