@@ -207,6 +207,7 @@ def test_motion_checker_waypoints_never_exceed_the_bound(tampkit_cli, tmp_path):
     (lambda d, t: d["plan"][0].update(body={"name": "red"}), "plan[0].body"),
     (lambda d, t: d["scene"]["bodies"][0].update(movable="yes"), "scene.bodies[0].movable"),
     (lambda d, t: d["scene"]["bodies"][0].update(color=[35, 35, 38, 1]), "scene.bodies[0].color"),
+    (lambda d, t: d["plan"][0]["grasp"].update(orientation=[0, 0, 0, 0]), "plan[0].grasp.orientation: quaternion"),
 ])
 @pytest.mark.parametrize("command", ["replay", "view"])
 def test_bad_plan_documents_are_bad_input(tampkit_cli, tmp_path, solved, mutate, expected, command):

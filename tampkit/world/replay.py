@@ -148,6 +148,12 @@ def _numbers(value: Any, n: int | None, key: str, src: str, positive: bool = Fal
                          f"got {brief(value)}", source=src)
 
 
+def _quaternion(value: Any, key: str, src: str) -> None:
+    _numbers(value, 4, key, src)
+    if math.sqrt(sum(v * v for v in value)) < 1e-9:       # pybullet would turn it into NaN poses
+        raise InputError(f"{key}: quaternion has zero length", source=src)
+
+
 def validate_plan_document(doc: Any, src: str = "plan document") -> None:
     """Check the shape of a plan document (scene and plan); InputError naming the key otherwise."""
     if not isinstance(doc, dict):
@@ -163,7 +169,7 @@ def validate_plan_document(doc: Any, src: str = "plan document") -> None:
         if not isinstance(robot.get(key), str) or not robot.get(key):
             raise InputError(f"scene.robot.{key}: expected a string", source=src)
     _numbers(robot.get("base_position"), 3, "scene.robot.base_position", src)
-    _numbers(robot.get("base_orientation"), 4, "scene.robot.base_orientation", src)
+    _quaternion(robot.get("base_orientation"), "scene.robot.base_orientation", src)
     joints = robot.get("joints")
     if not isinstance(joints, list) or not joints or not all(isinstance(j, str) for j in joints):
         raise InputError("scene.robot.joints: expected a list of joint names", source=src)
@@ -183,7 +189,7 @@ def validate_plan_document(doc: Any, src: str = "plan document") -> None:
         _numbers(body.get("half_extents"), 3, f"{where}.half_extents", src, positive=True)
         _numbers(body.get("position"), 3, f"{where}.position", src)
         if "orientation" in body:
-            _numbers(body["orientation"], 4, f"{where}.orientation", src)
+            _quaternion(body["orientation"], f"{where}.orientation", src)
         if body.get("color") is not None:
             _numbers(body["color"], None, f"{where}.color", src)
             if not 3 <= len(body["color"]) <= 4 or not all(0 <= v <= 1 for v in body["color"]):
@@ -212,7 +218,7 @@ def validate_plan_document(doc: Any, src: str = "plan document") -> None:
             if not isinstance(grasp, dict):
                 raise InputError(f"{where}.grasp: expected {{position: [3], orientation: [4]}}", source=src)
             _numbers(grasp.get("position"), 3, f"{where}.grasp.position", src)
-            _numbers(grasp.get("orientation"), 4, f"{where}.grasp.orientation", src)
+            _quaternion(grasp.get("orientation"), f"{where}.grasp.orientation", src)
         elif held is not None:
             raise InputError(f"{where}.grasp: a step that carries {held} needs its grasp", source=src)
 
