@@ -94,10 +94,15 @@ def test_messages_quote_user_data_briefly(tampkit_cli, pack):
     ("color: [0.35, 0.35, 0.38]", "color: [0.3, 0.3, 0.3, -1]", "bodies[0].color: expected numbers from 0 to 1"),
     ("base_position: [0.0, 0.0, 0.6]", "base_position: [0.0, 0.0, 0.6]\n  base_orientation: [0, 0, 0, 0]",
      "robot.base_orientation: quaternion has zero length"),
-    ("description: >", "description: [not, text]\nunused: >", "description: expected text"),
+    ("description: >", "description: [not, text]", "description: expected text"),
 ])
 def test_scene_numbers_are_checked_at_load(pack, old, new, key):
-    edit(pack / "scene.yaml", old, new)
+    scene = pack / "scene.yaml"
+    if old == "description: >":          # the whole folded block becomes a list
+        text = scene.read_text()
+        scene.write_text(new + "\n" + text[text.index("\nrobot:"):])
+    else:
+        edit(scene, old, new)
     with pytest.raises(InputError) as e:
         load_scene(pack / "scene.yaml")
     assert str(e.value).startswith(str(pack / "scene.yaml") + ": ") and key in str(e.value), str(e.value)

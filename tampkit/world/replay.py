@@ -122,16 +122,16 @@ def check_urdf(path: str, src: str) -> None:
     key = "scene.robot.urdf"
     p = Path(path)
     if not p.is_file():
-        raise InputError(f"{key}: no file {brief(path)}", source=src)
+        raise InputError(f"{key}: no file {brief(path, 300)}", source=src)
     try:
         with p.open("rb") as f:
             _, root = next(ET.iterparse(f, events=("start",)))
     except (ET.ParseError, StopIteration, UnicodeDecodeError, ValueError) as exc:
-        raise InputError(f"{key}: {brief(path)} is not a URDF file (not XML: {brief(str(exc))})", source=src) from None
+        raise InputError(f"{key}: {brief(path, 300)} is not a URDF file (not XML: {brief(str(exc))})", source=src) from None
     except OSError as exc:
-        raise InputError(f"{key}: cannot read {brief(path)} ({exc.strerror or exc})", source=src) from None
+        raise InputError(f"{key}: cannot read {brief(path, 300)} ({exc.strerror or exc})", source=src) from None
     if root.tag != "robot":
-        raise InputError(f"{key}: {brief(path)} is not a URDF file (its XML root is <{brief(root.tag, 40)}>, "
+        raise InputError(f"{key}: {brief(path, 300)} is not a URDF file (its XML root is <{root.tag[:40]}>, "
                          "not <robot>)", source=src)
 
 

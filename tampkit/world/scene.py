@@ -387,7 +387,7 @@ def _load_robot(rd: _Reader, data: dict, base_dir: Path) -> RobotSpec:
         p = Path(urdf_name)
         p = p if p.is_absolute() else (base_dir / p)
         if not p.is_file():
-            raise rd.fail("robot.urdf", f"no shipped robot and no file called {brief(urdf_name)} "
+            raise rd.fail("robot.urdf", f"no shipped robot and no file called {brief(urdf_name, 300)} "
                           f"(shipped: {', '.join(robots.ROBOTS)})")
         urdf, defaults = str(p.resolve()), None
     base_pos = rd.numbers(data.get("base_position", [0, 0, 0]), 3, "robot.base_position")
