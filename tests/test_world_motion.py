@@ -16,7 +16,7 @@ from tampkit.feasibility.motion import SPEC, MotionChecker, query_seed
 from tampkit.feasibility.protocol import CheckerContext, FeasibilityQuery, WorldState
 from tampkit.motion.grasps import grasp_candidates
 from tampkit.motion.ik import pose_error, solve_ik
-from tampkit.motion.planner import available_planners, plan_path
+from tampkit.motion.planner import available_planners, interpolate, plan_path
 from tampkit.world.pose import Pose
 from tampkit.world.replay import check_plan_document, render_gif, scene_document, show_gui
 from tampkit.world.scene import discretise, load_scene
@@ -263,6 +263,11 @@ def test_replay_catches_bad_plans(scene, initial, checker):
                      seeds=[scene.robot.initial_configuration], check_collisions=False).configuration
     swept = json.loads(json.dumps(doc))
     swept["plan"][0]["trajectory"] = [list(scene.robot.initial_configuration), list(q)]
+    problems = check_plan_document(swept)
+    # one straight segment that far is a jump: refused as such, and not replayed
+    assert any("waypoint 1" in p and "rad between waypoints" in p for p in problems)
+    # the same line in steps the replay admits: the collisions along it are found
+    swept["plan"][0]["trajectory"] = [list(v) for v in interpolate([scene.robot.initial_configuration, q], 0.2)]
     problems = check_plan_document(swept)
     assert any("penetrates" in p for p in problems)
     assert any("does not reach red" in p for p in problems)
