@@ -181,7 +181,7 @@ def test_a_jump_between_waypoints_fails_the_replay(tampkit_cli, tmp_path, solved
     q[0] += 2.5
     r = tampkit_cli("replay", str(write(tmp_path, doc)))
     assert r.returncode == 1 and "Traceback" not in r.stderr
-    assert "step 0 (pick-up): waypoint 3: joint 0 (lbr_iiwa_joint_1) moves 2.5 rad from waypoint 2" in r.stdout, r.stdout
+    assert "step 0 (pick-up red): waypoint 3: joint 0 (lbr_iiwa_joint_1) moves 2.5 rad from waypoint 2" in r.stdout, r.stdout
 
 
 def test_a_runaway_waypoint_is_rejected_without_interpolating(tampkit_cli, tmp_path, solved):
@@ -190,7 +190,7 @@ def test_a_runaway_waypoint_is_rejected_without_interpolating(tampkit_cli, tmp_p
     t0 = time.perf_counter()
     r = tampkit_cli("replay", str(write(tmp_path, doc)), timeout=120)
     assert r.returncode == 1 and time.perf_counter() - t0 < 60
-    assert "step 1 (put-down): waypoint 3: joint 2 (lbr_iiwa_joint_3) at 1e+06 rad is outside its limits" in r.stdout
+    assert "step 1 (put-down red): waypoint 3: joint 2 (lbr_iiwa_joint_3) at 1e+06 rad is outside its limits" in r.stdout
 
 
 def test_motion_checker_waypoints_never_exceed_the_bound(tampkit_cli, tmp_path):

@@ -419,7 +419,7 @@ def check_plan_document(doc: dict, tolerance: float = 1e-5, max_step: float = 0.
         q_prev = world.initial
         for i, step in enumerate(doc["plan"]):
             kind, body = step.get("kind", "other"), step.get("body")
-            label = f"step {i} ({step.get('action') or kind} {body or ''})".replace(" )", ")")
+            label = _label(i, step)
             traj = step.get("trajectory") or []
             if not traj:
                 if kind in ("pick", "place"):
@@ -488,6 +488,11 @@ def check_plan_document(doc: dict, tolerance: float = 1e-5, max_step: float = 0.
     return problems
 
 
+def _label(i: int, step: dict) -> str:
+    """How the replay names a step: "step 2 (pick-up red)"."""
+    return f"step {i} ({step.get('action') or step.get('kind', 'other')} {step.get('body') or ''})".replace(" )", ")")
+
+
 def _waypoint_faults(doc: dict, world: _Rebuilt) -> dict[int, list[str]]:
     """Per step index, its waypoints outside the URDF's joint limits or more than MAX_WAYPOINT_STEP from the one before."""
     names = doc["scene"]["robot"]["joints"]
@@ -503,7 +508,7 @@ def _waypoint_faults(doc: dict, world: _Rebuilt) -> dict[int, list[str]]:
                    f"outside its limits [{world.lower[j]:.4g}, {world.upper[j]:.4g}]"]
     for i, step in enumerate(doc["plan"]):
         traj = step.get("trajectory") or []
-        label = f"step {i} ({step.get('action') or step.get('kind', 'other')})"
+        label = _label(i, step)
         faults = []
         for k, q in enumerate(traj):
             j = outside(q)
