@@ -5,14 +5,21 @@ aliases stand for gigabytes once anything walks the data (str(), a message quoti
 copy): the "billion laughs" file. The composed node graph is measured, aliases counted as the
 copies they stand for, before any Python object is built, and a document that aliases would
 blow up is refused as bad input.
+
+libyaml composes a document in C, where neither a time-limit check nor the alarm can reach it: a
+large file (FORK_ABOVE characters) inside a solve with a time limit is therefore read in a forked
+child, which the solve stops at its deadline.
 """
 
 from __future__ import annotations
 
+import math
+import multiprocessing as mp
 from typing import Any
 
 import yaml
 
+from tampkit import limits
 from tampkit.errors import InputError
 
 # Nodes that aliases may add to a document when expanded (every shipped scene adds none; one
@@ -24,9 +31,54 @@ STRING_CHARS = 100      # a string scalar counts as one node per this many chara
 _Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)     # libyaml when present: 10x faster on big scenes
 
 
+FORK_ABOVE = 1_000_000      # characters: about 10,000 bodies, a second or more of parsing
+
+
 def load_yaml(text: str, source: str) -> Any:
     """Parse one YAML document safely; InputError (naming the file and line) on a syntax error, on a
     recursive alias, or when aliases expand it by more than MAX_ALIAS_NODES nodes."""
+    if len(text) > FORK_ABOVE and math.isfinite(limits.remaining()) and "fork" in mp.get_all_start_methods():
+        return _load_in_child(text, source)
+    return _load(text, source)
+
+
+def _load_in_child(text: str, source: str) -> Any:
+    """_load in a forked child, stopped at the current deadline (TimeLimitReached)."""
+    ctx = mp.get_context("fork")
+    recv, send = ctx.Pipe(duplex=False)
+
+    def child() -> None:
+        try:
+            send.send(("ok", _load(text, source)))
+        except InputError as exc:
+            send.send(("input", (exc.detail, exc.source, exc.line, exc.column)))
+        except BaseException as exc:      # noqa: BLE001 - reported to the parent, which raises
+            send.send(("error", f"{type(exc).__name__}: {exc}"))
+
+    proc = ctx.Process(target=child, daemon=True)
+    proc.start()
+    send.close()
+    try:
+        if not recv.poll(max(limits.remaining(), 0.0)):
+            limits.check("loading the scene")
+            raise limits.TimeLimitReached("loading the scene", limits.current().limit)
+        kind, value = recv.recv()
+    except EOFError:
+        raise RuntimeError(f"reading {source} failed in a child process (exit {proc.exitcode})") from None
+    finally:
+        if proc.is_alive():
+            proc.kill()
+        proc.join()
+        recv.close()
+    if kind == "input":
+        message, src, line, column = value
+        raise InputError(message, source=src, line=line, column=column)
+    if kind == "error":
+        raise RuntimeError(f"reading {source}: {value}")
+    return value
+
+
+def _load(text: str, source: str) -> Any:
     loader = _Loader(text)
     try:
         try:
