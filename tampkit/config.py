@@ -22,6 +22,7 @@ from importlib import resources
 from typing import Any, Dict, List, Optional
 
 from omegaconf import DictConfig, ListConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 from tampkit.errors import InputError
 
@@ -327,15 +328,42 @@ def compose(overrides: list[str], reg, domain: dict[str, Any] | None = None) -> 
     except InputError:
         raise
     except Exception as exc:  # hydra and omegaconf raise several kinds for bad overrides
-        raise _explain(exc, reg, overrides) from None
+        err = _explain(exc, reg, overrides)
+        if err.source == "overrides" and (culprit := _culprit(list(overrides))) is not None:
+            err = InputError(f"{err.detail} (the override {culprit!r})", source=_override_key(culprit))
+        raise err from None
     if domain:
         from omegaconf import open_dict
 
         with open_dict(cfg):
             for key, value in domain.items():
                 cfg.domain[key] = value
-    validate(cfg, reg)
+    try:
+        # every interpolation resolved now (`time_limit=${oops}`), not where a solve first reads it
+        OmegaConf.to_container(cfg, resolve=True)
+        validate(cfg, reg)
+    except InputError:
+        raise
+    except OmegaConfBaseException as exc:
+        raise _explain(exc, reg, overrides) from None
     return cfg
+
+
+def _culprit(overrides: list[str]) -> str | None:
+    """The first override that fails to compose on its own (to name it where Hydra's error names no key)."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+
+    for o in overrides:
+        if GlobalHydra.instance().is_initialized():
+            GlobalHydra.instance().clear()
+        try:
+            with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
+                hydra_compose(config_name="config", overrides=[o])
+        except Exception:        # noqa: BLE001 - any failure marks the culprit
+            return o
+    return None
 
 
 def plain(node) -> Any:

@@ -47,3 +47,12 @@ def test_json_output_is_checked_before_solving(tampkit_cli, tmp_path):
     assert r.returncode == 2 and "is a file" in r.stderr and "Traceback" not in r.stderr
     r = tampkit_cli("solve", "gripper", "p01", "--json", str(tmp_path / "new" / "plan.json"))
     assert r.returncode == 0 and (tmp_path / "new" / "plan.json").is_file()
+
+
+@pytest.mark.parametrize("override,key", [("strategy.optimality=${oops}", "strategy.optimality"),
+                                          ("time_limit=${oops}", "time_limit"),
+                                          ("strategy=[1,2]", "strategy"), ("+feasibility=0", "feasibility")])
+def test_overrides_hydra_cannot_place_are_named(tampkit_cli, override, key):
+    r = tampkit_cli("solve", "gripper", "p01", override)
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert f"error: {key}:" in r.stderr
