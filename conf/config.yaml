@@ -12,7 +12,7 @@ seed: 0                     # seeds the SMT solver, IK restarts and OMPL: same s
 resolution: 0.04            # metres between the grid locations a region is cut into
 time_limit: 300.0           # wall-clock seconds per solve, every phase included (`tampkit solve`: from its start)
 max_locations: 100000       # refuse a discretisation with more locations (counted before they are made)
-max_ground_actions: 1000000 # stop grounding past this many ground actions (a few kB of memory each)
+max_ground_actions: 1000000 # stop grounding past this many ground actions (about 1 kB of memory each)
 generalisation: relevant    # how a failed step is learned: plan | state | relevant (see strategy/idtmp.yaml)
 max_horizon: 100            # the deepest horizon (number of actions) tried
 quick: false                # experiments: a reduced run (smoke tests, CI)

@@ -181,5 +181,5 @@ class SizeLimits:
         """Raise SizeLimitReached once grounding has made more than the limit's ground actions."""
         if count > self.ground_actions:
             raise SizeLimitReached(f"grounding made more than max_ground_actions={self.ground_actions:,} ground "
-                                   "actions (a few kB of memory each, before any encoding) and was stopped; "
+                                   "actions (about 1 kB of memory each while grounding, more once encoded) and was stopped; "
                                    "raise max_ground_actions, or shrink the problem (objects, locations)")

@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import math
 import multiprocessing as mp
-from typing import Any
+import signal
+from contextlib import contextmanager
+from typing import Any, Iterator
 
 import yaml
 
@@ -48,6 +50,7 @@ def _load_in_child(text: str, source: str) -> Any:
     recv, send = ctx.Pipe(duplex=False)
 
     def child() -> None:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)    # ends at once; the parent reports the interrupt
         try:
             send.send(("ok", _load(text, source)))
         except InputError as exc:
@@ -81,29 +84,29 @@ def _load_in_child(text: str, source: str) -> Any:
 def _load(text: str, source: str) -> Any:
     loader = _Loader(text)
     try:
-        try:
+        with _as_input_error(source, "YAML syntax error"):
             node = loader.get_single_node()
-        except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            raise InputError(f"YAML syntax error: {getattr(exc, 'problem', None) or exc}", source=source,
-                             line=mark.line + 1 if mark else None,
-                             column=mark.column + 1 if mark else None) from None
-        except RecursionError:
-            raise InputError("YAML nested too deeply to read", source=source) from None
         if node is None:
             return None
         _check_expansion(node, source)
-        try:
+        with _as_input_error(source, "YAML error"):
             return loader.construct_document(node)
-        except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            raise InputError(f"YAML error: {getattr(exc, 'problem', None) or exc}", source=source,
-                             line=mark.line + 1 if mark else None,
-                             column=mark.column + 1 if mark else None) from None
-        except RecursionError:
-            raise InputError("YAML nested too deeply to read", source=source) from None
     finally:
         loader.dispose()
+
+
+@contextmanager
+def _as_input_error(source: str, what: str) -> Iterator[None]:
+    """PyYAML's errors as InputErrors naming the file, line and column."""
+    try:
+        yield
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        raise InputError(f"{what}: {getattr(exc, 'problem', None) or exc}", source=source,
+                         line=mark.line + 1 if mark else None,
+                         column=mark.column + 1 if mark else None) from None
+    except RecursionError:
+        raise InputError("YAML nested too deeply to read", source=source) from None
 
 
 def _children(node: yaml.Node) -> list[yaml.Node]:
