@@ -1,0 +1,932 @@
+"""Hostile inputs against the command-line contract (docs/cli.md, docs/configuration.md).
+
+Builds ~100 hostile cases in a temporary folder and runs each as a real CLI subprocess
+(``python -m tampkit ...`` with the interpreter running this script), one at a time, and checks
+each against the contract:
+
+* the exit status is one of the case's expected statuses (0 solved, 1 no plan within the limits,
+  2 bad input, 130 interrupted);
+* no "Traceback" on stderr; on exit 2 a message that names the file or key (a substring per case);
+* where a time_limit is given: wall <= 1.1 x time_limit + 1 s (start-up); a refusal: wall <= 2 s;
+* peak memory (the child's and its reaped children's max RSS, from os.wait4) < 8 GB;
+* nothing half-written: a ``--json OUT`` is absent or valid JSON, no stray temporary files beside it;
+* signal cases: exit 130, "interrupted" on stderr, no "time limit" on stdout, no interrupted row in
+  results.csv, nothing left in the case's own TMPDIR.
+
+    python benchmarks/hostile.py              # every case (about 10-15 minutes on 2 cores)
+    python benchmarks/hostile.py --quick      # a subset, under ~3 minutes
+    python benchmarks/hostile.py --only scene --markdown
+
+Inputs are copies of the shipped packs (``tampkit export``) and programmatically generated big
+ones; everything is deterministic (no randomness; fixed sizes and seeds).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO / "benchmarks"))
+import gen_gripper  # noqa: E402
+
+PY = sys.executable
+MEMORY_LIMIT_MB = 8 * 1024
+STARTUP_S = 1.0
+REFUSAL_S = 1.0
+
+
+# --------------------------------------------------------------------------------------------
+# the case and its outcome
+
+
+@dataclass
+class Result:
+    status: int | None              # None: the harness killed it (hung)
+    stdout: str
+    stderr: str
+    wall: float
+    peak_mb: float
+    problems: list[str] = field(default_factory=list)
+
+
+@dataclass
+class Case:
+    """One hostile case. ``argv`` is what follows ``python -m tampkit``; ``run`` replaces it for
+    cases that need more than one process or a signal (it returns a Result and may add problems).
+    ``time_limit``: the case's time_limit setting (the bound is 1.1 x it + 1 s); ``max_wall``: an
+    explicit bound (refusals). ``check``: extra checks on the Result (returns problems)."""
+    name: str
+    argv: list[str] | None = None
+    expect: frozenset[int] = frozenset({2})
+    message: str | None = None          # a substring stderr must hold (on exit 2, or always with must_say)
+    time_limit: float | None = None
+    max_wall: float | None = None
+    timeout: float = 120.0              # the harness kills the case after this
+    quick: bool = False
+    json_out: Path | None = None        # --json OUT: absent or valid JSON, no temp files beside it
+    untouched: list[Path] = field(default_factory=list)   # files that must keep their bytes
+    check: Callable[[Result], list[str]] | None = None
+    run: Callable[["Case"], Result] | None = None
+    env: dict[str, str] | None = None
+    shell: str | None = None            # a bash command line instead of argv (pipes)
+
+    def command(self) -> str:
+        if self.shell:
+            return self.shell
+        if self.argv is None:
+            return f"<{self.name}: scripted>"
+        return "python -m tampkit " + " ".join(_quote(a) for a in self.argv)
+
+
+def _quote(a: str) -> str:
+    return a if re.fullmatch(r"[\w./=,:+@%-]+", a) else "'" + a.replace("'", "'\\''") + "'"
+
+
+def spawn(argv: list[str] | None, *, env=None, timeout=120.0, shell: str | None = None,
+          signal_after: float | None = None, sig: int = signal.SIGINT, group_signal=False,
+          cwd: Path | None = None) -> Result:
+    """Run one CLI process; wall time, peak RSS (os.wait4: the child and its reaped children)."""
+    full_env = dict(os.environ)
+    full_env.update(env or {})
+    full_env.setdefault("PYTHONUNBUFFERED", "1")
+    cmd = ["bash", "-c", shell] if shell else [PY, "-m", "tampkit", *argv]
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        t0 = time.monotonic()
+        p = subprocess.Popen(cmd, stdout=out, stderr=err, stdin=subprocess.DEVNULL, env=full_env,
+                             start_new_session=True, cwd=str(cwd) if cwd else None)
+        signalled = False
+        killed = False
+        status = None
+        ru = None
+        while True:
+            pid, st, ru = os.wait4(p.pid, os.WNOHANG)
+            if pid:
+                status = os.waitstatus_to_exitcode(st)
+                break
+            now = time.monotonic() - t0
+            if signal_after is not None and not signalled and now >= signal_after:
+                if group_signal:
+                    os.killpg(p.pid, sig)      # Ctrl-C: the whole foreground group
+                else:
+                    os.kill(p.pid, sig)        # kill PID / a scheduler's SIGTERM
+                signalled = True
+            if now > timeout:
+                try:
+                    os.killpg(p.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                killed = True
+            time.sleep(0.02)
+        wall = time.monotonic() - t0
+        p.returncode = status
+        if status is not None and status < 0:
+            status = 128 - status              # killed by a signal: shell convention
+        # a process group left behind (e.g. a forked loader) is itself a fault
+        leftover = _group_alive(p.pid)
+        if leftover:
+            try:
+                os.killpg(p.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        out.seek(0)
+        err.seek(0)
+        res = Result(None if killed else status, out.read().decode("utf-8", "replace"),
+                     err.read().decode("utf-8", "replace"), wall, ru.ru_maxrss / 1024.0)
+        if killed:
+            res.problems.append(f"hung: killed by the harness after {timeout:.0f} s")
+        if leftover:
+            res.problems.append("processes of its group were still alive after it exited")
+        return res
+
+
+def _group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+        return True
+    except (ProcessLookupError, PermissionError):
+        return False
+
+
+def evaluate(case: Case, res: Result) -> Result:
+    """Check one result against the contract; problems are appended to res.problems."""
+    p = res.problems
+    if res.status is not None and res.status not in case.expect:
+        p.append(f"exit {res.status}, expected {sorted(case.expect)}")
+    if "Traceback" in res.stderr or "Traceback" in res.stdout:
+        p.append("a traceback")
+    if res.status == 2 and not res.stderr.strip():
+        p.append("exit 2 with nothing on stderr")
+    named = res.status == 2 or (res.status in case.expect and res.status != 0 and len(case.expect) == 1)
+    if case.message and named and case.message.lower() not in (res.stderr + res.stdout).lower():
+        p.append(f"message does not name {case.message!r}")
+    bound = None
+    if case.time_limit is not None and math.isfinite(case.time_limit) and case.time_limit > 0:
+        bound = 1.1 * case.time_limit + STARTUP_S
+    if case.max_wall is not None:
+        bound = case.max_wall if bound is None else min(bound, case.max_wall)
+    if bound is not None and res.wall > bound:
+        p.append(f"wall {res.wall:.1f} s > bound {bound:.1f} s")
+    if res.peak_mb > MEMORY_LIMIT_MB:
+        p.append(f"peak memory {res.peak_mb:.0f} MB > 8 GB")
+    if case.json_out is not None:
+        p.extend(_half_written(case.json_out))
+    for f, data in getattr(case, "_snapshots", {}).items():
+        if not f.exists() or f.read_bytes() != data:
+            p.append(f"{f.name} was changed")
+    if case.check:
+        p.extend(case.check(res))
+    return res
+
+
+def _half_written(out: Path) -> list[str]:
+    probs = []
+    if out.is_file():
+        try:
+            json.loads(out.read_text())
+        except Exception as exc:  # noqa: BLE001
+            probs.append(f"{out.name} is not valid JSON ({type(exc).__name__})")
+    parent = out.parent if out.parent.is_dir() else None
+    if parent:
+        stray = [q.name for q in parent.iterdir() if q.name.startswith(f".{out.name}.")]
+        if stray:
+            probs.append(f"stray temporary files: {stray}")
+    return probs
+
+
+def run_case(case: Case) -> Result:
+    case._snapshots = {f: f.read_bytes() for f in case.untouched if f.is_file()}  # type: ignore[attr-defined]
+    if case.run:
+        res = case.run(case)
+    else:
+        res = spawn(case.argv, env=case.env, timeout=case.timeout, shell=case.shell)
+    return evaluate(case, res)
+
+
+# --------------------------------------------------------------------------------------------
+# inputs
+
+
+class Work:
+    """The temporary folder and the inputs cases share (built lazily, once)."""
+
+    def __init__(self, root: Path):
+        self.root = root
+        self._pack: Path | None = None
+        self._plan: dict | None = None
+        self._n = 0
+
+    def new(self, name: str) -> Path:
+        self._n += 1
+        safe = re.sub(r"[^\w.-]", "_", name)[:40]
+        d = self.root / f"{self._n:03d}-{safe}"
+        d.mkdir(parents=True)
+        return d
+
+    def pack(self) -> Path:
+        """A pristine copy of the unpack pack (tampkit export unpack)."""
+        if self._pack is None:
+            self._pack = self.root / "unpack-pristine"
+            r = subprocess.run([PY, "-m", "tampkit", "export", "unpack", str(self._pack)],
+                               capture_output=True, text=True)
+            if r.returncode != 0:
+                raise SystemExit(f"tampkit export unpack failed: {r.stderr}")
+        return self._pack
+
+    def pack_copy(self, name: str, scene: str | None = None, problem: str | None = None,
+                  scene_bytes: bytes | None = None) -> Path:
+        d = self.new(name) / "pack"
+        shutil.copytree(self.pack(), d)
+        if scene is not None:
+            (d / "scene.yaml").write_text(scene)
+        if scene_bytes is not None:
+            (d / "scene.yaml").write_bytes(scene_bytes)
+        if problem is not None:
+            (d / "problem.pddl").write_text(problem)
+        return d
+
+    def scene_text(self) -> str:
+        return (self.pack() / "scene.yaml").read_text()
+
+    def plan(self) -> dict:
+        """A solved unpack plan document (tampkit solve unpack resolution=0.1 --json P)."""
+        if self._plan is None:
+            p = self.root / "solved-plan.json"
+            r = subprocess.run([PY, "-m", "tampkit", "solve", "unpack", "resolution=0.1", "--json", str(p),
+                                "--quiet"], capture_output=True, text=True)
+            if r.returncode != 0:
+                raise SystemExit(f"could not make the plan document: {r.stderr}")
+            self._plan = json.loads(p.read_text())
+        return json.loads(json.dumps(self._plan))
+
+    def gripper_rooms(self, rooms: int) -> Path:
+        d = self.new(f"gripper-{rooms}-rooms")
+        shutil.copyfile(gen_gripper.DOMAIN, d / "domain.pddl")
+        names = " ".join(f"room{i}" for i in range(1, rooms + 1))
+        (d / "problem.pddl").write_text(
+            f"(define (problem rooms-{rooms})\n  (:domain gripper)\n"
+            f"  (:objects {names} - room ball1 - ball left right - gripper)\n"
+            f"  (:init (robot-at room1) (free left) (free right) (ball-at ball1 room1))\n"
+            f"  (:goal (robot-at room{rooms})))\n")
+        return d
+
+    def gripper_balls(self, balls: int) -> Path:
+        d = self.new(f"gripper-{balls}-balls")
+        gen_gripper.generate(d, balls)
+        return d
+
+
+# --------------------------------------------------------------------------------------------
+# case families
+
+
+def time_limit_cases(w: Work) -> list[Case]:
+    """Every phase respects time_limit; huge inputs are refused by the size limits."""
+    cases = [
+        Case("time: unpack resolution=0.005 time_limit=5", ["solve", "unpack", "resolution=0.005", "time_limit=5"],
+             expect=frozenset({0, 1}), time_limit=5, quick=True),
+        Case("time: unpack resolution=0.002 time_limit=10", ["solve", "unpack", "resolution=0.002", "time_limit=10"],
+             expect=frozenset({0, 1}), time_limit=10),
+        Case("time: unpack resolution=1e-4 refused", ["solve", "unpack", "resolution=1e-4"],
+             expect=frozenset({1}), message="max_locations", max_wall=REFUSAL_S + STARTUP_S, quick=True),
+        Case("time: run unpack resolution=1e-4 refused",
+             ["run", "resolution=1e-4", f"hydra.run.dir={w.new('run-1e-4')}/out"],
+             expect=frozenset({1}), message="max_locations", max_wall=REFUSAL_S + STARTUP_S + 2),
+        Case("time: RRTstar planning_time=30 time_limit=3",
+             ["solve", "unpack", "checkers.motion.planner=RRTstar", "checkers.motion.planning_time=30",
+              "generalisation=plan", "time_limit=3"], expect=frozenset({0, 1}), time_limit=3, quick=True),
+        Case("time: check RRTstar planning_time=30 time_limit=3",
+             ["check", "unpack", "(pick-up green region1_0_0 pz)", "resolution=0.1",
+              "checkers.motion.planner=RRTstar", "checkers.motion.planning_time=30", "time_limit=3"],
+             expect=frozenset({0, 1}), time_limit=3),
+        Case("time: time_limit=0.5 unpack", ["solve", "unpack", "time_limit=0.5"],
+             expect=frozenset({0, 1}), time_limit=0.5, quick=True),
+    ]
+    rooms1000 = w.gripper_rooms(1000)
+    cases.append(Case("time: gripper 1,000 rooms time_limit=10",
+                      ["solve", str(rooms1000 / "domain.pddl"), str(rooms1000 / "problem.pddl"), "time_limit=10"],
+                      expect=frozenset({0, 1}), time_limit=10))
+    rooms2000 = w.gripper_rooms(2000)
+    cases.append(Case("time: gripper 2,000 rooms max_ground_actions",
+                      ["solve", str(rooms2000 / "domain.pddl"), str(rooms2000 / "problem.pddl")],
+                      expect=frozenset({1}), message="max_ground_actions", timeout=300))
+    cases.append(Case("time: gripper 2,000 rooms time_limit=5",
+                      ["solve", str(rooms2000 / "domain.pddl"), str(rooms2000 / "problem.pddl"), "time_limit=5"],
+                      expect=frozenset({1}), time_limit=5))
+    big = _big_scene_pack(w, 100_000)
+    cases.append(Case("time: 100,000 static boxes time_limit=10", ["solve", str(big), "time_limit=10"],
+                      expect=frozenset({0, 1}), time_limit=10))
+    cases.append(Case("time: 100,000 static boxes time_limit=2", ["solve", str(big), "time_limit=2"],
+                      expect=frozenset({0, 1}), time_limit=2))
+    return cases
+
+
+_BIG: dict[int, Path] = {}
+
+
+def _big_scene_pack(w: Work, n: int) -> Path:
+    """The unpack pack plus n small static boxes far from the robot (x from 20 m on)."""
+    if n in _BIG:
+        return _BIG[n]
+    lines = [w.scene_text().rstrip("\n").replace("\nregions:", "\n" + _far_boxes(n) + "\nregions:")]
+    _BIG[n] = w.pack_copy(f"big-scene-{n}", scene="\n".join(lines) + "\n")
+    return _BIG[n]
+
+
+def _far_boxes(n: int) -> str:
+    out = []
+    side = int(math.ceil(math.sqrt(n)))
+    for k in range(n):
+        i, j = divmod(k, side)
+        out.append(f"  - {{name: far{k}, size: [0.02, 0.02, 0.02], position: [{20 + 0.05 * i:.2f}, "
+                   f"{0.05 * j:.2f}, 0.01]}}")
+    return "\n".join(out)
+
+
+def _interrupt_check(res: Result) -> list[str]:
+    probs = []
+    if "interrupted" not in res.stderr.lower():
+        probs.append("no 'interrupted' on stderr")
+    if "time limit" in res.stdout.lower():
+        probs.append("'time limit' on stdout")
+    return probs
+
+
+def interrupt_cases(w: Work) -> list[Case]:
+    """SIGINT / SIGTERM mid-solve and mid-sweep: exit 130, nothing half-written, no rows."""
+    balls = w.gripper_balls(14)
+    argv_long = ["solve", str(balls / "domain.pddl"), str(balls / "problem.pddl"),
+                 "strategy.optimality=prove", "time_limit=120"]
+    cases = []
+    for sig, group, label, quick in ((signal.SIGINT, True, "SIGINT (Ctrl-C, group)", True),
+                                     (signal.SIGTERM, False, "SIGTERM", True),
+                                     (signal.SIGINT, False, "SIGINT (pid only)", False)):
+        out = w.new(f"int-{label}") / "plan.json"
+
+        def run(case, sig=sig, group=group, out=out):
+            tmp = out.parent / "tmp"
+            tmp.mkdir()
+            res = spawn(case.argv, env={"TMPDIR": str(tmp)}, timeout=60, signal_after=4.0, sig=sig,
+                        group_signal=group)
+            left = list(tmp.iterdir())
+            if left:
+                res.problems.append(f"left in TMPDIR: {[q.name for q in left][:5]}")
+            if res.wall > 4.0 + 3.0:
+                res.problems.append(f"took {res.wall - 4:.1f} s to stop after the signal")
+            return res
+
+        cases.append(Case(f"interrupt: {label} to a long gripper solve", [*argv_long, "--json", str(out)],
+                          expect=frozenset({130}), json_out=out, run=run, check=_interrupt_check, quick=quick))
+
+    # a signal during the load of a big scene (a forked loader child)
+    big = _big_scene_pack(w, 100_000)
+
+    def run_big(case):
+        res = spawn(case.argv, timeout=60, signal_after=2.5, sig=signal.SIGTERM)
+        if res.wall > 2.5 + 3.0:
+            res.problems.append(f"took {res.wall - 2.5:.1f} s to stop after the signal")
+        return res
+
+    cases.append(Case("interrupt: SIGTERM while loading 100,000 boxes", ["solve", str(big), "time_limit=60"],
+                      expect=frozenset({130}), run=run_big, check=_interrupt_check))
+
+    # a sweep: SIGTERM mid-run; results.csv holds only completed runs; TMPDIR left clean
+    for delay, sig, group, label in ((5.0, signal.SIGTERM, False, "SIGTERM"), (5.0, signal.SIGINT, True, "SIGINT")):
+        d = w.new(f"sweep-{label}")
+
+        def run_sweep(case, d=d, delay=delay, sig=sig, group=group):
+            tmp = d / "tmp"
+            tmp.mkdir()
+            res = spawn(case.argv, env={"TMPDIR": str(tmp)}, timeout=120, signal_after=delay, sig=sig,
+                        group_signal=group)
+            left = [q.name for q in tmp.iterdir()]
+            if left:
+                res.problems.append(f"left in TMPDIR: {left[:5]}")
+            res.problems.extend(_rows_complete(d / "out" / "results.csv"))
+            return res
+
+        cases.append(Case(f"interrupt: {label} to unpack_sweep quick=true mid-run",
+                          ["run", "+experiment=unpack_sweep", "quick=true", f"hydra.run.dir={d / 'out'}"],
+                          expect=frozenset({130}), run=run_sweep, quick=(label == "SIGTERM"),
+                          check=lambda r: ["no 'interrupted' on stderr"] if "interrupt" not in r.stderr.lower() else []))
+    return cases
+
+
+def _rows_complete(csv_path: Path) -> list[str]:
+    if not csv_path.exists():
+        return []
+    import csv
+    try:
+        rows = list(csv.DictReader(csv_path.read_text().splitlines()))
+    except Exception as exc:  # noqa: BLE001
+        return [f"results.csv unreadable: {exc}"]
+    bad = [r for r in rows if "interrupt" in (r.get("reason") or "").lower()]
+    return [f"results.csv records {len(bad)} interrupted run(s)"] if bad else []
+
+
+def bad_setting_cases(w: Work) -> list[Case]:
+    """Settings that are not numbers, out of range, unknown or malformed: exit 2 naming the key."""
+    solve = [
+        ("time_limit=nan", "time_limit"), ("time_limit=inf", "time_limit"), ("time_limit=-1", "time_limit"),
+        ("time_limit=0", "time_limit"), ("resolution=inf", "resolution"), ("resolution=nan", "resolution"),
+        ("resolution=0", "resolution"), ("resolution=-1", "resolution"),
+        ("checkers.motion.planning_time=nan", "planning_time"), ("max_horizon=-1", "max_horizon"),
+        ("seed=abc", "seed"), ("no_such_key=1", "no_such_key"), ("strategy.no_such=1", "no_such"),
+        ("checkers.motion.bogus=1", "bogus"), ("strategy.optimality=${oops}", "oops"),
+        ("+strategy=3", "strategy"), ("strategy=nonexistent", "nonexistent"),
+        ("feasibility=nonexistent", "nonexistent"), ("max_locations=-5", "max_locations"),
+        ("max_ground_actions=abc", "max_ground_actions"), ("strategy.optimality=sometimes", "optimality"),
+        ("generalisation=everything", "generalisation"), ("checkers.motion.planner=NoSuchPlanner", "planner"),
+        ("seed=1e400", "seed"), ("resolution=1e400", "resolution"), ("time_limit=", "time_limit"),
+        ("=3", "=3"), ("resolution", "resolution"),
+    ]
+    quick = {"time_limit=nan", "resolution=0", "seed=abc", "no_such_key=1", "strategy.optimality=${oops}", "+strategy=3"}
+    cases = [Case(f"setting: solve {s}", ["solve", "unpack", s], message=key, max_wall=15, quick=s in quick)
+             for s, key in solve]
+    run_dir = w.new("run-bad")
+    for s, key in [("time_limit=nan", "time_limit"), ("resolution=-1", "resolution"), ("seed=abc", "seed"),
+                   ("no_such_key=1", "no_such_key"), ("strategy.optimality=${oops}", "oops"),
+                   ("+strategy=3", "strategy")]:
+        cases.append(Case(f"setting: run {s}", ["run", s, f"hydra.run.dir={run_dir / 'x'}"], message=key,
+                          max_wall=15))
+    cases.append(Case("setting: run -m seed=0,abc", ["run", "-m", "domain=gripper", "seed=0,abc",
+                                                     f"hydra.sweep.dir={w.new('m-abc') / 'sweep'}"],
+                      message="seed", timeout=120, quick=True))
+    cases.append(Case("setting: run -m time_limit=5,nan", ["run", "-m", "domain=gripper", "time_limit=5,nan",
+                                                           f"hydra.sweep.dir={w.new('m-nan') / 'sweep'}"],
+                      message="time_limit", timeout=120))
+    return cases
+
+
+def scene_cases(w: Work) -> list[Case]:
+    """Hostile scene files: exit 2 naming scene.yaml and the key (or a valid but odd scene: 0/1)."""
+    base = w.scene_text()
+
+    def solve_scene(name, text=None, *, data=None, expect=frozenset({2}), message="scene.yaml", quick=False,
+                    problem=None, time_limit=10):
+        d = w.pack_copy(name, scene=text, scene_bytes=data, problem=problem)
+        return Case(f"scene: {name}", ["solve", str(d), "resolution=0.1", f"time_limit={time_limit}"],
+                    expect=expect, message=message, time_limit=time_limit, quick=quick)
+
+    laughs = "a: &a [x, x, x, x, x, x, x, x, x, x]\n" + "".join(
+        f"{c}: &{c} [*{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}]\n"
+        for p, c in zip("abcdefghi", "bcdefghij"))
+    green = "{name: green, size: [0.05, 0.05, 0.10], position: [0.52, 0.25, 0.65], movable: true, color: [0.1, 0.75, 0.2]}"
+    red = "{name: red, size: [0.05, 0.05, 0.20], position: [0.49, 0.195, 0.70], movable: true, color: [0.9, 0.15, 0.15]}"
+    assert green in base and red in base
+    cases = [
+        solve_scene("billion laughs (top level)", laughs + base, quick=True),
+        solve_scene("billion laughs in description", base.replace("description: >", "description: &d >", 1)
+                    + "".join(f"x{i}: &x{i} [{', '.join(['*d' if i == 0 else f'*x{i-1}'] * 10)}]\n"
+                              for i in range(9))),
+        solve_scene("recursive alias", base + "loop: &l [*l]\n"),
+        solve_scene("NaN robot base", base.replace("base_position: [0.0, 0.0, 0.6]", "base_position: [.nan, 0.0, 0.6]"),
+                    message="base_position", quick=True),
+        solve_scene("inf robot base", base.replace("base_position: [0.0, 0.0, 0.6]", "base_position: [0.0, .inf, 0.6]"),
+                    message="base_position"),
+        solve_scene("huge robot base 1e308", base.replace("base_position: [0.0, 0.0, 0.6]", "base_position: [1e308, 0.0, 0.6]"),
+                    expect=frozenset({1, 2})),
+        solve_scene("zero base quaternion", base.replace("base_position: [0.0, 0.0, 0.6]",
+                                                         "base_position: [0.0, 0.0, 0.6]\n  base_orientation: [0, 0, 0, 0]"),
+                    message="base_orientation"),
+        solve_scene("infinite region size", base.replace("size: [0.3, 0.3]", "size: [.inf, 0.3]"), message="size",
+                    quick=True),
+        solve_scene("huge region size 1e9", base.replace("size: [0.3, 0.3]", "size: [1e9, 1e9]"),
+                    expect=frozenset({1, 2}), message=None, time_limit=10),
+        solve_scene("body size .inf", base.replace("size: [0.05, 0.05, 0.10]", "size: [0.05, .inf, 0.10]"),
+                    message="size"),
+        solve_scene("body size negative", base.replace("size: [0.05, 0.05, 0.10]", "size: [0.05, -0.05, 0.10]"),
+                    message="size"),
+        solve_scene("body size as string", base.replace("size: [0.05, 0.05, 0.10]", "size: big"), message="size"),
+        solve_scene("colour 35 (0-255)", base.replace("color: [0.1, 0.75, 0.2]", "color: [35, 191, 51]"),
+                    message="color"),
+        solve_scene("colour negative", base.replace("color: [0.1, 0.75, 0.2]", "color: [-0.1, 0.75, 0.2]"),
+                    message="color"),
+        solve_scene("colour NaN", base.replace("color: [0.1, 0.75, 0.2]", "color: [.nan, 0.75, 0.2]"),
+                    message="color"),
+        solve_scene("duplicate body name", base.replace(red, red + "\n  - " + red.replace("0.49", "0.40")),
+                    message="red", quick=True),
+        solve_scene("duplicate region name", base.replace("- {name: region2,", "- {name: region1,"),
+                    message="region1"),
+        solve_scene("body floating at start", base.replace(green, green.replace("0.65]", "0.95]")),
+                    expect=frozenset({0, 1, 2})),
+        solve_scene("body intersecting at start", base.replace(red, red.replace("0.49, 0.195", "0.51, 0.24")),
+                    message="intersects", quick=True),
+        solve_scene("binds no action", re.sub(r"  actions:\n(    .*\n)+", "  actions: {}\n", base),
+                    message="bindings.actions", quick=True),
+        solve_scene("unknown key", base.replace("robot:", "robto: 1\nrobot:", 1), message="robto"),
+        solve_scene("bindings to a missing parameter",
+                    base.replace("pick-up: {kind: pick, body: b,", "pick-up: {kind: pick, body: box,"),
+                    message="pick-up"),
+        solve_scene("robot URDF missing", base.replace("urdf: iiwa_gripper", "urdf: nowhere.urdf"), message="urdf"),
+        solve_scene("robot URDF is the scene itself", base.replace("urdf: iiwa_gripper", "urdf: scene.yaml"),
+                    message="urdf"),
+        solve_scene("non-UTF-8 bytes", data=base.encode().replace(b"Unpack", b"Unp\xff\xfeack"), quick=True),
+        solve_scene("empty file", ""),
+        solve_scene("only a comment", "# nothing\n"),
+        solve_scene("a YAML list, not a mapping", "- 1\n- 2\n"),
+        solve_scene("YAML syntax error", base.replace("bodies:\n", "bodies:\n  - {name: [\n", 1)),
+        solve_scene("python object tag", "!!python/object/apply:os.system ['true']\n" + base),
+        solve_scene("NUL bytes", data=b"\x00" * 1000),
+        solve_scene("100,000-deep nested YAML list", base + "deep: " + "[" * 100_000 + "]" * 100_000 + "\n"),
+    ]
+    # deeply nested goals (problem files, on the gripper domain)
+    for depth, expect, quick in ((60, frozenset({0}), True), (200, frozenset({0, 2}), True), (5000, frozenset({0, 2}), False)):
+        d = w.gripper_balls(2)
+        goal = "(and " * depth + "(ball-at ball1 roomb) (ball-at ball2 roomb)" + ")" * depth
+        text = (d / "problem.pddl").read_text()
+        text = re.sub(r"\(:goal .*\)\)\n", f"(:goal {goal}))\n", text, flags=re.S)
+        (d / "problem.pddl").write_text(text)
+        cases.append(Case(f"scene/problem: {depth}-deep (and ...) goal",
+                          ["solve", str(d / "domain.pddl"), str(d / "problem.pddl"), "time_limit=20"],
+                          expect=expect, message="problem.pddl", time_limit=20, quick=quick))
+    return cases
+
+
+def pddl_cases(w: Work) -> list[Case]:
+    """Faulty PDDL: exit 2 naming the file (and line)."""
+    pack = w.pack()
+    dom = (pack / "domain.pddl").read_text()
+    prob = (pack / "problem.pddl").read_text()
+
+    def with_problem(name, text, message="problem.pddl", quick=False, expect=frozenset({2})):
+        d = w.pack_copy(name, problem=text)
+        return Case(f"pddl: {name}", ["solve", str(d), "resolution=0.1", "time_limit=10"], expect=expect,
+                    message=message, time_limit=10, quick=quick)
+
+    def with_domain(name, text, message="domain.pddl", quick=False):
+        d = w.pack_copy(name)
+        (d / "domain.pddl").write_text(text)
+        return Case(f"pddl: {name}", ["solve", str(d), "resolution=0.1", "time_limit=10"], message=message,
+                    time_limit=10, quick=quick)
+
+    assert "green blue red - box" in prob and "(:domain unpack)" in prob
+    cases = [
+        with_problem("undeclared type", prob.replace("green blue red - box", "green blue red - crate"),
+                     message="crate", quick=True),
+        with_problem("duplicate object", prob.replace("green blue red - box", "green blue red green - box"),
+                     message="green", quick=True),
+        with_problem("duplicate object across types", prob.replace("pz - direction", "pz green - direction"),
+                     message="green"),
+        with_problem("problem names another domain", prob.replace("(:domain unpack)", "(:domain gripper)"),
+                     message="gripper", quick=True),
+        with_problem("unbalanced parenthesis", prob.rstrip().rstrip(")") , quick=True),
+        with_problem("extra closing parenthesis", prob + ")))\n"),
+        with_problem("unknown predicate in goal", prob.replace("(at green ?l)", "(on green ?l)"), message="on"),
+        with_problem("unknown object in init", prob.replace("(:init (handempty))", "(:init (handempty) (at ghost region1))"),
+                     message="ghost"),
+        with_problem("wrong arity", prob.replace("(at green ?l)", "(at green)"), message="at"),
+        with_problem("not PDDL at all", "hello world\n"),
+        with_problem("empty problem", ""),
+        with_domain("domain: syntax error", dom.replace("(:action", "(:actoin", 1), quick=True),
+        with_domain("domain: undeclared type in parameters", dom.replace(":parameters (?b - box", ":parameters (?b - crate", 1),
+                    message="crate"),
+        with_domain("domain: empty", ""),
+    ]
+    binary = w.new("binary") / "domain.pddl"
+    binary.write_bytes(bytes(range(256)) * 64)
+    cases.append(Case("pddl: binary domain file", ["solve", str(binary), str(pack / "problem.pddl"),
+                                                   "--scene", str(pack / "scene.yaml")],
+                      message="domain.pddl", max_wall=15, quick=True))
+    png = w.new("png") / "problem.pddl"
+    png.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(2000))
+    cases.append(Case("pddl: PNG as problem", ["solve", str(pack / "domain.pddl"), str(png),
+                                              "--scene", str(pack / "scene.yaml")], message="problem.pddl",
+                      max_wall=15))
+    cases.append(Case("pddl: missing domain file", ["solve", str(w.root / "nowhere" / "domain.pddl")],
+                      message="nowhere", max_wall=15, quick=True))
+    cases.append(Case("pddl: missing problem file", ["solve", str(pack / "domain.pddl"), str(w.root / "nope.pddl")],
+                      message="nope", max_wall=15))
+    dirs = w.new("dir-as-file")
+    (dirs / "problem.pddl").mkdir()
+    cases.append(Case("pddl: directory as problem file", ["solve", str(pack / "domain.pddl"), str(dirs / "problem.pddl"),
+                                                         "--scene", str(pack / "scene.yaml")],
+                      message="problem.pddl", max_wall=15, quick=True))
+    (dirs / "scene.yaml").mkdir()
+    cases.append(Case("pddl: directory as scene file", ["solve", str(pack / "domain.pddl"), str(pack / "problem.pddl"),
+                                                       "--scene", str(dirs / "scene.yaml")],
+                      message="scene.yaml", max_wall=15))
+    cases.append(Case("pddl: empty pack folder", ["solve", str(w.new("empty-pack"))], message="domain.pddl", max_wall=15))
+    cases.append(Case("pddl: /dev/zero as domain", ["solve", "/dev/zero", str(pack / "problem.pddl")],
+                      message="/dev/zero", max_wall=15, timeout=60))
+    return cases
+
+
+def plan_document_cases(w: Work) -> list[Case]:
+    """Mutated plan documents for tampkit replay: 1 for a plan that fails, 2 for a malformed one."""
+    cases = []
+
+    def replay(name, doc=None, *, text=None, data=None, expect=frozenset({2}), message=None, quick=False,
+               max_wall=30.0):
+        f = w.new(f"plan-{name}") / "plan.json"
+        if data is not None:
+            f.write_bytes(data)
+        elif text is not None:
+            f.write_text(text)
+        else:
+            f.write_text(json.dumps(doc))
+        cases.append(Case(f"plan: {name}", ["replay", str(f)], expect=expect, message=message,
+                          max_wall=max_wall, quick=quick))
+        return f
+
+    base = w.plan()
+    step = next(i for i, s in enumerate(base["plan"]) if len(s["trajectory"]) >= 3)
+
+    d = w.plan()
+    d["plan"][step]["trajectory"][2][0] = d["plan"][step]["trajectory"][1][0] + 2.5
+    replay("2.5 rad jump between waypoints", d, expect=frozenset({1}), message="2.5", quick=True)
+    replay("the solved plan as is", w.plan(), expect=frozenset({0}), quick=True)
+    d = w.plan()
+    d["plan"][step]["trajectory"][1][0] = 1e6
+    replay("waypoint of 1e6 rad", d, expect=frozenset({1, 2}), max_wall=10, quick=True)
+    d = w.plan()
+    d["plan"][step]["trajectory"] = [d["plan"][step]["trajectory"][0]] * 50_000
+    replay("50,000 identical waypoints", d, expect=frozenset({0, 1, 2}), max_wall=60)
+    txt = w.new("urdf-text") / "robot.urdf"
+    txt.write_text("this is not a robot\n")
+    d = w.plan()
+    d["scene"]["robot"]["urdf"] = str(txt)
+    replay("URDF is a text file", d, message="urdf", quick=True)
+    png = w.new("urdf-png") / "robot.png"
+    png.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(1000))
+    d = w.plan()
+    d["scene"]["robot"]["urdf"] = str(png)
+    replay("URDF is a PNG", d, message="urdf")
+    d = w.plan()
+    d["scene"]["robot"]["urdf"] = "/dev/zero"
+    replay("URDF is /dev/zero", d, message="urdf", max_wall=15)
+    d = w.plan()
+    d["scene"]["robot"]["urdf"] = str(w.root)
+    replay("URDF is a folder", d, message="urdf")
+    d = w.plan()
+    d["plan"][0]["body"] = {"name": "red"}
+    replay("body is an object", d, message="body", quick=True)
+    d = w.plan()
+    d["scene"]["bodies"][0]["movable"] = "yes"
+    replay("movable is 'yes'", d, message="movable", quick=True)
+    full = json.dumps(w.plan())
+    replay("truncated JSON", text=full[: len(full) // 2], message="plan.json", quick=True)
+    d = w.plan()
+    d["scene"]["bodies"][0]["position"][0] = float("nan")
+    replay("NaN body position", text=json.dumps(d), message="position", quick=True)
+    d = w.plan()
+    d["plan"][step]["trajectory"][1][3] = float("inf")
+    replay("Infinity in a trajectory", text=json.dumps(d), message="trajectory")
+    d = w.plan()
+    d["scene"]["bodies"][0]["half_extents"] = [-1, 0.1, 0.1]
+    replay("negative half extents", d, message="half_extents")
+    d = w.plan()
+    d["scene"]["robot"]["base_orientation"] = [0, 0, 0, 0]
+    replay("zero quaternion", d, message="base_orientation")
+    d = w.plan()
+    d["plan"][step]["trajectory"][1] = d["plan"][step]["trajectory"][1][:3]
+    replay("waypoint with 3 of 7 values", d, message="trajectory")
+    d = w.plan()
+    d["plan"][step]["action"] = 7
+    replay("action is a number", d, message="action")
+    d = w.plan()
+    d["plan"][step]["attached"] = "ghost"
+    replay("attached names no body", d, expect=frozenset({1, 2}), message="ghost")
+    replay("empty object", {}, quick=True)
+    replay("a JSON list", [1, 2, 3])
+    replay("empty file", text="")
+    replay("binary file", data=bytes(range(256)) * 8, message="plan.json")
+    replay("deeply nested JSON", text="[" * 100_000 + "]" * 100_000, message="plan.json")
+    d = w.plan()
+    d["solved"] = False
+    d["plan"] = []
+    replay("unsolved document", d, expect=frozenset({2}))
+    cases.append(Case("plan: missing file", ["replay", str(w.root / "nope.json")], message="nope.json", max_wall=10))
+    cases.append(Case("plan: a folder", ["replay", str(w.root)], message=str(w.root.name), max_wall=10))
+    return cases
+
+
+def output_cases(w: Work) -> list[Case]:
+    """--json targets, pipes, run folders, resumes and reports."""
+    pack = w.pack_copy("outputs")
+    prob = pack / "problem.pddl"
+    cases = [
+        Case("output: --json naming the problem file", ["solve", str(pack), "resolution=0.1", "--json", str(prob)],
+             message="problem.pddl", untouched=[prob, pack / "domain.pddl", pack / "scene.yaml"], max_wall=20, quick=True),
+        Case("output: --json naming the scene file", ["solve", str(pack), "resolution=0.1", "--json",
+                                                      str(pack / "scene.yaml")],
+             message="scene.yaml", untouched=[pack / "scene.yaml"], max_wall=20),
+        Case("output: --json a folder", ["solve", str(pack), "resolution=0.1", "--json", str(pack)],
+             message=str(pack.name), max_wall=20, quick=True),
+        Case("output: --json under a file", ["solve", str(pack), "resolution=0.1", "--json", str(prob / "out.json")],
+             message="problem.pddl", untouched=[prob], max_wall=20, quick=True),
+        Case("output: --json in /proc (unwritable)", ["solve", str(pack), "resolution=0.1", "--json", "/proc/plan.json"],
+             message="/proc", max_wall=20),
+        Case("output: --json in a missing folder", ["solve", str(pack), "resolution=0.1", "--json",
+                                                    str(w.root / "missing" / "dir" / "p.json")],
+             expect=frozenset({0, 2}), max_wall=20),
+        Case("output: --json given twice", ["solve", str(pack), "resolution=0.1", "--json", str(w.root / "a.json"),
+                                            "--json", str(w.root / "b.json")], expect=frozenset({0, 2}), max_wall=20),
+        Case("output: --json without a value", ["solve", str(pack), "resolution=0.1", "--json"], message="--json",
+             max_wall=10),
+    ]
+    ro = w.new("readonly")
+    os.chmod(ro, 0o555)
+    if os.geteuid() != 0:    # root writes anywhere; /proc stands in for it above
+        cases.append(Case("output: --json in an unwritable folder", ["solve", str(pack), "resolution=0.1",
+                                                                     "--json", str(ro / "p.json")],
+                          message=str(ro.name), max_wall=20))
+    cases.append(Case("output: solve | head -1",
+                      shell=f"{_quote(PY)} -m tampkit solve {_quote(str(pack))} resolution=0.1 | head -1; "
+                            "exit ${PIPESTATUS[0]}",
+                      expect=frozenset({0}), max_wall=30, quick=True,
+                      check=lambda r: ["BrokenPipe on stderr"] if "BrokenPipe" in r.stderr else []))
+    cases.append(Case("output: plugins | head -1",
+                      shell=f"{_quote(PY)} -m tampkit plugins | head -1; exit ${{PIPESTATUS[0]}}",
+                      expect=frozenset({0}), max_wall=30,
+                      check=lambda r: ["BrokenPipe on stderr"] if "BrokenPipe" in r.stderr else []))
+    cases.append(Case("output: solve to a closed stdout",
+                      shell=f"{_quote(PY)} -m tampkit solve {_quote(str(pack))} resolution=0.1 >&-",
+                      expect=frozenset({0, 1, 2}), max_wall=30))
+
+    # two runs at once into different folders
+    two = w.new("two-runs")
+
+    def run_two(case):
+        procs, t0 = [], time.monotonic()
+        outs = []
+        for k in range(2):
+            out = open(two / f"stdout{k}", "wb")
+            err = open(two / f"stderr{k}", "wb")
+            outs.append((out, err))
+            procs.append(subprocess.Popen([PY, "-m", "tampkit", "run", "domain=gripper", "time_limit=30",
+                                           f"hydra.run.dir={two / f'out{k}'}"], stdout=out, stderr=err,
+                                          stdin=subprocess.DEVNULL))
+        codes, peak = [], 0.0
+        for p in procs:
+            _, st, ru = os.wait4(p.pid, 0)
+            p.returncode = os.waitstatus_to_exitcode(st)
+            codes.append(p.returncode)
+            peak = max(peak, ru.ru_maxrss / 1024)
+        for o, e in outs:
+            o.close()
+            e.close()
+        stderr = "".join((two / f"stderr{k}").read_text(errors="replace") for k in range(2))
+        res = Result(max(codes), "", stderr, time.monotonic() - t0, peak)
+        if codes != [0, 0]:
+            res.problems.append(f"exit statuses {codes}")
+        for k in range(2):
+            if not any((two / f"out{k}").glob("*")):
+                res.problems.append(f"out{k} is empty")
+        return res
+
+    cases.append(Case("runs: two `tampkit run domain=gripper` at once", expect=frozenset({0}), run=run_two,
+                      max_wall=90, quick=True))
+
+    # a run into another experiment's folder; a resume with other settings
+    other = w.new("other-experiment") / "out"
+    first = subprocess.run([PY, "-m", "tampkit", "run", "domain=gripper", "time_limit=30", f"hydra.run.dir={other}"],
+                           capture_output=True, text=True)
+    held = [p for p in other.iterdir() if p.is_file()] if other.is_dir() else []
+    if first.returncode != 0:
+        print(f"warning: could not prepare the run folder: {first.stderr[-300:]}", file=sys.stderr)
+    cases.append(Case("runs: unpack_sweep into another run's folder",
+                      ["run", "+experiment=unpack_sweep", "quick=true", f"hydra.run.dir={other}"],
+                      message="hydra.run.dir", untouched=[p for p in held if p.suffix in (".csv", ".json", ".md")],
+                      max_wall=30, quick=True))
+    cases.append(Case("runs: resume with a different seed",
+                      ["run", "domain=gripper", "time_limit=30", "seed=7", f"hydra.run.dir={other}"],
+                      message="seed", untouched=[p for p in held if p.suffix in (".csv", ".json", ".md")],
+                      max_wall=30, quick=True))
+    cases.append(Case("runs: resume with a different domain",
+                      ["run", "domain=blocksworld", "time_limit=30", f"hydra.run.dir={other}"],
+                      message="domain", untouched=[p for p in held if p.suffix in (".csv", ".json", ".md")],
+                      max_wall=30))
+    nested = w.new("nested-settings") / "out"
+    if other.is_dir():
+        shutil.copytree(other, nested)
+        for name in ("settings.json",):
+            if (nested / name).is_file():
+                (nested / name).write_text("[" * 100_000 + "]" * 100_000)
+    cases.append(Case("runs: resume where settings.json is 100,000-deep JSON",
+                      ["run", "domain=gripper", "time_limit=30", f"hydra.run.dir={nested}"],
+                      message="settings.json", max_wall=30))
+    cases.append(Case("runs: hydra.run.dir=/proc/x", ["run", "domain=gripper", "hydra.run.dir=/proc/x"],
+                      message="hydra.run.dir", max_wall=15, quick=True))
+    f = w.new("run-dir-file") / "afile"
+    f.write_text("x")
+    cases.append(Case("runs: hydra.run.dir is a file", ["run", "domain=gripper", f"hydra.run.dir={f}"],
+                      message="hydra.run.dir", untouched=[f], max_wall=15))
+
+    # reports
+    def report_dir(name, data: bytes | None):
+        d = w.new(f"report-{name}")
+        if data is not None:
+            (d / "results.csv").write_bytes(data)
+        return d
+
+    hdr = b"experiment,variant,domain,resolution,seed,strategy,feasibility,generalisation,solved,plan_length,reason\n"
+    cases += [
+        Case("report: non-UTF-8 results.csv", ["report", str(report_dir("latin1", hdr + b"unpack_sweep,r\xe9levant,"
+                                                                          b"unpack,0.1,0,idtmp,motion,relevant,True,6,\n"))],
+             message="results.csv", max_wall=20, quick=True),
+        Case("report: empty results.csv", ["report", str(report_dir("empty", b""))], message="results.csv", max_wall=20),
+        Case("report: binary results.csv", ["report", str(report_dir("binary", bytes(range(256)) * 40))],
+             message="results.csv", max_wall=20),
+        Case("report: no results.csv", ["report", str(report_dir("none", None))], message="results.csv", max_wall=20),
+        Case("report: a missing folder", ["report", str(w.root / "no-such-run")], message="no-such-run", max_wall=20),
+        Case("report: NaN numbers", ["report", str(report_dir("nan", hdr.rstrip(b"\n") + b",total_time\n"
+                                                              b"unpack_sweep,relevant,unpack,nan,0,idtmp,motion,"
+                                                              b"relevant,True,6,,nan\n"))],
+             expect=frozenset({0, 2}), max_wall=20),
+    ]
+    return cases
+
+
+FAMILIES = [time_limit_cases, interrupt_cases, bad_setting_cases, scene_cases, pddl_cases, plan_document_cases,
+            output_cases]
+
+
+# --------------------------------------------------------------------------------------------
+# the table
+
+
+def _fmt(case: Case, res: Result) -> tuple[str, ...]:
+    got = "hung" if res.status is None else str(res.status)
+    return (case.name, "/".join(str(s) for s in sorted(case.expect)), got, f"{res.wall:.1f}", f"{res.peak_mb:.0f}",
+            "ok" if not res.problems else "FAIL: " + "; ".join(res.problems))
+
+
+def _tail(text: str, n: int = 3) -> str:
+    lines = [ln for ln in text.strip().splitlines() if ln.strip()]
+    return " | ".join(lines[-n:])[-400:]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="a subset (under ~3 minutes)")
+    ap.add_argument("--only", metavar="SUBSTRING", help="only the cases whose name holds SUBSTRING")
+    ap.add_argument("--markdown", action="store_true", help="print the table as Markdown")
+    ap.add_argument("--keep", action="store_true", help="keep the temporary folder")
+    ap.add_argument("--list", action="store_true", help="list the cases and exit")
+    args = ap.parse_args(argv)
+
+    root = Path(tempfile.mkdtemp(prefix="tampkit-hostile-"))
+    w = Work(root)
+    try:
+        cases: list[Case] = []
+        for family in FAMILIES:
+            cases.extend(family(w))
+        if args.quick:
+            cases = [c for c in cases if c.quick]
+        if args.only:
+            cases = [c for c in cases if args.only.lower() in c.name.lower()]
+        if args.list:
+            for c in cases:
+                print(f"{c.name}\t{c.command()}")
+            return 0
+        rows, failed = [], []
+        for i, case in enumerate(cases, 1):
+            print(f"[{i}/{len(cases)}] {case.name} ...", file=sys.stderr, flush=True)
+            res = run_case(case)
+            rows.append(_fmt(case, res))
+            if res.problems:
+                failed.append((case, res))
+            print(f"    -> {rows[-1][2]} in {rows[-1][3]} s, {rows[-1][4]} MB: {rows[-1][5]}", file=sys.stderr,
+                  flush=True)
+        head = ("case", "expected", "got", "wall s", "peak MB", "verdict")
+        if args.markdown:
+            print("| " + " | ".join(head) + " |")
+            print("|" + "---|" * len(head))
+            for r in rows:
+                print("| " + " | ".join(x.replace("|", "\\|") for x in r) + " |")
+        else:
+            widths = [max(len(h), *(len(r[k]) for r in rows)) if rows else len(h) for k, h in enumerate(head[:-1])]
+            print("  ".join(h.ljust(wd) for h, wd in zip(head, widths)) + "  verdict")
+            for r in rows:
+                print("  ".join(x.ljust(wd) for x, wd in zip(r, widths)) + "  " + r[-1])
+        if failed:
+            print("\nCases that do not hold the contract:")
+            for case, res in failed:
+                print(f"\n* {case.name}\n  command: {case.command()}\n  status {res.status}, wall {res.wall:.1f} s, "
+                      f"peak {res.peak_mb:.0f} MB: {'; '.join(res.problems)}\n  stderr: {_tail(res.stderr)}"
+                      f"\n  stdout: {_tail(res.stdout, 2)}")
+        n, m = len(rows) - len(failed), len(rows)
+        print(f"\n{n} of {m} cases hold the contract ({100.0 * n / max(m, 1):.0f} %)")
+        return 0 if not failed else 1
+    finally:
+        if args.keep:
+            print(f"inputs kept in {root}", file=sys.stderr)
+        else:
+            shutil.rmtree(root, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
