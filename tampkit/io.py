@@ -44,3 +44,18 @@ def _umask() -> int:
 def write_json(path: str | Path, obj) -> Path:
     """Write obj as indented JSON, atomically."""
     return write_atomic(path, json.dumps(obj, indent=2) + "\n")
+
+
+def read_json(path: str | Path, what: str = "file"):
+    """The JSON document in path; InputError naming the file (and line) if it cannot be read or parsed."""
+    src = str(path)
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise InputError(f"not valid JSON: {exc.msg}", source=src, line=exc.lineno, column=exc.colno) from None
+    except RecursionError:
+        raise InputError("JSON nested too deeply to read", source=src) from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"not UTF-8 text (byte {exc.start}: {exc.reason})", source=src) from None
+    except OSError as exc:
+        raise InputError(f"cannot read the {what} ({exc.strerror or exc})", source=src) from None

@@ -56,3 +56,10 @@ def test_overrides_hydra_cannot_place_are_named(tampkit_cli, override, key):
     r = tampkit_cli("solve", "gripper", "p01", override)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     assert f"error: {key}:" in r.stderr
+
+
+def test_a_deeply_nested_plan_document_is_bad_input(tampkit_cli, tmp_path):
+    doc = tmp_path / "plan.json"
+    doc.write_text("[" * 100_000 + "]" * 100_000)
+    r = tampkit_cli("replay", str(doc))
+    assert r.returncode == 2 and "nested too deeply" in r.stderr and "Traceback" not in r.stderr, r.stderr

@@ -41,7 +41,7 @@ import numpy as np
 from tampkit.errors import InputError
 from tampkit.feasibility.labels import FAILURES, FAILURE_TEXT, HIT_BITS
 from tampkit.feasibility.sampler import EMPTY, MAX_BODIES, NEIGHBOUR, ROLES, TARGET, RobotSetup
-from tampkit.io import write_atomic
+from tampkit.io import read_json, write_atomic
 from tampkit.world.scene import DIRECTIONS
 
 FORMAT = "tampkit-feasibility-dataset"
@@ -195,12 +195,7 @@ def read_manifest(path: str | Path) -> dict[str, Any]:
         hint = " (generation.json is there: the generation has not finished; run it again to resume)" \
             if (folder / "generation.json").is_file() else ""
         raise InputError("no manifest.json: not a (complete) tampkit dataset" + hint, source=str(folder))
-    try:
-        m = json.loads(mpath.read_text())
-    except json.JSONDecodeError as exc:
-        raise InputError(f"not valid JSON: {exc.msg}", source=str(mpath), line=exc.lineno, column=exc.colno) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read the manifest ({exc})", source=str(mpath)) from None
+    m = read_json(mpath, "manifest")
     src = str(mpath)
     if not isinstance(m, dict) or m.get("format") != FORMAT:
         raise InputError(f"format: expected {FORMAT!r}", source=src)

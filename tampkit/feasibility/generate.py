@@ -30,7 +30,7 @@ from tampkit.errors import InputError
 from tampkit.feasibility import dataset as ds
 from tampkit.feasibility.labels import Labeller
 from tampkit.feasibility.sampler import check_sampler, robot_setup, sample_scene, scene_arrays
-from tampkit.io import write_json
+from tampkit.io import read_json, write_json
 
 MAX_RESAMPLES = 1000     # start-colliding scenes resampled per scene before giving up
 
@@ -182,7 +182,7 @@ def existing_summary(folder: Path, index: int) -> dict | None:
     try:
         summary = json.loads(spath.read_text())
         return summary if summary.get("sha256") == ds.sha256(dpath.read_bytes()) else None
-    except (OSError, ValueError, UnicodeDecodeError):
+    except (OSError, ValueError, UnicodeDecodeError, RecursionError):
         return None
 
 
@@ -191,10 +191,7 @@ def claim(folder: Path, plan: GenerationPlan) -> None:
     gpath = folder / "generation.json"
     want = plan.to_json()
     if gpath.is_file():
-        try:
-            have = json.loads(gpath.read_text())
-        except (OSError, ValueError, UnicodeDecodeError) as exc:
-            raise InputError(f"unreadable ({exc})", source=str(gpath)) from None
+        have = read_json(gpath, "generation record")
         diff = _differences(have, json.loads(json.dumps(want)))
         if diff:
             raise InputError("this folder holds a dataset made with other settings (differing: "

@@ -25,7 +25,7 @@ from tampkit.world.bullet import pb
 
 from tampkit import limits
 from tampkit.errors import InputError, TampkitError, brief
-from tampkit.io import write_atomic
+from tampkit.io import read_json, write_atomic
 from tampkit.world.pose import Pose
 
 _JOINT_TOLERANCE = 1e-6      # radians: continuity and limits of waypoints
@@ -91,12 +91,7 @@ def load_plan_document(path: str | os.PathLike, require_plan: bool = False) -> d
     p = Path(path)
     if not p.is_file():
         raise InputError("plan document not found", source=src)
-    try:
-        doc = json.loads(p.read_text())
-    except json.JSONDecodeError as exc:
-        raise InputError(f"not valid JSON: {exc.msg}", source=src, line=exc.lineno, column=exc.colno) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read the plan document ({exc})", source=src) from None
+    doc = read_json(p, "plan document")
     fault = _schema_fault(doc, src)
     if fault is not None:
         raise fault
