@@ -644,19 +644,6 @@ _COMMAND_LIST = [
 COMMANDS: dict[str, Command] = {c.name: c for c in _COMMAND_LIST}
 
 
-def _terminate_as_interrupt() -> None:
-    """SIGTERM (a cluster scheduler, `kill`) takes the same path as Ctrl-C: cleanup, exit 130."""
-    import signal
-
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-
-    try:
-        signal.signal(signal.SIGTERM, handler)
-    except ValueError:               # not the main thread (tampkit called from a library)
-        pass
-
-
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `tampkit` console script."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -676,7 +663,9 @@ def main(argv: list[str] | None = None) -> int:
         close = difflib.get_close_matches(argv[0], list(COMMANDS), n=1)
         _err(f"unknown command {argv[0]!r}" + (f" (did you mean {close[0]!r}?)" if close else "") + f"\n{usage()}")
         return 2
-    _terminate_as_interrupt()
+    from tampkit import interrupts
+
+    interrupts.install()     # SIGTERM (a scheduler, `kill`) takes Ctrl-C's path: cleanup, exit 130
     try:
         return cmd.run(argv[1:])  # type: ignore[misc]
     except _Help:

@@ -63,3 +63,19 @@ def test_a_deeply_nested_plan_document_is_bad_input(tampkit_cli, tmp_path):
     doc.write_text("[" * 100_000 + "]" * 100_000)
     r = tampkit_cli("replay", str(doc))
     assert r.returncode == 2 and "nested too deeply" in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+def test_sigterm_cancels_a_running_z3_check_at_once(tmp_path):
+    """A Python handler waits for z3's check to return; the watcher thread cancels it instead."""
+    sys.path.insert(0, str(CLASSICAL.parent.parent / "benchmarks"))
+    from gen_gripper import generate
+
+    d, p = generate(tmp_path / "g14", 14)
+    proc = subprocess.Popen([sys.executable, "-m", "tampkit", "solve", str(d), str(p), "strategy.optimality=prove"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(8.0)
+    t0 = time.perf_counter()
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "interrupted" in err, (out, err)
+    assert time.perf_counter() - t0 < 3.0       # a proof runs for seconds; the cancel ends it in well under one

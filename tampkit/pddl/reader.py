@@ -5,12 +5,27 @@ from __future__ import annotations
 import re
 import sys
 import threading
+import time
 from pathlib import Path
 
 from tampkit.errors import InputError
 from tampkit.pddl.declarations import MAX_NESTING, check_declarations
 
 _LINE = re.compile(r"line:?\s*(\d+),?\s*col:?\s*(\d+)")
+
+
+def import_unified_planning() -> float:
+    """Import unified-planning's reader and engines; the seconds it took (0 once imported).
+
+    About a second (ConfigSpace, SciPy) on first use: process start-up, which solve statistics
+    leave out, and which a size refusal of the scene never waits for.
+    """
+    if "unified_planning.shortcuts" in sys.modules and "unified_planning.io" in sys.modules:
+        return 0.0
+    t0 = time.perf_counter()
+    import unified_planning.io  # noqa: F401
+    import unified_planning.shortcuts  # noqa: F401
+    return time.perf_counter() - t0
 
 
 def _quiet_environment():

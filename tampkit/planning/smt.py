@@ -24,6 +24,7 @@ from typing import Iterable, Sequence
 from pysmt.environment import Environment
 from pysmt.logics import QF_BV
 
+from tampkit import interrupts
 from tampkit.pddl.grounding import GroundAction, GroundTask
 from tampkit.planning.stats import PlannerStats
 
@@ -294,11 +295,13 @@ class SmtPlanner:
         self.solver.z3.set("rlimit", int(budget or 0))
         t0 = time.perf_counter()
         try:
-            sat = self.solver.solve(assumptions)
+            with interrupts.cancellable(self.solver.z3.ctx.interrupt):   # SIGTERM ends the check at once
+                sat = self.solver.solve(assumptions)
         except SolverReturnedUnknownResultError:
             reason = self.solver.z3.reason_unknown()
-            if "interrupted" in reason:
-                # z3 catches Ctrl-C itself and answers "unknown": an interrupt, not a time limit
+            if "interrupted" in reason or "canceled" in reason:
+                # z3 catches Ctrl-C itself (and SIGTERM cancels it) and answers "unknown": an
+                # interrupt, not a time limit
                 raise KeyboardInterrupt from None
             if deadline is not None and time.perf_counter() >= deadline - 0.01:
                 self.timed_out = True

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from tampkit import limits
 from tampkit.pddl.grounding import GroundTask
 from tampkit.pddl.problem import PddlProblem, load_problem
+from tampkit.pddl.reader import import_unified_planning
 from tampkit.tamp.interface import TaskMotionInterface
 from tampkit.tamp.start_state import check_start_state
 from tampkit.world.scene import Discretisation, Scene, discretise, initial_facts, load_scene
@@ -27,6 +28,7 @@ class TampProblem:
     parse_time: float = 0.0
     ground_time: float = 0.0
     notes: list[str] = field(default_factory=list)
+    startup_time: float = 0.0       # importing unified-planning on first use: not parse time
 
 
 def build_problem(name: str, domain_file: str, problem_file: str, scene_file: str | None = None,
@@ -35,20 +37,21 @@ def build_problem(name: str, domain_file: str, problem_file: str, scene_file: st
 
     locations: a function scene -> (LocationsSpec, settings) choosing the placement generator
     (default: the grid at resolution)."""
-    import unified_planning.io  # noqa: F401  (imported before the clock starts: not parse time)
-    import unified_planning.shortcuts  # noqa: F401
-
     t0 = time.perf_counter()
-    # each check names the phase that starts: what a time limit, or the alarm, reports
-    limits.check("parsing the PDDL")
-    pddl = load_problem(domain_file, problem_file)
     scene = disc = None
+    # the scene first: its size limits refuse a huge discretisation before any PDDL is read
+    # (each check names the phase that starts: what a time limit, or the alarm, reports)
     if scene_file is not None:
         limits.check("loading the scene")
         scene = load_scene(scene_file)
         limits.check("discretising the regions")
         gen, settings = locations(scene) if locations is not None else (None, None)
         disc = discretise(scene, resolution if resolution is not None else 0.04, gen, settings, seed)
+    limits.check("starting the PDDL reader")
+    startup = import_unified_planning()
+    limits.check("parsing the PDDL")
+    pddl = load_problem(domain_file, problem_file)
+    if scene is not None:
         limits.check("adding the locations to the PDDL problem")
         pddl.add_objects(sorted(disc.locations), scene.bindings.location_type,
                          source=f"{scene.path}: bindings.location_type")
@@ -66,4 +69,4 @@ def build_problem(name: str, domain_file: str, problem_file: str, scene_file: st
         limits.check("checking the start state")
         notes.extend(check_start_state(scene, disc, task))
     return TampProblem(name, pddl, task, scene, disc, interface,
-                       disc.resolution if disc else None, t1 - t0, t2 - t1, notes)
+                       disc.resolution if disc else None, t1 - t0 - startup, t2 - t1, notes, startup)

@@ -68,11 +68,6 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
     phase: loading, checker set-up, search and motion. A phase it cuts short, or an input that
     grows past a size limit, gives an unsolved result that says so.
     """
-    # unified-planning's engines take about a second to import (ConfigSpace, SciPy): process
-    # start-up, not solving, so it happens before the clock starts
-    import unified_planning.io  # noqa: F401
-    import unified_planning.shortcuts  # noqa: F401
-
     t0 = time.perf_counter()
     deadline = Deadline(float(cfg.time_limit), t0 if started is None else started)
     seed = int(cfg.seed)
@@ -84,6 +79,7 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
     try:
         with solving(deadline, size_limits(cfg)):
             try:
+                deadline.check("starting up")
                 if problem is None:
                     problem = load(cfg, reg)
                 strategy = strat_spec.factory(strat_settings, seed)
@@ -112,8 +108,10 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
     result.problem = _problem_section(cfg, reg, problem, seed, strat_spec.name, strat_settings, pipeline)
     # total: from the call to the answer, set-up of checkers included; a problem loaded earlier
     # (and shared by the runs of a sweep) is charged its parse and ground time
+    # (importing unified-planning on first use is process start-up, left out)
     result.stats.total_time = time.perf_counter() - t0 + (
-        problem.parse_time + problem.ground_time if preloaded and problem is not None else 0.0)
+        problem.parse_time + problem.ground_time if preloaded and problem is not None else 0.0) - (
+        problem.startup_time if problem is not None and not preloaded else 0.0)
     result.notes = notes + result.notes
     if problem is not None and problem.scene is not None:
         from tampkit.world.replay import scene_document

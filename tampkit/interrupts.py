@@ -1,0 +1,84 @@
+"""SIGTERM takes Ctrl-C's path (KeyboardInterrupt, exit status 130), also while C code runs.
+
+A Python signal handler runs only between bytecodes. Inside a long C call (z3's check) a SIGTERM
+from a scheduler would therefore wait until the call returns, seconds later. Python's C-level
+handler writes the signal number to a wakeup file descriptor at once, however, so `install()` starts
+a watcher thread that reads it and cancels the C calls registered with `cancellable(...)` (z3's
+interrupt is made to be called from another thread). The call returns, and the Python handler
+raises KeyboardInterrupt as usual. Ctrl-C needs none of this: z3 catches SIGINT itself.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+from contextlib import contextmanager
+from typing import Callable, Iterator
+
+_CANCEL: dict[int, Callable[[], None]] = {}      # what the watcher calls on SIGTERM, by registration
+_LOCK = threading.Lock()
+_INSTALLED = False
+
+
+def _raise_interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
+def install() -> None:
+    """Make SIGTERM raise KeyboardInterrupt, and cancel the registered C calls at once (main thread only)."""
+    global _INSTALLED
+    if threading.current_thread() is not threading.main_thread():
+        return                        # tampkit called from a library's thread: signals are its business
+    signal.signal(signal.SIGTERM, _raise_interrupt)
+    if _INSTALLED:
+        return
+    read, write = os.pipe()
+    os.set_blocking(write, False)
+    if signal.set_wakeup_fd(write, warn_on_full_buffer=False) != -1:
+        signal.set_wakeup_fd(-1)      # someone else's (an event loop): keep the plain handler only
+        os.close(read)
+        os.close(write)
+        return
+    _INSTALLED = True
+    threading.Thread(target=_watch, args=(read,), name="tampkit-sigterm", daemon=True).start()
+    # a forked child (a sweep's run) has no watcher thread: it must not keep the wakeup pipe
+    os.register_at_fork(after_in_child=_forget)
+
+
+def _watch(read: int) -> None:
+    while True:
+        data = os.read(read, 512)
+        if not data:
+            return
+        if signal.SIGTERM in data:
+            with _LOCK:
+                cancels = list(_CANCEL.values())
+            for cancel in cancels:
+                try:
+                    cancel()
+                except Exception:     # noqa: BLE001 - a finished call; the handler still raises
+                    pass
+
+
+def _forget() -> None:
+    global _INSTALLED
+    _INSTALLED = False
+    try:
+        signal.set_wakeup_fd(-1)
+    except ValueError:
+        pass
+    _CANCEL.clear()
+
+
+@contextmanager
+def cancellable(cancel: Callable[[], None]) -> Iterator[None]:
+    """Within the block, a SIGTERM calls cancel() (from another thread) to end a long C call early."""
+    key = id(cancel)
+    with _LOCK:
+        _CANCEL[key] = cancel
+    try:
+        yield
+    finally:
+        with _LOCK:
+            _CANCEL.pop(key, None)
