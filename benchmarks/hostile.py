@@ -870,6 +870,9 @@ def _tail(text: str, n: int = 3) -> str:
 
 
 def main(argv=None) -> int:
+    # a shell starts background jobs (`nohup ... &`) with SIGINT ignored, and the children would
+    # inherit that: give them the default, so that the Ctrl-C cases test tampkit, not the shell
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="a subset (under ~3 minutes)")
     ap.add_argument("--only", metavar="SUBSTRING", help="only the cases whose name holds SUBSTRING")
