@@ -18,6 +18,7 @@ from typing import Callable, Iterator
 
 _CANCEL: dict[int, Callable[[], None]] = {}      # what the watcher calls on SIGTERM, by registration
 _LOCK = threading.Lock()
+_TERMINATED = threading.Event()                   # a SIGTERM arrived (z3 then says only "canceled")
 _INSTALLED = False
 
 
@@ -52,6 +53,7 @@ def _watch(read: int) -> None:
         if not data:
             return
         if signal.SIGTERM in data:
+            _TERMINATED.set()
             with _LOCK:
                 cancels = list(_CANCEL.values())
             for cancel in cancels:
@@ -64,11 +66,17 @@ def _watch(read: int) -> None:
 def _forget() -> None:
     global _INSTALLED
     _INSTALLED = False
+    _TERMINATED.clear()
     try:
         signal.set_wakeup_fd(-1)
     except ValueError:
         pass
     _CANCEL.clear()
+
+
+def terminated() -> bool:
+    """Whether a SIGTERM has arrived: a call that answers "canceled" was cancelled by it (not by a limit)."""
+    return _TERMINATED.is_set()
 
 
 @contextmanager

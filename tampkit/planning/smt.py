@@ -299,9 +299,9 @@ class SmtPlanner:
                 sat = self.solver.solve(assumptions)
         except SolverReturnedUnknownResultError:
             reason = self.solver.z3.reason_unknown()
-            if "interrupted" in reason or "canceled" in reason:
+            if "interrupted" in reason or interrupts.terminated():
                 # z3 catches Ctrl-C itself (and SIGTERM cancels it) and answers "unknown": an
-                # interrupt, not a time limit
+                # interrupt, not a time limit (z3 also says "canceled" at its own limits)
                 raise KeyboardInterrupt from None
             if deadline is not None and time.perf_counter() >= deadline - 0.01:
                 self.timed_out = True
