@@ -14,8 +14,6 @@ child, which the solve stops at its deadline.
 from __future__ import annotations
 
 import math
-import multiprocessing as mp
-import signal
 from contextlib import contextmanager
 from typing import Any, Iterator
 
@@ -23,6 +21,7 @@ import yaml
 
 from tampkit import limits
 from tampkit.errors import InputError
+from tampkit.forked import can_fork, run_forked
 
 # Nodes that aliases may add to a document when expanded (every shipped scene adds none; one
 # that repeats a 20-node body through aliases 10,000 times adds 200,000). Nodes written out in
@@ -39,46 +38,17 @@ FORK_ABOVE = 1_000_000      # characters: about 10,000 bodies, a second or more 
 def load_yaml(text: str, source: str) -> Any:
     """Parse one YAML document safely; InputError (naming the file and line) on a syntax error, on a
     recursive alias, or when aliases expand it by more than MAX_ALIAS_NODES nodes."""
-    if len(text) > FORK_ABOVE and math.isfinite(limits.remaining()) and "fork" in mp.get_all_start_methods():
+    if len(text) > FORK_ABOVE and math.isfinite(limits.remaining()) and can_fork():
         return _load_in_child(text, source)
     return _load(text, source)
 
 
 def _load_in_child(text: str, source: str) -> Any:
     """_load in a forked child, stopped at the current deadline (TimeLimitReached)."""
-    ctx = mp.get_context("fork")
-    recv, send = ctx.Pipe(duplex=False)
-
-    def child() -> None:
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)    # ends at once; the parent reports the interrupt
-        try:
-            send.send(("ok", _load(text, source)))
-        except InputError as exc:
-            send.send(("input", (exc.detail, exc.source, exc.line, exc.column)))
-        except BaseException as exc:      # noqa: BLE001 - reported to the parent, which raises
-            send.send(("error", f"{type(exc).__name__}: {exc}"))
-
-    proc = ctx.Process(target=child, daemon=True)
-    proc.start()
-    send.close()
     try:
-        if not recv.poll(max(limits.remaining(), 0.0)):
-            limits.check("loading the scene")
-            raise limits.TimeLimitReached("loading the scene", limits.current().limit)
-        kind, value = recv.recv()
-    except EOFError:
-        raise RuntimeError(f"reading {source} failed in a child process (exit {proc.exitcode})") from None
-    finally:
-        if proc.is_alive():
-            proc.kill()
-        proc.join()
-        recv.close()
-    if kind == "input":
-        message, src, line, column = value
-        raise InputError(message, source=src, line=line, column=column)
-    if kind == "error":
-        raise RuntimeError(f"reading {source}: {value}")
-    return value
+        return run_forked(lambda: _load(text, source), timeout=limits.remaining(), what=f"reading {source}")
+    except TimeoutError:
+        raise limits.TimeLimitReached("loading the scene", limits.current().limit) from None
 
 
 def _load(text: str, source: str) -> Any:

@@ -106,3 +106,23 @@ def test_a_scene_of_many_static_boxes_loads_in_linear_time(tmp_path):
         "\n\nregions:"))
     r, _ = _timed("solve", str(pack))
     assert r.returncode == 2 and "intersects" in r.stderr and "inside" in r.stderr, r.stdout + r.stderr
+
+
+def test_a_large_scene_file_is_read_in_a_child_that_the_deadline_stops(monkeypatch, tmp_path):
+    from tampkit import safe_yaml
+    from tampkit.errors import InputError
+    from tampkit.world.scene import load_scene
+
+    path = DOMAINS / "unpack" / "scene.yaml"
+    monkeypatch.setattr(safe_yaml, "FORK_ABOVE", 10)          # every file counts as large
+    with solving(Deadline(60.0)):
+        forked = load_scene(path)
+    assert forked == load_scene(path)                         # the same scene as read in-process
+    with solving(Deadline(0.0)):
+        with pytest.raises(TimeLimitReached, match="while loading the scene"):
+            load_scene(path)
+    broken = tmp_path / "scene.yaml"                           # a fault found in the child names the file
+    broken.write_text(path.read_text().replace("bodies:", "bodies: [", 1))
+    with solving(Deadline(60.0)):
+        with pytest.raises(InputError, match="scene.yaml:.*YAML syntax error"):
+            load_scene(broken)

@@ -23,7 +23,6 @@ interrupted run (Ctrl-C, SIGTERM) writes no row: the interrupt ends the sweep, e
 from __future__ import annotations
 
 import gc
-import signal
 import sys
 import time
 
@@ -190,59 +189,13 @@ def solve_isolated(cfg: DictConfig, registry, problem) -> SolveResult:
     to 2.5 times as long late as alone. A forked child shares the loaded problem copy-on-write, so
     isolation costs milliseconds. Where fork does not exist, the run happens in this process.
     """
-    import multiprocessing as mp
-
-    from tampkit.errors import InputError, TampkitError
+    from tampkit.forked import can_fork, run_forked
     from tampkit.tamp.solve import solve
 
-    if "fork" not in mp.get_all_start_methods():
+    if not can_fork():
         return solve(cfg, registry, problem=problem)
     gc.collect()
-    ctx = mp.get_context("fork")
-    receive, send = ctx.Pipe(duplex=False)
-
-    def child() -> None:
-        # SIGTERM ends the child at once (it writes nothing); the parent, which holds the rows,
-        # turns its own SIGTERM into an interrupt
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
-        try:
-            send.send(("ok", solve(cfg, registry, problem=problem)))
-        except TampkitError as exc:
-            send.send(("input", str(exc)))
-        except KeyboardInterrupt:
-            send.send(("interrupt", ""))
-        except BaseException as exc:     # noqa: BLE001 - reported to the parent, which raises
-            send.send(("crash", f"{type(exc).__name__}: {exc}"))
-
-    proc = ctx.Process(target=child, daemon=True)
-    proc.start()
-    send.close()
-    try:
-        try:
-            kind, value = receive.recv()
-        except EOFError:
-            proc.join()
-            if proc.exitcode in (-signal.SIGINT, -signal.SIGTERM):
-                raise KeyboardInterrupt from None      # killed like the sweep: an interrupt
-            raise RuntimeError(f"a sweep run died (exit status {proc.exitcode})") from None
-    except BaseException:
-        # Ctrl-C, SIGTERM or a crash while the run is in progress: the run is abandoned. A child
-        # busy inside z3 or OMPL may not see a signal until that call returns, so it is killed
-        # rather than waited for.
-        if proc.is_alive():
-            proc.kill()
-        proc.join()
-        raise
-    finally:
-        receive.close()
-    proc.join()
-    if kind == "input":
-        raise InputError(value)
-    if kind == "interrupt":
-        raise KeyboardInterrupt
-    if kind == "crash":
-        raise RuntimeError(f"a sweep run failed: {value}")
-    return value
+    return run_forked(lambda: solve(cfg, registry, problem=problem), what="a sweep run")
 
 
 def run_single(ctx: RunContext) -> int:

@@ -1,0 +1,75 @@
+"""Running one function in a forked child: isolated from this process's state, and stoppable.
+
+Two kinds of work use it: a sweep's run, so that every run starts from the same heap, and reading
+a large scene file, whose C parser neither a time-limit check nor the alarm can reach. The child
+shares this process's memory copy-on-write, so it costs milliseconds; its answer comes back
+through a pipe. The child ends at SIGTERM (it writes nothing); the parent, which holds what must
+be kept, turns its own signals into an interrupt and kills the child on the way out.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import signal
+from typing import Any, Callable
+
+from tampkit.errors import InputError, TampkitError
+
+
+def can_fork() -> bool:
+    """Whether this platform can fork (not Windows)."""
+    return "fork" in mp.get_all_start_methods()
+
+
+def run_forked(fn: Callable[[], Any], timeout: float | None = None, what: str = "a child process") -> Any:
+    """fn() run in a forked child: its value, or its tampkit error / KeyboardInterrupt raised again here.
+
+    timeout: seconds to wait; past them the child is killed and TimeoutError raised. Any other
+    failure of the child is a RuntimeError naming what (the child's work).
+    """
+    ctx = mp.get_context("fork")
+    receive, send = ctx.Pipe(duplex=False)
+
+    def child() -> None:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        try:
+            send.send(("ok", fn()))
+        except InputError as exc:
+            send.send(("input", (exc.detail, exc.source, exc.line, exc.column)))
+        except TampkitError as exc:
+            send.send(("tampkit", str(exc)))
+        except KeyboardInterrupt:
+            send.send(("interrupt", None))
+        except BaseException as exc:     # noqa: BLE001 - reported to the parent, which raises
+            send.send(("crash", f"{type(exc).__name__}: {exc}"))
+
+    proc = ctx.Process(target=child, daemon=True)
+    proc.start()
+    send.close()
+    try:
+        if timeout is not None and not receive.poll(max(timeout, 0.0)):
+            raise TimeoutError(f"{what} did not finish within {timeout:g} s")
+        try:
+            kind, value = receive.recv()
+        except EOFError:
+            proc.join()
+            if proc.exitcode in (-signal.SIGINT, -signal.SIGTERM):
+                raise KeyboardInterrupt from None      # killed like this process: an interrupt
+            raise RuntimeError(f"{what} died (exit status {proc.exitcode})") from None
+    finally:
+        # an interrupt, a timeout or a crash while the child works: it is abandoned. A child busy
+        # inside z3 or OMPL may not see a signal until that call returns, so it is killed.
+        if proc.is_alive():
+            proc.kill()
+        proc.join()
+        receive.close()
+    if kind == "input":
+        message, source, line, column = value
+        raise InputError(message, source=source, line=line, column=column)
+    if kind == "tampkit":
+        raise TampkitError(value)
+    if kind == "interrupt":
+        raise KeyboardInterrupt
+    if kind == "crash":
+        raise RuntimeError(f"{what} failed: {value}")
+    return value
