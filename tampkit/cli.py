@@ -8,20 +8,19 @@ file, line or key; no traceback).
 
 from __future__ import annotations
 
+import os
+import sys
+import textwrap
 import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
 
-# time_limit bounds the whole command, start-up included: its clock starts when the CLI is imported
+from tampkit.errors import InputError, TampkitError
+from tampkit.limits import LimitReached, TimeLimitOverrun
+
+# time_limit bounds the whole command, start-up included: main() restarts this clock per call
 _STARTED = time.perf_counter()
-
-import os  # noqa: E402
-import sys  # noqa: E402
-import textwrap  # noqa: E402
-from dataclasses import dataclass  # noqa: E402
-from pathlib import Path  # noqa: E402
-from typing import Callable  # noqa: E402
-
-from tampkit.limits import LimitReached, TimeLimitOverrun  # noqa: E402
-from tampkit.errors import InputError, TampkitError  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -646,6 +645,8 @@ COMMANDS: dict[str, Command] = {c.name: c for c in _COMMAND_LIST}
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `tampkit` console script."""
+    global _STARTED
+    _STARTED = time.perf_counter()
     argv = list(sys.argv[1:] if argv is None else argv)
     os.environ.setdefault("HYDRA_FULL_ERROR", "0")
     if not argv or argv[0] in ("-h", "--help"):

@@ -14,6 +14,7 @@ import signal
 from typing import Any, Callable
 
 from tampkit.errors import InputError, TampkitError
+from tampkit.limits import LimitReached, TimeLimitOverrun
 
 
 def can_fork() -> bool:
@@ -24,8 +25,9 @@ def can_fork() -> bool:
 def run_forked(fn: Callable[[], Any], timeout: float | None = None, what: str = "a child process") -> Any:
     """fn() run in a forked child: its value, or its tampkit error / KeyboardInterrupt raised again here.
 
-    timeout: seconds to wait; past them the child is killed and TimeoutError raised. Any other
-    failure of the child is a RuntimeError naming what (the child's work).
+    timeout: seconds to wait; past them the child is killed and TimeoutError raised. A limit the
+    child reached comes back as LimitReached, a child killed from outside as a TampkitError, and a
+    crash (a bug) as a RuntimeError naming what (the child's work).
     """
     ctx = mp.get_context("fork")
     receive, send = ctx.Pipe(duplex=False)
@@ -36,6 +38,8 @@ def run_forked(fn: Callable[[], Any], timeout: float | None = None, what: str = 
             send.send(("ok", fn()))
         except InputError as exc:
             send.send(("input", (exc.detail, exc.source, exc.line, exc.column)))
+        except (LimitReached, TimeLimitOverrun) as exc:
+            send.send(("limit", str(exc)))
         except TampkitError as exc:
             send.send(("tampkit", str(exc)))
         except KeyboardInterrupt:
@@ -55,7 +59,8 @@ def run_forked(fn: Callable[[], Any], timeout: float | None = None, what: str = 
             proc.join()
             if proc.exitcode in (-signal.SIGINT, -signal.SIGTERM):
                 raise KeyboardInterrupt from None      # killed like this process: an interrupt
-            raise RuntimeError(f"{what} died (exit status {proc.exitcode})") from None
+            # killed from outside (the kernel's out-of-memory killer, a kill -9): no answer to report
+            raise TampkitError(f"{what} died (exit status {proc.exitcode}; out of memory?)") from None
     finally:
         # an interrupt, a timeout or a crash while the child works: it is abandoned. A child busy
         # inside z3 or OMPL may not see a signal until that call returns, so it is killed.
@@ -66,6 +71,8 @@ def run_forked(fn: Callable[[], Any], timeout: float | None = None, what: str = 
     if kind == "input":
         message, source, line, column = value
         raise InputError(message, source=source, line=line, column=column)
+    if kind == "limit":
+        raise LimitReached(value)
     if kind == "tampkit":
         raise TampkitError(value)
     if kind == "interrupt":

@@ -5,7 +5,8 @@ from a scheduler would therefore wait until the call returns, seconds later. Pyt
 handler writes the signal number to a wakeup file descriptor at once, however, so `install()` starts
 a watcher thread that reads it and cancels the C calls registered with `cancellable(...)` (z3's
 interrupt is made to be called from another thread). The call returns, and the Python handler
-raises KeyboardInterrupt as usual. Ctrl-C needs none of this: z3 catches SIGINT itself.
+raises KeyboardInterrupt as usual. The time limit's alarm (SIGALRM, see tampkit.limits) cancels
+them the same way. Ctrl-C needs none of this: z3 catches SIGINT itself.
 """
 
 from __future__ import annotations
@@ -32,12 +33,14 @@ def install() -> None:
     if threading.current_thread() is not threading.main_thread():
         return                        # tampkit called from a library's thread: signals are its business
     signal.signal(signal.SIGTERM, _raise_interrupt)
+    _TERMINATED.clear()               # a new command: an earlier SIGTERM (in-process callers) is past
     if _INSTALLED:
         return
     read, write = os.pipe()
     os.set_blocking(write, False)
-    if signal.set_wakeup_fd(write, warn_on_full_buffer=False) != -1:
-        signal.set_wakeup_fd(-1)      # someone else's (an event loop): keep the plain handler only
+    other = signal.set_wakeup_fd(write, warn_on_full_buffer=False)
+    if other != -1:
+        signal.set_wakeup_fd(other)   # someone else's (an event loop): theirs stays, the plain handler only
         os.close(read)
         os.close(write)
         return
@@ -52,8 +55,10 @@ def _watch(read: int) -> None:
         data = os.read(read, 512)
         if not data:
             return
-        if signal.SIGTERM in data:
-            _TERMINATED.set()
+        if signal.SIGTERM in data or signal.SIGALRM in data:
+            # SIGALRM: the time limit's alarm (tampkit.limits), which a C call would also outlast
+            if signal.SIGTERM in data:
+                _TERMINATED.set()
             with _LOCK:
                 cancels = list(_CANCEL.values())
             for cancel in cancels:

@@ -108,15 +108,21 @@ def solving(deadline: Deadline, size_limits: "SizeLimits | None" = None) -> Iter
     alarm = token.old_value in (None, Token.MISSING) and _can_alarm(deadline)
     if alarm:
         previous = signal.signal(signal.SIGALRM, _overrun)
+        _ARMED[0] = True
         signal.setitimer(signal.ITIMER_REAL, max(deadline.remaining(), 0.0) + OVERRUN_GRACE)
     try:
         yield deadline
     finally:
-        if alarm:
-            signal.setitimer(signal.ITIMER_REAL, 0)
-            signal.signal(signal.SIGALRM, previous)
-        _SIZES.reset(stoken)
-        _CURRENT.reset(token)
+        try:
+            if alarm:
+                # disarmed before anything else: an alarm arriving now is ignored, not raised
+                # inside this cleanup (which would skip the resets below)
+                _ARMED[0] = False
+                signal.setitimer(signal.ITIMER_REAL, 0)
+                signal.signal(signal.SIGALRM, previous)
+        finally:
+            _SIZES.reset(stoken)
+            _CURRENT.reset(token)
 
 
 def _can_alarm(deadline: Deadline) -> bool:
@@ -126,11 +132,15 @@ def _can_alarm(deadline: Deadline) -> bool:
 
 
 def _overrun(signum, frame) -> None:
+    if not _ARMED[0]:
+        return
+    _ARMED[0] = False           # one alarm, one interrupt: the cleanup it starts runs undisturbed
     d = _CURRENT.get()
     raise TimeLimitOverrun(_PHASE[0], d.limit if d is not None else math.nan)
 
 
 _PHASE = ["starting"]       # the last phase that called check(): what an alarm names
+_ARMED = [False]            # whether the alarm may still raise (main thread only: one at a time)
 
 
 def current() -> Deadline | None:

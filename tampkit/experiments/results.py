@@ -79,8 +79,9 @@ def row_problem(row: dict) -> str | None:
             return f"{k}: expected a number, got {v!r}"
     if not str(row["variant"]):
         return "variant: empty"
-    # Older versions recorded an interrupted run as an unsolved row; it is no result.
-    if not row["solved"] and "interrupt" in str(row["reason"]).lower():
+    # Older versions recorded an interrupted run as an unsolved row whose reason says so; it is
+    # no result (only the reason's start: a strategy's own reason may mention the word)
+    if not row["solved"] and str(row["reason"]).strip().lower().startswith(("interrupted", "keyboardinterrupt")):
         return INTERRUPTED
     return None
 

@@ -9,7 +9,6 @@ or summary.md) is a resume when both match, and bad input (exit 2) naming the ke
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -17,7 +16,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from tampkit.errors import InputError
-from tampkit.io import write_json
+from tampkit.io import read_json, write_json
 
 SETTINGS_FILE = "settings.json"
 RESULT_FILES = ("results.csv", "summary.md")
@@ -68,7 +67,7 @@ def recorded(out_dir: Path, varies: tuple[str, ...] = ()) -> RunSettings | None:
     path = out_dir / SETTINGS_FILE
     try:
         if path.is_file():
-            doc = json.loads(path.read_text(encoding="utf-8"))
+            doc = read_json(path, "settings record")
             if not (isinstance(doc, dict) and isinstance(doc.get("settings"), dict)):
                 raise ValueError("expected {experiment, settings}")
             values = {k: v for k, v in doc["settings"].items() if not _skipped(k, (*IGNORED, *varies))}
@@ -105,8 +104,11 @@ def check(out_dir: Path, current: RunSettings, varies: tuple[str, ...] = ()) -> 
         raise InputError(f"holds the results of {_what(before.experiment)} ({held}); this run is "
                          f"{_what(current.experiment)} and would replace them; use a new folder "
                          "(hydra.run.dir=DIR)", source=str(out_dir))
+    # a setting newer than the record (a folder made by an older tampkit) matches at its default
+    defaults = _defaults()
     keys = sorted(k for k in set(before.values) | set(current.values)
-                  if before.values.get(k, _ABSENT) != current.values.get(k, _ABSENT))
+                  if before.values.get(k, _ABSENT) != current.values.get(k, _ABSENT)
+                  and not (k not in before.values and current.values.get(k) == defaults.get(k, _ABSENT)))
     if keys:
         def side(values: dict) -> str:
             shown = ", ".join(f"{k}={_show(values[k])}" if k in values else f"no {k}" for k in keys[:5])
@@ -118,6 +120,13 @@ def check(out_dir: Path, current: RunSettings, varies: tuple[str, ...] = ()) -> 
 
 
 _ABSENT = object()
+
+
+def _defaults() -> dict[str, Any]:
+    """The top-level settings' defaults, flattened (tampkit.config's schema)."""
+    from tampkit.config import TampkitConfig
+
+    return _flatten(OmegaConf.to_container(OmegaConf.structured(TampkitConfig), enum_to_str=True))
 
 
 def _what(experiment: str) -> str:

@@ -488,9 +488,9 @@ class Grounder:
 
         actions: list[GroundAction] = []
         limits.sizes().refuse_ground_actions(len(accepted))
-        for (si, binding), (pre, effects) in sorted(accepted.items(),
-                                                   key=lambda kv: (self.schemas[kv[0][0]].name, kv[0][1])):
-            if not len(actions) & 4095:
+        for n, ((si, binding), (pre, effects)) in enumerate(sorted(
+                accepted.items(), key=lambda kv: (self.schemas[kv[0][0]].name, kv[0][1]))):
+            if not n & 4095:
                 limits.check("grounding")
             p = index_formula(pre)
             if p is False:

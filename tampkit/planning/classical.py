@@ -146,7 +146,8 @@ def classical_plan(task: GroundTask, constraints: Sequence[Constraint] = (), *,
     engine, params = PLANNERS[planner]
     problem, copies = compile_constraints(task, constraints)
     get_environment().credits_stream = None
-    timeout = None if deadline is None else max(1.0, deadline - time.perf_counter())
+    # its own timeout ends before the solve's alarm (0.5 s after the deadline) would interrupt it
+    timeout = None if deadline is None else max(0.05, deadline - time.perf_counter())
     try:
         # Fast Downward's driver writes its translation (output.sas) to the working directory:
         # two runs in one folder overwrite each other's, and the user's folder would fill up.

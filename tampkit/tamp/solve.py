@@ -94,11 +94,9 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
                 deadline.check("setting up the checkers")
                 result = strategy.solve(problem, pipeline, deadline, progress)
             except (LimitReached, TimeLimitOverrun) as exc:
-                # cut short before the strategy had an answer: what was measured so far, and why
-                result = SolveResult(False, [], SolveStats(), {}, reason=str(exc))
-                notes = list(problem.notes) if problem is not None else []
-                if problem is not None:
-                    result.stats.parse_time, result.stats.ground_time = problem.parse_time, problem.ground_time
+                result, notes = _cut_short(exc, problem)
+    except TimeLimitOverrun as exc:       # the alarm as the block ended: the same answer
+        result, notes = _cut_short(exc, problem)
     finally:
         if pipeline is not None:      # after the alarm is off: closing is never cut short
             pipeline.close()
@@ -118,6 +116,15 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
 
         result.scene = scene_document(problem.scene)
     return result
+
+
+def _cut_short(exc: BaseException, problem: TampProblem | None) -> tuple[SolveResult, list[str]]:
+    """The result of a solve that a limit cut short before the strategy had an answer: why, and what was measured."""
+    result = SolveResult(False, [], SolveStats(), {}, reason=str(exc))
+    if problem is None:
+        return result, []
+    result.stats.parse_time, result.stats.ground_time = problem.parse_time, problem.ground_time
+    return result, list(problem.notes)
 
 
 def _problem_section(cfg: DictConfig, reg, problem: TampProblem | None, seed: int, strategy: str,

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from tampkit.errors import InputError
 from tampkit.pddl.grounding import GroundTask
-from tampkit.world.geometry import Box, aabb_arrays, footprints_meet, footprints_meeting, penetration
+from tampkit.world.geometry import Box, aabb_arrays, footprints_meeting, penetration
 from tampkit.world.scene import Discretisation, Scene
 
 START_DEPTH = 1e-4      # metres: deeper interpenetration at the start is a scene error
@@ -36,9 +36,8 @@ def check_start_state(scene: Scene, disc: Discretisation, task: GroundTask) -> l
                     pairs.add((min(i, int(j)), max(i, int(j))))
     for i, j in sorted(pairs):
         a, b = bodies[i], bodies[j]
-        ba, bb = boxes[i], boxes[j]
-        if footprints_meet(ba, bb) and (depth := penetration(ba, bb)) > START_DEPTH:
-            raise InputError(f"bodies[{index[b.name]}] ({b.name}) intersects bodies[{index[a.name]}] "
+        if (depth := penetration(boxes[i], boxes[j])) > START_DEPTH:
+            raise InputError(f"bodies[{j}] ({b.name}) intersects bodies[{i}] "
                              f"({a.name}) by {depth * 1000:.1f} mm at the start", source=src)
     up = task.problem
     movable = {b.name for b in scene.movable}
