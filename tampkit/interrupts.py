@@ -20,11 +20,20 @@ from typing import Callable, Iterator
 _CANCEL: dict[int, Callable[[], None]] = {}      # what the watcher calls on SIGTERM, by registration
 _LOCK = threading.Lock()
 _TERMINATED = threading.Event()                   # a SIGTERM arrived (z3 then says only "canceled")
+_REQUESTED = threading.Event()                    # a SIGINT or SIGTERM arrived: the command must stop
 _INSTALLED = False
 
 
 def _raise_interrupt(signum, frame) -> None:
+    # remembered as well as raised: a KeyboardInterrupt that lands in a finalizer (a __del__ run
+    # by the garbage collector) is printed and swallowed by Python, and the work would go on
+    _REQUESTED.set()
     raise KeyboardInterrupt
+
+
+def requested() -> bool:
+    """Whether Ctrl-C or SIGTERM has arrived since install(): checked before a result is recorded."""
+    return _REQUESTED.is_set()
 
 
 def install() -> None:
@@ -33,7 +42,10 @@ def install() -> None:
     if threading.current_thread() is not threading.main_thread():
         return                        # tampkit called from a library's thread: signals are its business
     signal.signal(signal.SIGTERM, _raise_interrupt)
-    _TERMINATED.clear()               # a new command: an earlier SIGTERM (in-process callers) is past
+    if signal.getsignal(signal.SIGINT) in (signal.default_int_handler, _raise_interrupt):
+        signal.signal(signal.SIGINT, _raise_interrupt)    # (an ignored SIGINT, `nohup`, stays ignored)
+    _TERMINATED.clear()               # a new command: an earlier signal (in-process callers) is past
+    _REQUESTED.clear()
     if _INSTALLED:
         return
     read, write = os.pipe()
@@ -72,6 +84,7 @@ def _forget() -> None:
     global _INSTALLED
     _INSTALLED = False
     _TERMINATED.clear()
+    _REQUESTED.clear()
     try:
         signal.set_wakeup_fd(-1)
     except ValueError:

@@ -28,6 +28,7 @@ import time
 
 from omegaconf import DictConfig
 
+from tampkit import interrupts
 from tampkit.config import plain
 from tampkit.errors import InputError
 from tampkit.experiments import ExperimentSpec, RunContext
@@ -113,6 +114,8 @@ def run_sweep(ctx: RunContext) -> int:
                 _warm(run_cfg, ctx.registry, problems[key], warmed)
             t0 = time.perf_counter()
             result = solve_isolated(run_cfg, ctx.registry, problems[key])
+            if interrupts.requested():
+                raise KeyboardInterrupt      # arrived, but swallowed on the way: still no row for this run
             row = result_row(name, variant, result)
             # the run's place in the grid, also where the problem has no use for it (a domain
             # without a scene has no resolution), so that a resume finds it
