@@ -312,19 +312,12 @@ def group_options(group: str, reg) -> list[str]:
 def compose(overrides: list[str], reg, domain: dict[str, Any] | None = None) -> DictConfig:
     """Compose conf/config.yaml with overrides, set domain fields (paths need no override
     quoting), and validate the result against the plugins of registry reg."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_module
-    from hydra.core.global_hydra import GlobalHydra
-
     from tampkit.domain_pack import expand_domain_overrides
 
     prepare_config_store(reg)
     overrides = expand_domain_overrides(list(overrides))      # domain=PATH names a pack's files
-    if GlobalHydra.instance().is_initialized():
-        GlobalHydra.instance().clear()
     try:
-        with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
-            cfg = hydra_compose(config_name="config", overrides=list(overrides))
+        cfg = _hydra_compose(overrides)
     except InputError:
         raise
     except Exception as exc:  # hydra and omegaconf raise several kinds for bad overrides
@@ -349,18 +342,23 @@ def compose(overrides: list[str], reg, domain: dict[str, Any] | None = None) -> 
     return cfg
 
 
-def _culprit(overrides: list[str]) -> str | None:
-    """The first override that fails to compose on its own (to name it where Hydra's error names no key)."""
+def _hydra_compose(overrides: list[str]) -> DictConfig:
+    """conf/config.yaml composed by Hydra with overrides (Hydra's own errors raised as they come)."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
 
+    if GlobalHydra.instance().is_initialized():
+        GlobalHydra.instance().clear()
+    with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
+        return hydra_compose(config_name="config", overrides=list(overrides))
+
+
+def _culprit(overrides: list[str]) -> str | None:
+    """The first override that fails to compose on its own (to name it where Hydra's error names no key)."""
     for o in overrides:
-        if GlobalHydra.instance().is_initialized():
-            GlobalHydra.instance().clear()
         try:
-            with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
-                hydra_compose(config_name="config", overrides=[o])
+            _hydra_compose([o])
         except Exception:        # noqa: BLE001 - any failure marks the culprit
             return o
     return None

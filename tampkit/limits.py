@@ -81,10 +81,6 @@ class Deadline(float):
         """Seconds left (negative once passed)."""
         return float(self) - time.perf_counter()
 
-    def expired(self) -> bool:
-        """Whether the time is up."""
-        return time.perf_counter() >= float(self)
-
     def check(self, phase: str) -> None:
         """Raise TimeLimitReached(phase) once the time is up."""
         _PHASE[0] = phase
@@ -151,9 +147,10 @@ def current() -> Deadline | None:
 def check(phase: str) -> None:
     """Raise TimeLimitReached(phase) if the current deadline has passed (no-op outside a solve)."""
     d = _CURRENT.get()
-    _PHASE[0] = phase
-    if d is not None and time.perf_counter() >= float(d):
-        raise TimeLimitReached(phase, d.limit)
+    if d is None:
+        _PHASE[0] = phase
+    else:
+        d.check(phase)
 
 
 def sizes() -> "SizeLimits":
