@@ -19,3 +19,9 @@ tighten_budget: 10000000            # z3 resource units per attempt to shorten a
 upper_bound_planner: fast-downward  # fast-downward (LAMA, first plan) | fast-downward-opt | pyperplan
 recheck_screened: false             # true: before a longer plan is tried, re-admit what the screens
                                     # rejected at this horizon (shortest plans, more motion calls)
+screen_audits: 2                    # before the search deepens past a horizon that the screens' verdicts
+                                    # made unsatisfiable, the refiner re-checks this many of their
+                                    # rejections there (likeliest first); one found feasible re-admits them
+                                    # all at that horizon. 0: trust the screens until the last horizon
+screen_distrust: 3                  # switch the screens off once this many audited rejections were found
+                                    # feasible and they are at least as many as the confirmed ones (0: never)

@@ -62,7 +62,8 @@ def run_train(ctx: RunContext) -> int:
 
     from tampkit import __version__
     from tampkit.feasibility.checkpoint import write_checkpoint
-    from tampkit.feasibility.evaluation import metrics, predict, training_figure
+    from tampkit.feasibility.domain import trained_domain
+    from tampkit.feasibility.evaluation import degenerate, metrics, predict, training_figure
     from tampkit.feasibility.models import architecture, parameter_count
     from tampkit.feasibility.training import check_settings, train
 
@@ -96,6 +97,9 @@ def run_train(ctx: RunContext) -> int:
     model = result.model
     probs = predict(model, data, result.val_index, arch)
     val = metrics(probs, data.arrays["feasible"][result.val_index], 0.5)
+    bad = degenerate(probs, data.arrays["feasible"][result.val_index], 0.5)
+    domain = trained_domain(data.arrays["boxes"][result.train_index], data.arrays["roles"][result.train_index],
+                            data.setup.robot.base_pose.position, max(arch.image.size))
     card = {**_card_data(data),
             "command": _command(),
             "training": {**{k: tsettings[k] for k in ("batch_size", "lr", "split", "seed", "patience", "epochs",
@@ -106,6 +110,8 @@ def run_train(ctx: RunContext) -> int:
                          "seconds_per_10k_per_epoch": round(result.seconds_per_10k_per_epoch, 3),
                          "train_scenes": int(len(result.train_index)), "validation_scenes": int(len(result.val_index))},
             "metrics": {"validation": {**val, "dataset": str(data.path)}},
+            "trained_domain": domain.to_json(),
+            **({"degenerate": bad} if bad else {}),
             "tampkit_version": __version__,
             "created": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
     write_checkpoint(out, model, card)
@@ -115,7 +121,8 @@ def run_train(ctx: RunContext) -> int:
     w.writeheader()
     w.writerows(result.history)
     write_atomic(ctx.out_dir / "history.csv", buf.getvalue())
-    write_json(ctx.out_dir / "metrics.json", {**_flat(val), "split": "validation", "checkpoint": str(out)})
+    write_json(ctx.out_dir / "metrics.json", {**_flat(val), "split": "validation", "checkpoint": str(out),
+                                              "degenerate": bad})
     o = val["overall"]
     summary = (f"# {cfg.experiment.get('name', 'train')}\n\n"
                f"{arch.name}: {parameter_count(model)} parameters; {len(data)} scenes ({data.path}); "
@@ -124,7 +131,10 @@ def run_train(ctx: RunContext) -> int:
                f"Validation ({len(result.val_index)} scenes, threshold 0.5): accuracy {100 * o['accuracy']:.2f} %, "
                f"false feasible {100 * o['false_feasible_rate']:.2f} %, false infeasible "
                f"{100 * o['false_infeasible_rate']:.2f} %, ROC AUC {o['roc_auc']:.4f}.\n\n"
-               f"Checkpoint: {out} (model card: {out.with_suffix('.md')}).\n\n![training](training.png)\n")
+               f"Checkpoint: {out} (model card: {out.with_suffix('.md')}).\n\n"
+               + (f"**Warning: the model is degenerate**: {bad}. The card says so, and the `{arch.name}` checker "
+                  f"refuses it unless `checkers.{arch.name}.allow_degenerate=true`.\n\n" if bad else "")
+               + "![training](training.png)\n")
     write_atomic(ctx.out_dir / "summary.md", summary)
     console.print(summary.replace("![training](training.png)\n", f"curves: {ctx.out_dir / 'training.png'}"), soft_wrap=True)
     return 0
@@ -151,7 +161,7 @@ def run_evaluate(ctx: RunContext) -> int:
     from rich.console import Console
 
     from tampkit.feasibility.checkpoint import load_checkpoint, urdf_sha256
-    from tampkit.feasibility.evaluation import evaluation_figure, metrics, predict, sweep
+    from tampkit.feasibility.evaluation import degenerate, evaluation_figure, metrics, predict, sweep
     from tampkit.feasibility.learned import checker_settings, resolve_checkpoint
 
     cfg = ctx.cfg
@@ -170,9 +180,10 @@ def run_evaluate(ctx: RunContext) -> int:
     labels = data.arrays["feasible"]
     beta = float(settings["beta"])
     m = metrics(probs, labels, beta)
+    bad = degenerate(probs, labels, beta)
     report = {**_flat(m), "sweep": sweep(probs, labels), "dataset": str(data.path), "scenes": len(data),
               "dataset_seed": data.manifest["seed"], "dataset_manifest_sha256": data.checksum(),
-              "checkpoint": ckpt.path, "seconds": round(time.perf_counter() - t0, 3)}
+              "checkpoint": ckpt.path, "seconds": round(time.perf_counter() - t0, 3), "degenerate": bad}
     write_json(ctx.out_dir / "metrics.json", report)
     if cfg.experiment.get("record_in_card"):
         from tampkit.feasibility.checkpoint import record_in_card
@@ -181,6 +192,8 @@ def run_evaluate(ctx: RunContext) -> int:
                                                         "command": _command(),
                                                         "dataset_seed": data.manifest["seed"],
                                                         "dataset_manifest_sha256": data.checksum()})
+        if bad:
+            record_in_card(ckpt.path, "degenerate", bad)
         console.print(f"recorded these metrics in the model card of {ckpt.path}")
     evaluation_figure(probs, labels, f"{ckpt.arch.name} ({Path(ckpt.path).name}) on {data.path}",
                       ctx.out_dir / "evaluation.png")
@@ -193,6 +206,8 @@ def run_evaluate(ctx: RunContext) -> int:
     for d, v in m["per_direction"].items():
         lines.append(f"| {d} | {100 * v['accuracy']:.2f} % | {100 * v['false_feasible_rate']:.2f} % | "
                      f"{100 * v['false_infeasible_rate']:.2f} % | {v['roc_auc']:.4f} |")
+    if bad:
+        lines += ["", f"**Warning: the model is degenerate on this data**: {bad}."]
     lines += ["", "The paper's NFC: 93.6 % accuracy, 3.65 % false feasible, 2.74 % false infeasible.", "",
               "![evaluation](evaluation.png)", ""]
     text = "\n".join(lines)

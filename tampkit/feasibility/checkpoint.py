@@ -18,19 +18,33 @@ from pathlib import Path
 from typing import Any
 
 from tampkit.errors import InputError
-from tampkit.feasibility.models import Architecture, FeasibilityNet, parameter_count
+from tampkit.feasibility.architecture import Architecture, tensor_shapes
 from tampkit.io import write_atomic
 
 FORMAT = "tampkit-feasibility-checkpoint"
 FORMAT_VERSION = "1"
 
 
+MAX_CHECKPOINT_BYTES = 256 * 2**20   # far above any feasibility network; a larger file is refused unread
+MAX_CARD_BYTES = 1 * 2**20
+
+
 @dataclass
-class Checkpoint:
-    """A loaded checkpoint: its network (in eval mode), architecture and card."""
+class CheckpointData:
+    """A checkpoint read without torch: its arrays (numpy, float32), architecture and card."""
 
     path: str
-    model: FeasibilityNet
+    arch: Architecture
+    card: dict[str, Any]
+    tensors: dict[str, Any]
+
+
+@dataclass
+class Checkpoint:
+    """A loaded checkpoint: its network (torch, in eval mode), architecture and card."""
+
+    path: str
+    model: Any                 # tampkit.feasibility.models.FeasibilityNet
     arch: Architecture
     card: dict[str, Any]
 
@@ -43,9 +57,11 @@ def urdf_sha256(urdf: str) -> str:
         return ""
 
 
-def write_checkpoint(path: str | Path, model: FeasibilityNet, card: dict[str, Any]) -> Path:
-    """Write model and card to path (atomically), and the card as Markdown beside it."""
+def write_checkpoint(path: str | Path, model, card: dict[str, Any]) -> Path:
+    """Write model (a FeasibilityNet) and card to path (atomically), and the card as Markdown beside it."""
     from safetensors.torch import save
+
+    from tampkit.feasibility.models import parameter_count
 
     path = Path(path)
     card = {**card, "architecture": model.arch.to_json(), "parameters": parameter_count(model)}
@@ -70,9 +86,13 @@ def record_in_card(path: str | Path, key: str, value: Any) -> Path:
     return write_checkpoint(path, ckpt.model, card)
 
 
-def load_checkpoint(path: str | Path, key: str | None = None) -> Checkpoint:
-    """A checkpoint's network and card; InputError (naming the file, or key) for anything wrong with it."""
-    import torch
+def read_checkpoint(path: str | Path, key: str | None = None) -> CheckpointData:
+    """A checkpoint's arrays and card, without torch; InputError (naming the file, or key) for anything wrong.
+
+    The file's size, its card and every tensor's declared shape are checked against the
+    architecture before any tensor is read, so a damaged or edited file allocates nothing large.
+    """
+    import numpy as np
     from safetensors import SafetensorError, safe_open
 
     src = str(path)
@@ -80,39 +100,62 @@ def load_checkpoint(path: str | Path, key: str | None = None) -> Checkpoint:
     p = Path(path)
     if not p.is_file():
         raise InputError("checkpoint file not found", source=where)
+    size = p.stat().st_size
+    if size > MAX_CHECKPOINT_BYTES:
+        raise InputError(f"the file is {size / 2**20:.0f} MiB; a feasibility checkpoint is at most "
+                         f"{MAX_CHECKPOINT_BYTES // 2**20} MiB (this is not one)", source=where)
     try:
-        with safe_open(src, framework="pt") as f:
+        with safe_open(src, framework="numpy") as f:
             meta = f.metadata() or {}
-            tensors = {k: f.get_tensor(k) for k in f.keys()}
-    except (SafetensorError, OSError, ValueError, RuntimeError) as exc:
+            if meta.get("format") != FORMAT:
+                raise InputError(f"not a tampkit feasibility checkpoint (metadata format {meta.get('format')!r})",
+                                 source=where)
+            if meta.get("format_version") != FORMAT_VERSION:
+                raise InputError(f"checkpoint format version {meta.get('format_version')!r}; this tampkit reads "
+                                 f"{FORMAT_VERSION!r}", source=where)
+            if len(meta.get("card", "")) > MAX_CARD_BYTES:
+                raise InputError("the checkpoint's card is over 1 MiB: damaged", source=where)
+            try:
+                card = json.loads(meta.get("card", ""))
+                arch = Architecture.from_json(card["architecture"])
+            except (ValueError, KeyError, TypeError, AttributeError) as exc:
+                raise InputError(f"the checkpoint's card is damaged ({type(exc).__name__}: {exc})",
+                                 source=where) from None
+            if not isinstance(card, dict):
+                raise InputError("the checkpoint's card is damaged (not a JSON object)", source=where)
+            expected = tensor_shapes(arch)
+            names = set(f.keys())
+            missing = sorted(set(expected) - names)
+            extra = sorted(names - set(expected))
+            if missing or extra:
+                raise InputError(f"the tensors do not match the architecture in its card (missing: {missing[:3]}, "
+                                 f"unexpected: {extra[:3]})", source=where)
+            for name, shape in expected.items():
+                have = tuple(f.get_slice(name).get_shape())
+                if have != shape:
+                    raise InputError(f"tensor {name} is {have}, the architecture needs {shape}", source=where)
+            tensors = {k: f.get_tensor(k) for k in sorted(expected)}
+    except (SafetensorError, OSError, ValueError, RuntimeError, OverflowError) as exc:
         raise InputError(f"not a readable safetensors checkpoint ({exc})", source=where) from None
-    if meta.get("format") != FORMAT:
-        raise InputError(f"not a tampkit feasibility checkpoint (metadata format {meta.get('format')!r})",
-                         source=where)
-    if meta.get("format_version") != FORMAT_VERSION:
-        raise InputError(f"checkpoint format version {meta.get('format_version')!r}; this tampkit reads "
-                         f"{FORMAT_VERSION!r}", source=where)
-    try:
-        card = json.loads(meta.get("card", ""))
-        arch = Architecture.from_json(card["architecture"])
-    except (ValueError, KeyError, TypeError) as exc:
-        raise InputError(f"the checkpoint's card is damaged ({type(exc).__name__}: {exc})", source=where) from None
-    model = FeasibilityNet(arch)
-    expected = model.state_dict()
-    missing = sorted(set(expected) - set(tensors))
-    extra = sorted(set(tensors) - set(expected))
-    if missing or extra:
-        raise InputError(f"the tensors do not match the architecture in its card (missing: {missing[:3]}, "
-                         f"unexpected: {extra[:3]})", source=where)
-    for name, t in expected.items():
-        if tuple(tensors[name].shape) != tuple(t.shape):
-            raise InputError(f"tensor {name} is {tuple(tensors[name].shape)}, the architecture needs "
-                             f"{tuple(t.shape)}", source=where)
-        if not torch.isfinite(tensors[name]).all():
+    for name, t in tensors.items():
+        if t.dtype != np.float32:
+            raise InputError(f"tensor {name} is {t.dtype}, expected float32", source=where)
+        if not np.isfinite(t).all():
             raise InputError(f"tensor {name} holds non-finite numbers", source=where)
-    model.load_state_dict(tensors)
+    return CheckpointData(src, arch, card, tensors)
+
+
+def load_checkpoint(path: str | Path, key: str | None = None) -> Checkpoint:
+    """A checkpoint as a torch network (for training and evaluation); checked as read_checkpoint checks it."""
+    import torch
+
+    from tampkit.feasibility.models import FeasibilityNet
+
+    data = read_checkpoint(path, key)
+    model = FeasibilityNet(data.arch)
+    model.load_state_dict({k: torch.from_numpy(v.copy()) for k, v in data.tensors.items()})
     model.eval()
-    return Checkpoint(src, model, arch, card)
+    return Checkpoint(data.path, model, data.arch, data.card)
 
 
 def check_robot(ckpt: Checkpoint, scene, key: str) -> None:
@@ -153,6 +196,8 @@ def card_markdown(card: dict[str, Any], name: str) -> str:
              f"A tampkit learned feasibility checker (`{a.get('name')}`): it predicts, per grasp direction "
              "(+x -x +y -y +z), whether the motion checker would find a pick of the target feasible; "
              "place queries are asked as picks at the placing pose.", "",
+             *([f"**Degenerate: {card['degenerate']}.** The checker refuses this checkpoint unless "
+                f"`checkers.{a.get('name')}.allow_degenerate=true`.", ""] if card.get("degenerate") else []),
              "## Architecture", "",
              f"- image: {img.get('name')}, {img.get('size')} m at {img.get('pixels')} pixels, centred on the "
              f"{img.get('centre')}; 2 channels (target; other bodies), heights / {img.get('height_scale')} m",
@@ -189,6 +234,20 @@ def card_markdown(card: dict[str, Any], name: str) -> str:
                       (f", seed {block.get('dataset_seed')}" if block.get("dataset_seed") is not None else ""),
                       *( [f"- command: `{block['command']}`"] if block.get("command") else []),
                       ""]
+    d = card.get("trained_domain")
+    if d:
+        cm = lambda v: " x ".join(f"{100 * x:.1f}" for x in v)     # noqa: E731
+        lines += ["## What it knows (queries outside are passed to the motion checker unscreened)", "",
+                  f"- target size {cm([2 * x for x in d['target_half_extents_min']])} to "
+                  f"{cm([2 * x for x in d['target_half_extents_max']])} cm (footprint sides sorted, then height)",
+                  f"- target bottom {d['reach'][0]:.2f}-{d['reach'][1]:.2f} m from the robot base, "
+                  f"{d['height'][0]:+.2f} to {d['height'][1]:+.2f} m above it",
+                  f"- up to {d['neighbours_max']} movable neighbours in the {d['window']:.2f} m window, tops up to "
+                  f"{d['neighbour_top_max']:.2f} m above the target's bottom, at most "
+                  f"{2 * d['neighbour_half_extent_max']:.2f} m wide; up to {d['statics_max']} static bodies "
+                  "besides the support",
+                  f"- turned boxes: {'yes' if d['turned'] else 'no'}; bodies above the target: "
+                  f"{'yes' if d['overhead'] else 'no'}; {d['scenes']} training scenes", ""]
     lines += [f"tampkit {card.get('tampkit_version')}, {card.get('created', '')}", ""]
     return "\n".join(lines)
 

@@ -67,6 +67,34 @@ def metrics(probs: np.ndarray, labels: np.ndarray, threshold: float = 0.5) -> di
     return {"threshold": threshold, "overall": overall, "per_direction": per}
 
 
+AUC_FLOOR = 0.75          # below it a model ranks feasible and infeasible scenes barely better than chance
+ONE_CLASS = 0.005         # a model that answers one class for all but this share of samples says nothing
+
+
+def degenerate(probs: np.ndarray, labels: np.ndarray, threshold: float = 0.5) -> str:
+    """Why a model's predictions are degenerate ("" when they are not): one class everywhere, or ROC AUC under AUC_FLOOR.
+
+    Accuracy hides both: where 88 % of the labels are "infeasible", a model that rejects every
+    query is 88 % accurate, and as a screen it rejects every step of every plan.
+    """
+    pred = np.asarray(probs) > threshold
+    lab = np.asarray(labels).astype(bool)
+    if pred.size == 0:
+        return ""
+    share = float(pred.mean())
+    if lab.any() and not lab.all():
+        if share < ONE_CLASS:
+            return (f"it answers 'infeasible' to {100 * (1 - share):.1f} % of the samples at threshold "
+                    f"{threshold:g} ({100 * lab.mean():.1f} % are feasible)")
+        if share > 1 - ONE_CLASS:
+            return (f"it answers 'feasible' to {100 * share:.1f} % of the samples at threshold {threshold:g} "
+                    f"({100 * lab.mean():.1f} % are feasible)")
+    auc = roc_auc(probs, labels)
+    if auc == auc and auc < AUC_FLOOR:
+        return f"ROC AUC {auc:.3f}, under the floor {AUC_FLOOR}"
+    return ""
+
+
 def sweep(probs: np.ndarray, labels: np.ndarray, thresholds=THRESHOLDS) -> list[dict]:
     """The overall rates at each threshold."""
     return [{"threshold": float(t), **{k: v for k, v in confusion(probs, labels, float(t)).items()

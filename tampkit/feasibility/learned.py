@@ -10,9 +10,15 @@ The culprits of a rejection are the movable bodies inside the image's window: th
 nothing else that can move, so while the target and those bodies stay where they are it would
 answer the same, which is what IDTMP's `relevant` generalisation needs.
 
+The network runs in numpy (tampkit/feasibility/inference.py) on the checkpoint's arrays: loading a
+checker imports no torch. A query outside the ranges the model card records (tampkit/feasibility/
+domain.py) is not screened: the answer is "feasible" with `details["abstained"]` set, so the refiner
+decides it. A checkpoint whose card marks it degenerate (one class everywhere, or a ROC AUC under
+the floor) is refused unless `allow_degenerate` is set.
+
 Settings: `checkers.nfc.checkpoint` (default: the NFC shipped with tampkit), `checkers.nfc.beta`,
-`checkers.nfc.threads`; the same for `dvh` (no DVH checkpoint ships: train one with
-`tampkit run +experiment=train_dvh` and pass its path).
+`checkers.nfc.threads`, `checkers.nfc.abstain`, `checkers.nfc.allow_degenerate`; the same for `dvh`
+(no DVH checkpoint ships: train one with `tampkit run +experiment=train_dvh` and pass its path).
 """
 
 from __future__ import annotations
@@ -32,10 +38,13 @@ from tampkit.world.scene import DIRECTIONS
 CHECKPOINTS = Path(__file__).resolve().parent / "checkpoints"
 SHIPPED = {"nfc": CHECKPOINTS / "nfc.safetensors"}
 DEFAULTS: dict[str, Any] = {
-    "checkpoint": "",        # a .safetensors file; empty: the shipped one
-    "beta": 0.5,             # feasible when the predicted probability exceeds beta
-    "threads": 1,            # torch CPU threads for the forward pass
+    "checkpoint": "",          # a .safetensors file; empty: the shipped one
+    "beta": 0.5,               # feasible when the predicted probability exceeds beta
+    "threads": 1,              # BLAS threads for the forward pass
+    "abstain": True,           # queries outside the card's trained ranges go to the refiner unscreened
+    "allow_degenerate": False,  # use a checkpoint whose card marks it degenerate
 }
+MAX_THREADS = 64
 CENTRES = {"nfc": "target", "dvh": "support"}
 
 
@@ -48,8 +57,12 @@ def checker_settings(name: str, settings: Mapping[str, Any]) -> dict[str, Any]:
     beta = s["beta"]
     if isinstance(beta, bool) or not isinstance(beta, (int, float)) or not 0.0 <= beta <= 1.0:
         raise InputError(f"expected a probability from 0 to 1, got {beta!r}", source=f"checkers.{name}.beta")
-    if isinstance(s["threads"], bool) or not isinstance(s["threads"], int) or s["threads"] < 1:
-        raise InputError(f"expected a positive whole number, got {s['threads']!r}", source=f"checkers.{name}.threads")
+    if isinstance(s["threads"], bool) or not isinstance(s["threads"], int) or not 1 <= s["threads"] <= MAX_THREADS:
+        raise InputError(f"expected a whole number from 1 to {MAX_THREADS}, got {s['threads']!r}",
+                         source=f"checkers.{name}.threads")
+    for flag in ("abstain", "allow_degenerate"):
+        if not isinstance(s[flag], bool):
+            raise InputError(f"expected true or false, got {s[flag]!r}", source=f"checkers.{name}.{flag}")
     if not isinstance(s["checkpoint"], str):
         raise InputError(f"expected a file path, got {s['checkpoint']!r}", source=f"checkers.{name}.checkpoint")
     return s
@@ -71,28 +84,38 @@ class LearnedChecker:
     refines = False
 
     def __init__(self, name: str, context: CheckerContext):
-        import torch    # imported here: registering the checker must not cost torch's import (a second)
+        from tampkit.feasibility.checkpoint import check_robot, read_checkpoint
+        from tampkit.feasibility.domain import TrainedDomain
+        from tampkit.feasibility.inference import NumpyNet
 
-        from tampkit.feasibility.checkpoint import check_robot, load_checkpoint
-
+        t0 = time.perf_counter()
         self.name = name
         self.settings = checker_settings(name, dict(context.settings or {}))
         key = f"checkers.{name}.checkpoint"
-        self.ckpt = load_checkpoint(resolve_checkpoint(name, self.settings["checkpoint"]), key=key)
+        self.ckpt = read_checkpoint(resolve_checkpoint(name, self.settings["checkpoint"]), key=key)
         want = CENTRES.get(name)
         if want and self.ckpt.arch.image.centre != want:
             raise InputError(f"checkpoint {self.ckpt.path} is a {self.ckpt.arch.name} network on {self.ckpt.arch.image.name} "
                              f"images (centred on the {self.ckpt.arch.image.centre}); {name} needs images centred on "
                              f"the {want}", source=key)
+        degenerate = self.ckpt.card.get("degenerate")
+        if degenerate and not self.settings["allow_degenerate"]:
+            raise InputError(f"checkpoint {self.ckpt.path} is marked degenerate in its card ({degenerate}): it would "
+                             f"screen out feasible steps wholesale; set checkers.{name}.allow_degenerate=true to use "
+                             "it anyway", source=key)
         self.scene = context.scene
         check_robot(self.ckpt, self.scene, key)
         self.beta = float(self.settings["beta"])
         self.base = self.scene.robot.base_pose
         self.views = images.ViewBuilder(self.scene)
-        torch.set_num_threads(int(self.settings["threads"]))
-        # images come channels-last (images.render): the layout torch's CPU convolutions are fastest in
-        self.ckpt.model.to(memory_format=torch.channels_last)
-        self._torch = torch
+        self.net = NumpyNet(self.ckpt.arch, self.ckpt.tensors)
+        domain = self.ckpt.card.get("trained_domain")
+        self.domain = TrainedDomain.from_json(domain) if domain and self.settings["abstain"] else None
+        self.threads = int(self.settings["threads"])
+        self.abstained = 0
+        # the same view gives the same answer: IDTMP asks the same steps again in every plan that shares them
+        self._answers: dict[tuple, np.ndarray] = {}
+        self.load_time = time.perf_counter() - t0
 
     def close(self) -> None:
         """Nothing to release (the network lives in this process)."""
@@ -102,12 +125,14 @@ class LearnedChecker:
         return self.check_batch([query])[0]
 
     CHUNK = 64      # queries per forward pass: larger batches fall out of the CPU caches
+    MAX_ANSWERS = 200_000
 
     def check_batch(self, queries: Sequence[FeasibilityQuery]) -> list[FeasibilityResult]:
-        """Answer queries with one forward pass per CHUNK of them."""
+        """Answer queries with one forward pass per CHUNK of them (those outside the trained ranges abstained)."""
         out: list[FeasibilityResult] = []
-        for k in range(0, len(queries), self.CHUNK):
-            out += self._check_chunk(queries[k:k + self.CHUNK])
+        with _blas_threads(self.threads):
+            for k in range(0, len(queries), self.CHUNK):
+                out += self._check_chunk(queries[k:k + self.CHUNK])
         return out
 
     def _check_chunk(self, queries: Sequence[FeasibilityQuery]) -> list[FeasibilityResult]:
@@ -123,24 +148,51 @@ class LearnedChecker:
             views.append((boxes, roles))
             names.append(who)
             dirs.append(DIRECTIONS.index(self.direction(q)))
-        boxes, roles = images.stack_views(views)
-        arch = self.ckpt.arch
-        img, feat, g = images.network_inputs(boxes, roles, arch.image, self.base, arch.canonical)
-        torch = self._torch
-        with torch.inference_mode():
-            probs = torch.sigmoid(self.ckpt.model(torch.from_numpy(img), torch.from_numpy(feat))).numpy()
-        if g is not None:
-            probs = symmetry.to_original(probs, g)
+        keys = [(b.tobytes(), r.tobytes()) for b, r in views]
+        why = [self.domain.outside(b, r, self.base.position) if self.domain is not None else ""
+               for b, r in views]
+        probs = np.zeros((len(queries), len(DIRECTIONS)), np.float64)
+        asked = []
+        for k, key in enumerate(keys):
+            if why[k]:
+                continue
+            known = self._answers.get(key)
+            if known is None:
+                asked.append(k)
+            else:
+                probs[k] = known
+        if asked:
+            unique = {keys[k]: k for k in asked}          # a view twice in one batch is computed once
+            first = list(unique.values())
+            boxes, roles = images.stack_views([views[k] for k in first])
+            arch = self.ckpt.arch
+            img, feat, g = images.network_inputs(boxes, roles, arch.image, self.base, arch.canonical)
+            p = _sigmoid(self.net(img, feat))
+            if g is not None:
+                p = symmetry.to_original(p, g)
+            if len(self._answers) > self.MAX_ANSWERS:
+                self._answers.clear()
+            for row, k in zip(p, first):
+                self._answers[keys[k]] = row
+            for k in asked:
+                probs[k] = self._answers[keys[k]]
         dt = (time.perf_counter() - t0) / len(queries)
         out = []
         for k, q in enumerate(queries):
+            direction = DIRECTIONS[dirs[k]]
+            if why[k]:
+                self.abstained += 1
+                out.append(FeasibilityResult(True, self.name, time=dt,
+                                             reason=f"{self.name} abstained: {why[k]}",
+                                             details={"direction": direction, "abstained": why[k]}))
+                continue
             p = float(probs[k, dirs[k]])
             ok = p > self.beta
             culprits = () if ok else self._in_window(views[k], names[k])
             out.append(FeasibilityResult(
                 ok, self.name, probability=p, culprits=culprits, time=dt,
                 reason="" if ok else f"{self.name}: p(feasible) = {p:.3f} <= beta {self.beta:g}",
-                details={"direction": DIRECTIONS[dirs[k]]}))
+                details={"direction": direction}))
         return out
 
     def direction(self, q: FeasibilityQuery) -> str:
@@ -170,6 +222,28 @@ class LearnedChecker:
             if role == NEIGHBOUR and abs(row[0] - centre[0]) <= hw + r and abs(row[1] - centre[1]) <= hh + r:
                 out.append(name)
         return tuple(sorted(out))
+
+
+def _sigmoid(x: np.ndarray) -> np.ndarray:
+    """The logistic function without overflow warnings for large logits."""
+    return 0.5 * (1.0 + np.tanh(0.5 * np.asarray(x, np.float64)))
+
+
+_BLAS = None
+
+
+def _blas_threads(n: int):
+    """A context that limits the BLAS library's threads to n while the network runs.
+
+    More threads than the work needs only contend for the cores on a loaded machine; the
+    controller (threadpoolctl) is made once per process, each limit then costs microseconds.
+    """
+    global _BLAS
+    if _BLAS is None:
+        from threadpoolctl import ThreadpoolController
+
+        _BLAS = ThreadpoolController()
+    return _BLAS.limit(limits=n, user_api="blas")
 
 
 def nfc_factory(context: CheckerContext) -> LearnedChecker:

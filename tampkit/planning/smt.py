@@ -117,7 +117,8 @@ class SmtPlanner:
                  lift_soft_at_last_horizon: bool = True, encoding: str = "auto",
                  optimality: str = "auto", proof_budget: int = 10_000_000,
                  tighten_budget: int = 10_000_000, upper_bound_planner: str = "fast-downward",
-                 recheck_screened: bool = False):
+                 recheck_screened: bool = False, pause_on_soft: bool = False):
+        t0 = time.perf_counter()        # the solver's creation counts as encoding
         if optimality not in OPTIMALITY:
             raise ValueError(f"unknown optimality {optimality!r} (choose from {', '.join(OPTIMALITY)})")
         self.task = task
@@ -140,6 +141,8 @@ class SmtPlanner:
         self.tighten_budget = tighten_budget
         self.upper_bound_planner = upper_bound_planner
         self.recheck_screened = recheck_screened
+        self.pause_on_soft = pause_on_soft
+        self.paused = False                # next_plan stopped before deepening past a screened horizon
         self.proven_shortest = False       # of the last plan returned (see next_plan)
         self.over_budget = False
         self._asked_bound = False
@@ -150,7 +153,6 @@ class SmtPlanner:
         self._last_horizon_cleared = False
         self._first_plan_k: int | None = None
         self.timed_out = False             # the last call stopped at its deadline
-        t0 = time.perf_counter()
         self.enc = make_encoding(task, self.env, encoding, invariants)
         self.stats.encoding = self.enc.name
         self.stats.invariant_groups = int(self.enc.stats.get("invariant_groups", self.enc.stats.get("groups", 0)))
@@ -373,8 +375,11 @@ class SmtPlanner:
         screen's verdicts) are lifted, then, if the horizon is exhausted again, every constraint
         is cleared (once, if enabled); each time the search starts again from the shortest horizon
         that had a plan, so that plans rejected earlier are reconsidered, shortest first. None when
-        the last horizon is exhausted or the deadline has passed.
+        the last horizon is exhausted or the deadline has passed; with pause_on_soft, also None
+        (and ``paused`` set) when a horizon below the last is exhausted while screens' verdicts are
+        in force: the caller then calls deepen() or readmit_here().
         """
+        self.paused = False
         while True:
             if deadline is not None and time.perf_counter() > deadline:
                 self.timed_out = True
@@ -427,7 +432,24 @@ class SmtPlanner:
                 self.lift_soft()
                 self._floor, self._floor_screened = self.k, False
                 continue
+            if self.pause_on_soft and self.soft_count and not bounded:
+                # the caller audits the screens' verdicts at this horizon, then calls deepen() or
+                # readmit_here() (see Idtmp's screen audits)
+                self.paused = True
+                return None
             self.k += 1
+
+    def deepen(self) -> None:
+        """After a pause: go on to the next horizon, the screens' verdicts kept."""
+        self.paused = False
+        self.k += 1
+
+    def readmit_here(self) -> int:
+        """After a pause: lift the screens' verdicts and search this horizon again; returns how many were lifted."""
+        self.paused = False
+        n = self.lift_soft()
+        self._floor, self._floor_screened = self.k, False
+        return n
 
     def _restart(self) -> None:
         self.k = self._first_plan_k if self._first_plan_k is not None else 0

@@ -68,6 +68,8 @@ DEFAULTS: dict[str, Any] = {
     "tighten_budget": 10_000_000,
     "upper_bound_planner": "fast-downward",
     "recheck_screened": False,
+    "screen_audits": 2,
+    "screen_distrust": 3,
 }
 
 
@@ -108,6 +110,10 @@ class Idtmp:
             if s.get(key) not in allowed:
                 raise InputError(f"expected one of {', '.join(allowed)}, got {s.get(key)!r}",
                                  source=f"strategy.{key}")
+        for key in ("screen_audits", "screen_distrust"):
+            v = s[key]
+            if not isinstance(v, int) or isinstance(v, bool) or not 0 <= v <= 1000:
+                raise InputError(f"must be a whole number from 0 to 1000, got {v!r}", source=f"strategy.{key}")
         for key in ("proof_budget", "tighten_budget"):
             if not isinstance(s[key], int) or isinstance(s[key], bool) or s[key] <= 0:
                 raise InputError(f"must be a positive integer (z3 resource units), got {s[key]!r}",
@@ -123,7 +129,8 @@ class Idtmp:
                           encoding=s["encoding"], optimality=s["optimality"],
                           proof_budget=int(s["proof_budget"]), tighten_budget=int(s["tighten_budget"]),
                           upper_bound_planner=s["upper_bound_planner"],
-                          recheck_screened=bool(s["recheck_screened"]))
+                          recheck_screened=bool(s["recheck_screened"]),
+                          pause_on_soft=int(s["screen_audits"]) > 0)
 
     # -- the loop ----------------------------------------------------------------------------
     def solve(self, problem: TampProblem, pipeline: FeasibilityPipeline | None, deadline: float,
@@ -138,10 +145,18 @@ class Idtmp:
         planner = self._make_planner(task)
         cache: dict[tuple[int, ...], _Refined] = {}
         cleared_seen = lifts_seen = 0
-        screens_on = True
+        audited_solution = False
+        self._screens_on = True
+        self._screened_here: list[tuple] = []  # (plan, screened failure) since the search reached this horizon
+        self._audits = {"confirmed": 0, "falsified": 0, "inconclusive": 0}
         self._soft: list[tuple] = []          # what the screens rejected, while it is a soft constraint
+        self._soft_keys: set[tuple] = set()
+        self._siblings: dict[tuple, list] = {}
+        self._task = task
         self._readmitted: set[tuple] = set()   # ... and once lifted: the refiner decides these alone
         self._screen_rejections = 0
+        self._check_time = self._feasibility_in_check = 0.0   # interface time: the one less the other
+        self._learn_time = self._encode_in_learn = 0.0
         self._wall_limited = 0                 # refiner answers that wall time, not a count, decided
         reason = ""
         steps: list[PlanStep] | None = None
@@ -152,6 +167,19 @@ class Idtmp:
             while task.goal is not False:
                 limits.mark(f"searching for a task plan at horizon {planner.k}")
                 plan = planner.next_plan(deadline)
+                if plan is None and getattr(planner, "paused", False):
+                    # horizon k is exhausted while screens' verdicts are in force: before the search
+                    # deepens, the refiner re-checks the likeliest of them (docs/learning.md)
+                    limits.mark(f"auditing the screens at horizon {planner.k}")
+                    found = self._audit_horizon(problem, pipeline, planner, cache, stats, deadline, notes)
+                    if found is None:
+                        reason = f"time limit reached while auditing the screens at horizon {planner.k}"
+                        break
+                    if found:
+                        plan, steps = found
+                        audited_solution = True
+                        break
+                    continue
                 if plan is None:
                     reason = (f"time limit reached at horizon {planner.k}"
                               if planner.timed_out or time.perf_counter() > deadline
@@ -163,8 +191,10 @@ class Idtmp:
                     # rejected are re-admitted, and the refiner decides them from now on.
                     lifts_seen = planner.stats.lifts
                     self._readmitted.update(self._soft)
-                    notes.append(f"horizon {planner.max_horizon} exhausted: {len(self._soft)} screen rejection(s) "
-                                 "re-admitted, the refiner decides them")
+                    self._soft_keys = set()
+                    if self._soft:
+                        notes.append(f"horizon {planner.k} exhausted: {len(self._soft)} screen rejection(s) "
+                                     "re-admitted, the refiner decides them")
                     self._soft = []
                 if planner.stats.cleared != cleared_seen:
                     # Constraints were cleared at the last horizon: plans excluded by an over-general
@@ -173,8 +203,8 @@ class Idtmp:
                     # make a solvable problem unsolvable).
                     cleared_seen = planner.stats.cleared
                     cache = {k: v for k, v in cache.items() if v.after is not None}
-                    if pipeline is not None and pipeline.screens and screens_on:
-                        screens_on = False
+                    if pipeline is not None and pipeline.screens and self._screens_on:
+                        self._screens_on = False
                         notes.append("learned constraints cleared at the last horizon: screens "
                                      f"{[c.name for c in pipeline.screens]} switched off, the refiner decides alone")
                 if iface is None or pipeline is None:
@@ -182,7 +212,10 @@ class Idtmp:
                     failure = None
                 else:
                     limits.mark("checking a plan's steps")
-                    outcome = self._check(problem, pipeline, plan, cache, stats, screens_on, deadline)
+                    outcome = self._check(problem, pipeline, plan, cache, stats, self._screens_on, deadline)
+                    if isinstance(outcome, _Failure) and outcome.screened and self._in_doubt():
+                        # the screen has been wrong lately: the refiner checks this plan too
+                        outcome = self._audit_plan(problem, pipeline, plan, outcome, cache, stats, deadline, notes)
                     if outcome is None:
                         reason = f"time limit reached while refining a plan at horizon {planner.k}"
                         break
@@ -192,21 +225,15 @@ class Idtmp:
                         failure, steps = None, outcome
                 if failure is None:
                     assert steps is not None
-                    ok, why, dt = validate_plan(task, plan)
-                    stats.validation_time += dt
-                    if not ok:
-                        # The SMT encoding and the validator disagree: a bug, never a returned plan.
-                        raise RuntimeError(f"internal error: plan {[str(a) for a in plan]} is invalid: {why}")
-                    if iface is not None:
-                        limits.mark("re-checking a plan densely")
-                        geo = self._verify_geometry(problem, steps)
-                        if geo:
-                            notes.append(f"dense replay rejected a plan: {geo[0]}")
-                            planner.block_plan(plan)
-                            steps = None
-                            continue
-                    break
+                    if self._verified(problem, plan, steps, stats, notes):
+                        break
+                    planner.block_plan(plan)
+                    steps = None
+                    continue
                 self._learn(planner, plan, failure, iface)
+                if failure.screened:
+                    self._screened_here.append((plan, failure))
+                    self._learn_siblings(planner, plan, failure, iface, pipeline)
                 if progress is not None:
                     progress({"plans_tried": stats.plans_tried, "horizon": planner.k,
                               "solver_calls": planner.stats.solver_calls,
@@ -220,20 +247,31 @@ class Idtmp:
         ps = planner.stats
         stats.solver_calls = ps.solver_calls
         stats.task_time = ps.solve_time + ps.encode_time
+        stats.encode_time, stats.solve_time = ps.encode_time, ps.solve_time
+        stats.interface_time = max(0.0, self._check_time - self._feasibility_in_check)
+        stats.learn_time = max(0.0, self._learn_time - self._encode_in_learn)
         stats.horizon = planner.k if steps is None else len(steps)   # the deepest horizon searched
         stats.encoding = ps.encoding
-        stats.proven_shortest = bool(steps is not None and planner.proven_shortest)
+        stats.proven_shortest = bool(steps is not None and planner.proven_shortest and not audited_solution)
         stats.upper_bound = ps.upper_bound
         stats.learned_constraints = ps.learned
         stats.cleared_constraints = ps.cleared
         stats.readmitted = ps.lifted
         stats.screen_rejections = self._screen_rejections
+        stats.screen_audits = sum(self._audits.values())
+        stats.screen_falsified = self._audits["falsified"]
         if pipeline is not None:
             for c in pipeline.screens:
                 st = pipeline.stats.get(c.name)
                 if st:
                     stats.classifier_calls += st.calls
                     stats.feasibility_time += st.time
+                    stats.screen_abstained += st.abstained
+                    asked = st.calls - st.abstained
+                    if asked >= 10 and st.rejected > 0.9 * asked:
+                        notes.append(f"warning: screen {c.name!r} rejected {st.rejected} of the {asked} queries it "
+                                     "answered on this problem: a degenerate model, or scenes unlike its "
+                                     "training data? (tampkit check asks it one step at a time)")
             if pipeline.refiner is not None and pipeline.refiner.name in pipeline.stats:
                 st = pipeline.stats[pipeline.refiner.name]
                 stats.motion_calls = st.calls
@@ -248,11 +286,112 @@ class Idtmp:
         solved = steps is not None
         return SolveResult(solved, steps or [], stats, {}, "" if solved else reason, notes=notes)
 
+    # -- verifying and auditing --------------------------------------------------------------
+    def _verified(self, problem: TampProblem, plan: list[GroundAction], steps: list[PlanStep],
+                  stats: SolveStats, notes: list[str]) -> bool:
+        """Whether a plan whose every step was found feasible passes the validator and the dense replay."""
+        ok, why, dt = validate_plan(problem.task, plan)
+        stats.validation_time += dt
+        if not ok:
+            # The SMT encoding and the validator disagree: a bug, never a returned plan.
+            raise RuntimeError(f"internal error: plan {[str(a) for a in plan]} is invalid: {why}")
+        if problem.interface is None:
+            return True
+        limits.mark("re-checking a plan densely")
+        t0 = time.perf_counter()
+        geo = self._verify_geometry(problem, steps)
+        stats.verify_time += time.perf_counter() - t0
+        if geo:
+            notes.append(f"dense replay rejected a plan: {geo[0]}")
+        return not geo
+
+    def _in_doubt(self) -> bool:
+        """The audits have found the screens wrong too often to trust their rejections unchecked."""
+        a = self._audits
+        return a["falsified"] > 0 and a["confirmed"] < 4 * a["falsified"]
+
+    def _audit_plan(self, problem: TampProblem, pipeline: FeasibilityPipeline, plan: list[GroundAction],
+                    screened: _Failure, cache: dict, stats: SolveStats, deadline: float,
+                    notes: list[str]) -> _Failure | list[PlanStep] | None:
+        """The refiner's answer to a plan a screen rejected (at screened.index), counted as an audit.
+
+        confirmed: the refiner fails the plan at the step the screen rejected; falsified: it finds
+        that step feasible (the screen was wrong); inconclusive: an earlier step fails. After
+        screen_distrust falsified audits outnumbering the confirmed ones, the screens are switched off.
+        """
+        outcome = self._check(problem, pipeline, plan, cache, stats, False, deadline)
+        if outcome is None:
+            return None
+        if isinstance(outcome, _Failure):
+            verdict = ("confirmed" if outcome.index == screened.index else
+                       "inconclusive" if outcome.index < screened.index else "falsified")
+        else:
+            verdict = "falsified"
+        self._audits[verdict] += 1
+        a = self._audits
+        distrust = int(self.settings["screen_distrust"])
+        if (self._screens_on and verdict == "falsified" and distrust and a["falsified"] >= distrust
+                and a["falsified"] >= a["confirmed"]):
+            self._screens_on = False
+            names = [c.name for c in pipeline.screens]
+            notes.append(f"warning: screens {names} switched off: the refiner found {a['falsified']} of their "
+                         f"rejections feasible against {a['confirmed']} confirmed (strategy.screen_distrust)")
+        return outcome
+
+    def _audit_horizon(self, problem: TampProblem, pipeline: FeasibilityPipeline | None, planner,
+                       cache: dict, stats: SolveStats, deadline: float, notes: list[str]):
+        """At a horizon the screens' verdicts made unsatisfiable: audit the likeliest rejections.
+
+        The rejected plans of this horizon with the highest p(feasible) at the rejected step (up
+        to screen_audits) go to the refiner. A feasible one that passes verification is returned
+        ((plan, steps)); if any rejection is falsified, the screens' verdicts are lifted and the
+        horizon is searched again (the refiner decides what they rejected); otherwise the search
+        deepens with the verdicts kept. Returns () when the search goes on, None at the deadline.
+        """
+        here, self._screened_here = self._screened_here, []
+        falsified = False
+        if pipeline is not None and self._screens_on:
+            here.sort(key=lambda pf: -(pf[1].result.probability or 0.0))
+            for plan, screened in here[: int(self.settings["screen_audits"])]:
+                outcome = self._audit_plan(problem, pipeline, plan, screened, cache, stats, deadline, notes)
+                if outcome is None:
+                    return None
+                if isinstance(outcome, _Failure):
+                    falsified |= outcome.index > screened.index
+                    self._learn(planner, plan, outcome, problem.interface)
+                    continue
+                if self._verified(problem, plan, outcome, stats, notes):
+                    return plan, outcome
+                planner.block_plan(plan)
+                falsified = True
+        if falsified or not self._screens_on:
+            n = len(self._soft)
+            self._readmitted.update(self._soft)
+            self._soft, self._soft_keys = [], set()
+            planner.readmit_here()
+            if n:
+                notes.append(f"horizon {planner.k}: {n} screen rejection(s) re-admitted (an audit found a rejected "
+                             "step feasible, or the screens are off): the refiner decides them")
+        else:
+            planner.deepen()
+        return ()
+
     # -- checking one plan -------------------------------------------------------------------
     def _check(self, problem: TampProblem, pipeline: FeasibilityPipeline, plan: list[GroundAction],
                cache: dict, stats: SolveStats, screens_on: bool = True,
                deadline: float | None = None) -> _Failure | list[PlanStep] | None:
         """The first failed step, or the refined steps; None when the deadline passes."""
+        t0 = time.perf_counter()
+        before = sum(st.time for st in pipeline.stats.values())
+        try:
+            return self._check_steps(problem, pipeline, plan, cache, stats, screens_on, deadline)
+        finally:
+            self._check_time += time.perf_counter() - t0
+            self._feasibility_in_check += sum(st.time for st in pipeline.stats.values()) - before
+
+    def _check_steps(self, problem: TampProblem, pipeline: FeasibilityPipeline, plan: list[GroundAction],
+                     cache: dict, stats: SolveStats, screens_on: bool,
+                     deadline: float | None) -> _Failure | list[PlanStep] | None:
         task, iface = problem.task, problem.interface
         assert iface is not None
         atoms = [task.init]
@@ -315,6 +454,15 @@ class Idtmp:
         return ("forbid", plan[failure.index].index, tuple(premise))
 
     def _learn(self, planner: SmtPlanner, plan: list[GroundAction], failure: _Failure, iface) -> None:
+        t0 = time.perf_counter()
+        encode0 = planner.stats.encode_time
+        try:
+            self._learn_constraints(planner, plan, failure, iface)
+        finally:
+            self._learn_time += time.perf_counter() - t0
+            self._encode_in_learn += planner.stats.encode_time - encode0
+
+    def _learn_constraints(self, planner: SmtPlanner, plan: list[GroundAction], failure: _Failure, iface) -> None:
         key = self._key(plan, failure, iface)
         if key[0] == "forbid" and not failure.screened and self.settings["generalisation"] == "relevant":
             # the refiner said which part of the step failed: learn by cause (see TaskMotionInterface.lessons)
@@ -328,7 +476,56 @@ class Idtmp:
             planner.forbid(key[1], key[2], soft=failure.screened)
         if failure.screened:
             self._soft.append(key)
+            self._soft_keys.add(key)
             self._screen_rejections += 1
+
+    def _learn_siblings(self, planner: SmtPlanner, plan: list[GroundAction], failure: _Failure, iface,
+                        pipeline: FeasibilityPipeline) -> None:
+        """A screen's rejection, generalised as far as the screen's own input reaches.
+
+        A screen sees the body, where it is picked or placed, and the bodies around it: the same
+        body picked in another direction, or placed at another location, from the same state is a
+        sibling query it answers in the same batch (the directions are outputs of one forward pass).
+        Every sibling the screens reject is learned at once, as the failed step is, so the planner
+        does not propose them one plan at a time.
+        """
+        if self.settings["generalisation"] == "plan" or iface is None or not pipeline.screens:
+            return
+        t0 = time.perf_counter()
+        learn0, screen0 = self._learn_time, sum(st.time for st in pipeline.stats.values())
+        action = plan[failure.index]
+        kind, body, direction = iface.describe(action)
+        here = iface.location_of(action)
+        q = failure.query
+        siblings = []
+        for a in self._sibling_actions(iface, kind, body, direction if kind == "place" else None):
+            if a.index == action.index or (kind == "pick" and iface.location_of(a) != here):
+                continue
+            sq = iface.query(a, q.state)
+            if sq is not None:
+                siblings.append((a, sq))
+        for i, res in (pipeline.screen_all([sq for _, sq in siblings]) if siblings else []):
+            a, sq = siblings[i]
+            sib = _Failure(failure.index, sq, res, failure.atoms, screened=True, trace=failure.trace)
+            key = self._key([*plan[:failure.index], a], sib, iface)
+            if key not in self._readmitted and key not in self._soft_keys:
+                self._learn(planner, [*plan[:failure.index], a], sib, iface)
+        screened = sum(st.time for st in pipeline.stats.values()) - screen0
+        self._check_time += time.perf_counter() - t0 - (self._learn_time - learn0)
+        self._feasibility_in_check += screened
+
+    def _sibling_actions(self, iface, kind: str, body: str, direction: str | None) -> list[GroundAction]:
+        """The ground actions of this kind on body (with this grasp direction, if given), by index."""
+        key = (kind, body, direction)
+        found = self._siblings.get(key)
+        if found is None:
+            found = []
+            for a in self._task.actions:
+                k, b, d = iface.describe(a)
+                if k == kind and b == body and (direction is None or d == direction):
+                    found.append(a)
+            self._siblings[key] = found
+        return found
 
     def _verify_geometry(self, problem: TampProblem, steps: list[PlanStep]) -> list[str]:
         from tampkit.world.replay import check_plan_document, scene_document

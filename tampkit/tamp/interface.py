@@ -88,6 +88,11 @@ class TaskMotionInterface:
         kind, bi, _, di = p
         return kind, self.bindings.body_of(action.args[bi]), self._direction(action, di)
 
+    def location_of(self, action: GroundAction) -> str | None:
+        """The location argument of a pick or place action (None for other actions, or when unbound)."""
+        p = self._params.get(action.name)
+        return action.args[p[2]] if p is not None and p[2] is not None else None
+
     def _direction(self, action: GroundAction, di: int | None) -> str:
         if di is None:
             return self.bindings.default_direction

@@ -16,6 +16,7 @@ class CheckerStats:
 
     calls: int = 0
     rejected: int = 0
+    abstained: int = 0          # queries a screen passed on unanswered (outside what it knows)
     time: float = 0.0
 
 
@@ -41,6 +42,7 @@ class FeasibilityPipeline:
         st.calls += 1
         st.time += dt
         st.rejected += not res.feasible
+        st.abstained += bool(res.details.get("abstained"))
         return res
 
     def screen(self, query: FeasibilityQuery) -> FeasibilityResult | None:
@@ -79,6 +81,7 @@ class FeasibilityPipeline:
             st.time += time.perf_counter() - t0
             st.calls += len(todo)
             for (i, _), res in zip(todo, results):
+                st.abstained += bool(res.details.get("abstained"))
                 if not res.feasible:
                     rejected[i] = res
                     st.rejected += 1

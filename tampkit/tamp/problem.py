@@ -68,5 +68,7 @@ def build_problem(name: str, domain_file: str, problem_file: str, scene_file: st
     if scene is not None:
         limits.check("checking the start state")
         notes.extend(check_start_state(scene, disc, task))
+    # grounding's time includes connecting the task to the scene and checking the start state
     return TampProblem(name, pddl, task, scene, disc, interface,
-                       disc.resolution if disc else None, t1 - t0 - startup, t2 - t1, notes, startup)
+                       disc.resolution if disc else None, t1 - t0 - startup, time.perf_counter() - t1, notes,
+                       startup)

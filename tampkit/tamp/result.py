@@ -51,11 +51,21 @@ class SolveStats:
     horizon: int = 0
     parse_time: float = 0.0
     ground_time: float = 0.0
-    validation_time: float = 0.0
+    validation_time: float = 0.0      # unified-planning's validator
+    verify_time: float = 0.0          # the dense geometric replay of a found plan
+    encode_time: float = 0.0          # the task planner's encoding (part of task_time)
+    solve_time: float = 0.0           # its solver calls (the rest of task_time)
+    setup_time: float = 0.0           # building the strategy and the feasibility pipeline (models, physics)
+    interface_time: float = 0.0       # following plans through the geometry: queries, world states
+    learn_time: float = 0.0           # turning failures into constraints (premises, lessons)
+    other_time: float = 0.0           # the rest of total_time (set-up, results)
     learned_constraints: int = 0
     cleared_constraints: int = 0
     screen_rejections: int = 0        # plans failed by a screen (soft constraints learned)
-    readmitted: int = 0               # screen rejections re-admitted when the last horizon was exhausted
+    readmitted: int = 0               # screen rejections re-admitted (falsified audits, the last horizon)
+    screen_abstained: int = 0         # queries a screen passed to the refiner unanswered (outside its training)
+    screen_audits: int = 0            # screen rejections the refiner re-checked
+    screen_falsified: int = 0         # ... and found feasible (the screen was wrong)
     atoms: int = 0
     ground_actions: int = 0
     locations: int = 0
@@ -119,9 +129,15 @@ class SolveResult:
                 ("plans_refined", s.plans_refined), ("horizon", s.horizon),
                 ("encoding", s.encoding or "-"),
                 ("parse+ground", f"{s.parse_time:.3f} + {s.ground_time:.3f} s"),
+                ("other phases", f"set-up {s.setup_time:.3f}, interface {s.interface_time:.3f}, "
+                                 f"learning {s.learn_time:.3f}, validation {s.validation_time:.3f}, "
+                                 f"replay {s.verify_time:.3f}, rest {s.other_time:.3f} s"),
                 ("atoms / ground actions", f"{s.atoms} / {s.ground_actions}")]
         if s.locations:
             rows.append(("locations", s.locations))
+        if s.screen_audits or s.screen_abstained:
+            rows.append(("screens", f"{s.screen_rejections} rejections, {s.screen_audits} audited "
+                                    f"({s.screen_falsified} found feasible), {s.screen_abstained} abstained"))
         for name, c in sorted(self.checkers.items()):
             rows.append((f"checker {name}", f"{c['calls']} calls, {c['rejected']} rejected, {c['time']:.3f} s"))
         lines.extend(f"  {k:24s} {v}" for k, v in rows)

@@ -82,6 +82,7 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
                 deadline.check("starting up")
                 if problem is None:
                     problem = load(cfg, reg)
+                t_setup = time.perf_counter()
                 strategy = strat_spec.factory(strat_settings, seed)
                 notes = list(problem.notes)
                 if problem.scene is not None:
@@ -91,8 +92,10 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
                 elif strat_spec.needs_scene:
                     raise InputError(f"strategy {strat_spec.name!r} needs a scene; domain {problem.name!r} "
                                      "has none", source="strategy")
+                setup_time = time.perf_counter() - t_setup
                 deadline.check("setting up the checkers")
                 result = strategy.solve(problem, pipeline, deadline, progress)
+                result.stats.setup_time = setup_time
             except (LimitReached, TimeLimitOverrun) as exc:
                 result, notes = _cut_short(exc, problem)
     except TimeLimitOverrun as exc:       # the alarm as the block ended: the same answer
@@ -115,7 +118,16 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
         from tampkit.world.replay import scene_document
 
         result.scene = scene_document(problem.scene)
+    account_time(result.stats)
     return result
+
+
+def account_time(stats: SolveStats) -> None:
+    """Set other_time: what total_time holds beyond the phases measured one by one."""
+    s = stats
+    phases = (s.parse_time + s.ground_time + s.setup_time + s.encode_time + s.solve_time
+              + s.feasibility_time + s.interface_time + s.learn_time + s.validation_time + s.verify_time)
+    s.other_time = max(0.0, s.total_time - phases)
 
 
 def _cut_short(exc: BaseException, problem: TampProblem | None) -> tuple[SolveResult, list[str]]:

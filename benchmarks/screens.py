@@ -1,0 +1,115 @@
+"""Learned screens against plain IDTMP on every shipped pack: is IDTMP-NFC ever slower?
+
+    python benchmarks/screens.py                                  # every pack at 0.02 m, seeds 0-2
+    python benchmarks/screens.py --packs unpack clutter --resolution 0.04
+    python benchmarks/screens.py --checkpoint reject.safetensors  # a screen that is wrong (see --reject-all)
+    python benchmarks/screens.py --reject-all                     # the shipped NFC doctored to reject every query
+
+Each run is a whole `tampkit solve` process (a fresh interpreter, as a user runs it) writing its plan
+document; the table reports medians over the seeds of the document's `total_time` (parse, ground,
+checker set-up, search, motion, verification), plans refined, motion time and the plan's length, and
+the ratio IDTMP-NFC / plain in the same run. Variants run interleaved (plain, NFC, plain, NFC, ...)
+so that load on this noisy 2-core machine falls on both alike. Prints a Markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+PACKS = ("unpack", "clutter", "regrasp", "pack", "stack")
+
+
+def _doctored(path: Path) -> Path:
+    """The shipped NFC with its output layer set to answer p(feasible) = 2e-9 to everything."""
+    import numpy as np
+    from safetensors import safe_open
+    from safetensors.numpy import save_file
+
+    from tampkit.feasibility.learned import SHIPPED
+
+    with safe_open(str(SHIPPED["nfc"]), framework="numpy") as f:
+        meta, tensors = f.metadata(), {k: f.get_tensor(k) for k in f.keys()}
+    last = max(int(k.split(".")[1]) for k in tensors if k.startswith("dense."))
+    tensors[f"dense.{last}.weight"] = np.zeros_like(tensors[f"dense.{last}.weight"])
+    tensors[f"dense.{last}.bias"] = np.full_like(tensors[f"dense.{last}.bias"], -20.0)
+    save_file(tensors, str(path), metadata=meta)
+    return path
+
+
+def _run(pack: str, overrides: list[str], out: Path, timeout: float) -> dict:
+    cmd = [str(Path(sys.executable).parent / "tampkit"), "solve", pack, *overrides, "--quiet", "--json", str(out)]
+    try:
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return {"solved": False, "error": "timeout"}
+    if not out.is_file():
+        return {"solved": False, "error": (r.stderr or r.stdout).strip()[-300:]}
+    doc = json.loads(out.read_text())
+    s = doc["stats"]
+    return {"solved": doc["solved"], "length": len(doc["plan"]), "total": s["total_time"],
+            "refined": s["plans_refined"], "motion": s["motion_time"], "solver": s["solver_calls"],
+            "audits": s.get("screen_audits", 0), "falsified": s.get("screen_falsified", 0)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--packs", nargs="+", default=list(PACKS))
+    ap.add_argument("--resolution", type=float, default=0.02)
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--generalisation", default="relevant")
+    ap.add_argument("--checkpoint", help="checkers.nfc.checkpoint for the NFC runs (default: the shipped one)")
+    ap.add_argument("--reject-all", action="store_true", help="use the shipped NFC doctored to reject everything")
+    ap.add_argument("--timeout", type=float, default=300.0)
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as t:
+        tmp = Path(t)
+        nfc = ["feasibility=nfc"]
+        ckpt = _doctored(tmp / "reject.safetensors") if args.reject_all else args.checkpoint
+        if ckpt:
+            nfc.append(f"checkers.nfc.checkpoint={ckpt}")
+        rows = []
+        for pack in args.packs:
+            runs: dict[str, list[dict]] = {"plain": [], "nfc": []}
+            for seed in range(args.seeds):
+                base = [f"resolution={args.resolution}", f"seed={seed}", f"generalisation={args.generalisation}"]
+                for name, extra in (("plain", []), ("nfc", nfc)):
+                    res = _run(pack, base + extra, tmp / f"{pack}-{name}-{seed}.json", args.timeout)
+                    runs[name].append(res)
+                    print(f"{pack} seed {seed} {name}: {res}", file=sys.stderr, flush=True)
+            rows.append((pack, runs))
+    print(f"\n{len(args.packs)} packs at {args.resolution} m, `{args.generalisation}`, {args.seeds} seeds, "
+          f"medians; NFC: {'doctored to reject every query' if args.reject_all else ckpt or 'shipped'}; "
+          f"{os.cpu_count()} cores\n")
+    print("| pack | plain: total s / refined / motion s / actions | NFC: total s / refined / motion s / actions "
+          "| audits / falsified | NFC / plain total | same length |")
+    print("|---|---|---|---|---|---|")
+    for pack, runs in rows:
+        cells = []
+        for name in ("plain", "nfc"):
+            ok = [r for r in runs[name] if r["solved"]]
+            if len(ok) < len(runs[name]):
+                cells.append(f"{len(ok)}/{len(runs[name])} solved")
+                continue
+            med = {k: statistics.median(r[k] for r in ok) for k in ("total", "refined", "motion", "length",
+                                                                      "audits", "falsified")}
+            cells.append(med)
+        if all(isinstance(c, dict) for c in cells):
+            p, n = cells
+            same = all(a["length"] == b["length"] for a, b in zip(runs["plain"], runs["nfc"]))
+            print(f"| {pack} | {p['total']:.2f} / {p['refined']:g} / {p['motion']:.2f} / {p['length']:g} | "
+                  f"{n['total']:.2f} / {n['refined']:g} / {n['motion']:.2f} / {n['length']:g} | "
+                  f"{n['audits']:g} / {n['falsified']:g} | {n['total'] / p['total']:.2f} | {'yes' if same else 'NO'} |")
+        else:
+            print(f"| {pack} | {cells[0] if isinstance(cells[0], str) else 'ok'} | "
+                  f"{cells[1] if isinstance(cells[1], str) else 'ok'} | | | |")
+
+
+if __name__ == "__main__":
+    main()
