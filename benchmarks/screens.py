@@ -8,7 +8,8 @@
 Each run is a whole `tampkit solve` process (a fresh interpreter, as a user runs it) writing its plan
 document; the table reports medians over the seeds of the document's `total_time` (parse, ground,
 checker set-up, search, motion, verification), plans refined, motion time and the plan's length, and
-the ratio IDTMP-NFC / plain in the same run. Variants run interleaved (plain, NFC, plain, NFC, ...)
+the ratio IDTMP-NFC / plain in the same run, of wall time and of CPU time (`cpu_time`, the same span in
+the solving process's CPU seconds, which load on the machine does not inflate). Variants run interleaved (plain, NFC, plain, NFC, ...)
 so that load on this noisy 2-core machine falls on both alike. Prints a Markdown table.
 """
 
@@ -53,7 +54,7 @@ def _run(pack: str, overrides: list[str], out: Path, timeout: float) -> dict:
         return {"solved": False, "error": (r.stderr or r.stdout).strip()[-300:]}
     doc = json.loads(out.read_text())
     s = doc["stats"]
-    return {"solved": doc["solved"], "length": len(doc["plan"]), "total": s["total_time"],
+    return {"solved": doc["solved"], "length": len(doc["plan"]), "total": s["total_time"], "cpu": s["cpu_time"],
             "refined": s["plans_refined"], "motion": s["motion_time"], "solver": s["solver_calls"],
             "audits": s.get("screen_audits", 0), "falsified": s.get("screen_falsified", 0)}
 
@@ -67,6 +68,8 @@ def main() -> None:
     ap.add_argument("--checkpoint", help="checkers.nfc.checkpoint for the NFC runs (default: the shipped one)")
     ap.add_argument("--reject-all", action="store_true", help="use the shipped NFC doctored to reject everything")
     ap.add_argument("--timeout", type=float, default=300.0)
+    ap.add_argument("--nfc-overrides", nargs="*", default=[], help="more overrides for the NFC runs, e.g. "
+                    "strategy.screen_audits=0 (the screens' verdicts trusted until the last horizon)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as t:
         tmp = Path(t)
@@ -74,6 +77,7 @@ def main() -> None:
         ckpt = _doctored(tmp / "reject.safetensors") if args.reject_all else args.checkpoint
         if ckpt:
             nfc.append(f"checkers.nfc.checkpoint={ckpt}")
+        nfc += args.nfc_overrides
         rows = []
         for pack in args.packs:
             runs: dict[str, list[dict]] = {"plain": [], "nfc": []}
@@ -85,10 +89,11 @@ def main() -> None:
                     print(f"{pack} seed {seed} {name}: {res}", file=sys.stderr, flush=True)
             rows.append((pack, runs))
     print(f"\n{len(args.packs)} packs at {args.resolution} m, `{args.generalisation}`, {args.seeds} seeds, "
-          f"medians; NFC: {'doctored to reject every query' if args.reject_all else ckpt or 'shipped'}; "
+          f"medians; NFC: {'doctored to reject every query' if args.reject_all else ckpt or 'shipped'}"
+          f"{' with ' + ' '.join(args.nfc_overrides) if args.nfc_overrides else ''}; "
           f"{os.cpu_count()} cores\n")
     print("| pack | plain: total s / refined / motion s / actions | NFC: total s / refined / motion s / actions "
-          "| audits / falsified | NFC / plain total | same length |")
+          "| audits / falsified | NFC / plain: total (CPU) | same length |")
     print("|---|---|---|---|---|---|")
     for pack, runs in rows:
         cells = []
@@ -97,7 +102,7 @@ def main() -> None:
             if len(ok) < len(runs[name]):
                 cells.append(f"{len(ok)}/{len(runs[name])} solved")
                 continue
-            med = {k: statistics.median(r[k] for r in ok) for k in ("total", "refined", "motion", "length",
+            med = {k: statistics.median(r[k] for r in ok) for k in ("total", "cpu", "refined", "motion", "length",
                                                                       "audits", "falsified")}
             cells.append(med)
         if all(isinstance(c, dict) for c in cells):
@@ -105,7 +110,8 @@ def main() -> None:
             same = all(a["length"] == b["length"] for a, b in zip(runs["plain"], runs["nfc"]))
             print(f"| {pack} | {p['total']:.2f} / {p['refined']:g} / {p['motion']:.2f} / {p['length']:g} | "
                   f"{n['total']:.2f} / {n['refined']:g} / {n['motion']:.2f} / {n['length']:g} | "
-                  f"{n['audits']:g} / {n['falsified']:g} | {n['total'] / p['total']:.2f} | {'yes' if same else 'NO'} |")
+                  f"{n['audits']:g} / {n['falsified']:g} | {n['total'] / p['total']:.2f} ({n['cpu'] / p['cpu']:.2f}) | "
+                  f"{'yes' if same else 'NO'} |")
         else:
             print(f"| {pack} | {cells[0] if isinstance(cells[0], str) else 'ok'} | "
                   f"{cells[1] if isinstance(cells[1], str) else 'ok'} | | | |")

@@ -25,3 +25,6 @@ screen_audits: 2                    # before the search deepens past a horizon t
                                     # all at that horizon. 0: trust the screens until the last horizon
 screen_distrust: 3                  # switch the screens off once this many audited rejections were found
                                     # feasible and they are at least as many as the confirmed ones (0: never)
+screen_siblings: true               # a screen's rejection also learns the sibling queries it rejects in the
+                                    # same batch: the body picked in its other directions, placed at its other
+                                    # locations, from the same state

@@ -70,6 +70,7 @@ DEFAULTS: dict[str, Any] = {
     "recheck_screened": False,
     "screen_audits": 2,
     "screen_distrust": 3,
+    "screen_siblings": True,
 }
 
 
@@ -110,6 +111,8 @@ class Idtmp:
             if s.get(key) not in allowed:
                 raise InputError(f"expected one of {', '.join(allowed)}, got {s.get(key)!r}",
                                  source=f"strategy.{key}")
+        if not isinstance(s["screen_siblings"], bool):
+            raise InputError(f"expected true or false, got {s['screen_siblings']!r}", source="strategy.screen_siblings")
         for key in ("screen_audits", "screen_distrust"):
             v = s[key]
             if not isinstance(v, int) or isinstance(v, bool) or not 0 <= v <= 1000:
@@ -152,6 +155,7 @@ class Idtmp:
         self._soft: list[tuple] = []          # what the screens rejected, while it is a soft constraint
         self._soft_keys: set[tuple] = set()
         self._siblings: dict[tuple, list] = {}
+        self._place_rejections: dict[tuple, int] = {}
         self._task = task
         self._readmitted: set[tuple] = set()   # ... and once lifted: the refiner decides these alone
         self._screen_rejections = 0
@@ -487,14 +491,22 @@ class Idtmp:
         body picked in another direction, or placed at another location, from the same state is a
         sibling query it answers in the same batch (the directions are outputs of one forward pass).
         Every sibling the screens reject is learned at once, as the failed step is, so the planner
-        does not propose them one plan at a time.
+        does not propose them one plan at a time. Places' siblings are scored from the second
+        rejection of the body's places in that direction on.
         """
-        if self.settings["generalisation"] == "plan" or iface is None or not pipeline.screens:
+        if (self.settings["generalisation"] == "plan" or iface is None or not pipeline.screens
+                or not self.settings["screen_siblings"]):
             return
         t0 = time.perf_counter()
         learn0, screen0 = self._learn_time, sum(st.time for st in pipeline.stats.values())
         action = plan[failure.index]
         kind, body, direction = iface.describe(action)
+        if kind == "place":
+            # a place has a sibling at every location: score them once the screen has rejected this
+            # body's places in this direction again (a single rejection is often all there is)
+            seen = self._place_rejections[(body, direction)] = self._place_rejections.get((body, direction), 0) + 1
+            if seen < 2:
+                return
         here = iface.location_of(action)
         q = failure.query
         siblings = []

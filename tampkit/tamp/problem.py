@@ -29,6 +29,7 @@ class TampProblem:
     ground_time: float = 0.0
     notes: list[str] = field(default_factory=list)
     startup_time: float = 0.0       # importing unified-planning on first use: not parse time
+    startup_cpu_time: float = 0.0
 
 
 def build_problem(name: str, domain_file: str, problem_file: str, scene_file: str | None = None,
@@ -48,7 +49,9 @@ def build_problem(name: str, domain_file: str, problem_file: str, scene_file: st
         gen, settings = locations(scene) if locations is not None else (None, None)
         disc = discretise(scene, resolution if resolution is not None else 0.04, gen, settings, seed)
     limits.check("starting the PDDL reader")
+    c0 = time.process_time()
     startup = import_unified_planning()
+    startup_cpu = time.process_time() - c0
     limits.check("parsing the PDDL")
     pddl = load_problem(domain_file, problem_file)
     if scene is not None:
@@ -71,4 +74,4 @@ def build_problem(name: str, domain_file: str, problem_file: str, scene_file: st
     # grounding's time includes connecting the task to the scene and checking the start state
     return TampProblem(name, pddl, task, scene, disc, interface,
                        disc.resolution if disc else None, t1 - t0 - startup, time.perf_counter() - t1, notes,
-                       startup)
+                       startup, startup_cpu)

@@ -40,6 +40,7 @@ class SolveStats:
     """Statistics of one solve (the plan document's names, docs/plan-document.md; times in seconds)."""
 
     total_time: float = 0.0
+    cpu_time: float = 0.0             # total_time's span in CPU seconds of this process (load-independent)
     task_time: float = 0.0
     motion_time: float = 0.0
     feasibility_time: float = 0.0

@@ -69,6 +69,7 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
     grows past a size limit, gives an unsolved result that says so.
     """
     t0 = time.perf_counter()
+    c0 = time.process_time()
     deadline = Deadline(float(cfg.time_limit), t0 if started is None else started)
     seed = int(cfg.seed)
     random.seed(seed)
@@ -104,8 +105,8 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
         if pipeline is not None:      # after the alarm is off: closing is never cut short
             pipeline.close()
     if pipeline is not None:
-        result.checkers = {n: {"calls": c.calls, "rejected": c.rejected, "time": round(c.time, 6)}
-                           for n, c in pipeline.stats.items()}
+        result.checkers = {n: {"calls": c.calls, "rejected": c.rejected, "abstained": c.abstained,
+                               "time": round(c.time, 6)} for n, c in pipeline.stats.items()}
     result.problem = _problem_section(cfg, reg, problem, seed, strat_spec.name, strat_settings, pipeline)
     # total: from the call to the answer, set-up of checkers included; a problem loaded earlier
     # (and shared by the runs of a sweep) is charged its parse and ground time
@@ -113,6 +114,9 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
     result.stats.total_time = time.perf_counter() - t0 + (
         problem.parse_time + problem.ground_time if preloaded and problem is not None else 0.0) - (
         problem.startup_time if problem is not None and not preloaded else 0.0)
+    # the same span in this process's CPU seconds: what a loaded machine does not inflate
+    result.stats.cpu_time = time.process_time() - c0 - (
+        problem.startup_cpu_time if problem is not None and not preloaded else 0.0)
     result.notes = notes + result.notes
     if problem is not None and problem.scene is not None:
         from tampkit.world.replay import scene_document

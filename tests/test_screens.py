@@ -1,0 +1,203 @@
+"""Learned screens as users get them: torch-free inference, abstention, degenerate models, audits, time accounted."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from tampkit.errors import InputError
+from tampkit.feasibility import images, learned
+from dataclasses import replace
+
+from tampkit.feasibility.architecture import DVH, NFC
+from tampkit.feasibility.checkpoint import read_checkpoint
+from tampkit.feasibility.domain import TrainedDomain, trained_domain
+from tampkit.feasibility.evaluation import degenerate
+from tampkit.feasibility.inference import NumpyNet
+from tampkit.feasibility.protocol import CheckerContext, FeasibilityQuery, WorldState
+from tampkit.world.scene import load_scene
+
+from conftest import DOMAINS
+
+UNPACK = DOMAINS / "unpack" / "scene.yaml"
+
+
+def _shipped_tensors():
+    with __import__("safetensors").safe_open(str(learned.SHIPPED["nfc"]), framework="numpy") as f:
+        return f.metadata(), {k: f.get_tensor(k) for k in f.keys()}
+
+
+def _write(path, tensors, meta):
+    from safetensors.numpy import save_file
+
+    save_file(tensors, str(path), metadata=meta)
+    return path
+
+
+@pytest.mark.parametrize("which", ["shipped", "dvh"])
+def test_numpy_forward_pass_equals_torch_on_1000_samples(which):
+    torch = pytest.importorskip("torch")
+    from tampkit.feasibility.models import FeasibilityNet
+
+    if which == "shipped":
+        data = read_checkpoint(learned.SHIPPED["nfc"])
+        arch, tensors = data.arch, data.tensors
+        model = FeasibilityNet(arch)
+        model.load_state_dict({k: torch.from_numpy(v.copy()) for k, v in tensors.items()})
+    else:
+        arch = DVH                                   # 160 x 120: another image shape, other flattened size
+        torch.manual_seed(0)
+        model = FeasibilityNet(arch)
+        tensors = {k: v.detach().numpy() for k, v in model.state_dict().items()}
+    model.eval()
+    rng = np.random.default_rng(0)
+    w, h = arch.image.pixels
+    n = 1000
+    # images like the renderer's: piecewise-constant heights over a floor
+    img = np.full((n, h, w, 2), -0.3, np.float32)
+    img[..., 0] = 0.0
+    for k in range(n):
+        for _ in range(rng.integers(1, 5)):
+            i0, j0 = rng.integers(0, h - 5), rng.integers(0, w - 5)
+            img[k, i0:i0 + rng.integers(3, 30), j0:j0 + rng.integers(3, 30), rng.integers(2)] = rng.uniform(-0.2, 0.6)
+    feat = rng.uniform(-1, 1, (n, 3)).astype(np.float32)
+    x = img.transpose(0, 3, 1, 2)                    # the renderer's layout: a channels-last buffer
+    net = NumpyNet(arch, tensors)
+    ours = 1 / (1 + np.exp(-net(x, feat).astype(np.float64)))
+    with torch.inference_mode():
+        ref = torch.sigmoid(model(torch.from_numpy(np.ascontiguousarray(x)), torch.from_numpy(feat))).numpy()
+    assert ours.shape == ref.shape == (n, 5)
+    assert np.abs(ours - ref).max() <= 1e-5
+
+
+def test_loading_a_learned_checker_imports_no_torch():
+    code = ("import sys, time\n"
+            "from tampkit.world.scene import load_scene\n"
+            "from tampkit.feasibility.protocol import CheckerContext\n"
+            f"scene = load_scene({str(UNPACK)!r})\n"
+            "from tampkit.feasibility.learned import LearnedChecker\n"
+            "c = LearnedChecker('nfc', CheckerContext(scene, {}, 0))\n"
+            "print(c.load_time, 'torch' in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    load, torch_loaded = out.stdout.split()
+    assert torch_loaded == "False"
+    assert float(load) < 5.0          # a few milliseconds here; the bound only catches a model rebuilt per call
+
+
+def test_checkpoints_are_checked_before_anything_large_is_read(tmp_path):
+    meta, tensors = _shipped_tensors()
+    big = tmp_path / "big.safetensors"
+    with open(big, "wb") as f:                       # sparse: 300 MiB on paper, nothing on disk
+        f.truncate(300 * 2**20)
+    with pytest.raises(InputError, match="MiB"):
+        read_checkpoint(big)
+    card = json.loads(meta["card"])
+    card["architecture"]["hidden"] = [100000, 100000]   # would be 40 GB of weights if allocated
+    edited = _write(tmp_path / "edited.safetensors", tensors, {**meta, "card": json.dumps(card)})
+    with pytest.raises(InputError, match="tensor"):
+        read_checkpoint(edited)
+    bad = dict(tensors)
+    bad["dense.0.bias"] = bad["dense.0.bias"].astype(np.float64)
+    with pytest.raises(InputError, match="float32"):
+        read_checkpoint(_write(tmp_path / "f64.safetensors", bad, meta))
+
+
+def test_the_threads_setting_is_bounded():
+    with pytest.raises(InputError, match="checkers.nfc.threads"):
+        learned.checker_settings("nfc", {"threads": 100000})
+    with pytest.raises(InputError, match="checkers.nfc.abstain"):
+        learned.checker_settings("nfc", {"abstain": "sometimes"})
+
+
+def test_degenerate_models_are_flagged():
+    rng = np.random.default_rng(1)
+    labels = (rng.uniform(size=(2000, 5)) < 0.15).astype(np.uint8)
+    assert "infeasible" in degenerate(np.full(labels.shape, 0.01), labels)      # 85 % accurate, says nothing
+    assert "feasible" in degenerate(np.full(labels.shape, 0.99), labels)
+    assert "ROC AUC" in degenerate(rng.uniform(size=labels.shape), labels)       # chance ranking
+    good = np.where(labels == 1, 0.8, 0.2) + rng.normal(0, 0.05, labels.shape)
+    assert degenerate(good, labels) == ""
+
+
+def test_a_checkpoint_marked_degenerate_is_refused_unless_allowed(tmp_path):
+    meta, tensors = _shipped_tensors()
+    card = json.loads(meta["card"])
+    card["degenerate"] = "it answers 'infeasible' to 100.0 % of the samples"
+    path = _write(tmp_path / "degenerate.safetensors", tensors, {**meta, "card": json.dumps(card)})
+    scene = load_scene(UNPACK)
+    with pytest.raises(InputError, match="allow_degenerate"):
+        learned.LearnedChecker("nfc", CheckerContext(scene, {"checkpoint": str(path)}, 0))
+    ok = learned.LearnedChecker("nfc", CheckerContext(scene, {"checkpoint": str(path), "allow_degenerate": True}, 0))
+    assert ok.net is not None
+
+
+def test_queries_outside_the_trained_ranges_are_passed_on_unscreened(tmp_path):
+    scene = load_scene(UNPACK)
+    views = images.ViewBuilder(scene)
+    state = WorldState({b.name: b.pose for b in scene.movable}, scene.robot.initial_configuration)
+    q = FeasibilityQuery("pick", "green", "+z", state.poses["green"], state, "(pick-up green ...)")
+    boxes, roles, _ = views.view("green", q.target_pose, state.poses)
+    domain = trained_domain(boxes[None], roles[None], scene.robot.base_pose.position, 0.5)
+    assert domain.outside(boxes, roles, scene.robot.base_pose.position) == ""     # its own data is inside
+    narrow = TrainedDomain.from_json({**domain.to_json(), "neighbours_max": 0})
+    assert "neighbours" in narrow.outside(boxes, roles, scene.robot.base_pose.position)
+    far = TrainedDomain.from_json({**domain.to_json(), "reach": [0.0, 0.2]})
+    assert "reach" in far.outside(boxes, roles, scene.robot.base_pose.position)
+    # a checkpoint whose card records the narrow ranges abstains on this query, and counts it
+    meta, tensors = _shipped_tensors()
+    card = json.loads(meta["card"])
+    card["trained_domain"] = narrow.to_json()
+    path = _write(tmp_path / "narrow.safetensors", tensors, {**meta, "card": json.dumps(card)})
+    checker = learned.LearnedChecker("nfc", CheckerContext(scene, {"checkpoint": str(path)}, 0))
+    res = checker.check(q)
+    assert res.feasible and "neighbours" in res.details["abstained"] and checker.abstained == 1
+    off = learned.LearnedChecker("nfc", CheckerContext(scene, {"checkpoint": str(path), "abstain": False}, 0))
+    assert "abstained" not in off.check(q).details
+
+
+def _reject_all(tmp_path):
+    meta, tensors = _shipped_tensors()
+    last = max(int(k.split(".")[1]) for k in tensors if k.startswith("dense."))
+    tensors[f"dense.{last}.weight"] = np.zeros_like(tensors[f"dense.{last}.weight"])
+    tensors[f"dense.{last}.bias"] = np.full_like(tensors[f"dense.{last}.bias"], -20.0)
+    return _write(tmp_path / "reject.safetensors", tensors, meta)
+
+
+def test_a_screen_that_rejects_everything_is_audited_and_switched_off(tmp_path, tampkit_cli):
+    out = tmp_path / "plan.json"
+    r = tampkit_cli("solve", "unpack", "resolution=0.1", "feasibility=nfc",
+                    f"checkers.nfc.checkpoint={_reject_all(tmp_path)}", "--json", str(out))
+    assert r.returncode == 0, r.stdout + r.stderr
+    doc = json.loads(out.read_text())
+    s = doc["stats"]
+    assert len(doc["plan"]) == 6                    # plain IDTMP's length: no deepening past a wrong verdict
+    assert s["screen_audits"] > 0 and s["screen_falsified"] > 0
+    assert any("rejected" in n and "nfc" in n for n in doc["notes"])      # the >90 % warning names it
+    assert s["cleared_constraints"] == 0
+
+
+def test_total_time_is_the_sum_of_its_phases(tmp_path, tampkit_cli):
+    out = tmp_path / "plan.json"
+    r = tampkit_cli("solve", "unpack", "resolution=0.06", "feasibility=nfc", "--json", str(out))
+    assert r.returncode == 0, r.stdout + r.stderr
+    s = json.loads(out.read_text())["stats"]
+    phases = ("parse_time", "ground_time", "setup_time", "encode_time", "solve_time", "feasibility_time",
+              "interface_time", "learn_time", "validation_time", "verify_time")
+    measured = sum(s[p] for p in phases)
+    assert s["encode_time"] + s["solve_time"] == pytest.approx(s["task_time"], abs=1e-5)
+    assert measured <= s["total_time"] * 1.0001
+    assert s["other_time"] <= 0.05 * s["total_time"], {p: s[p] for p in (*phases, "other_time", "total_time")}
+    assert sum(s[p] for p in (*phases, "other_time")) == pytest.approx(s["total_time"], rel=1e-4, abs=1e-5)
+
+
+def test_architecture_module_needs_no_torch():
+    code = ("import sys\nfrom tampkit.feasibility import architecture, inference, domain, checkpoint\n"
+            "print('torch' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.stdout.strip() == "False", out.stderr
+    assert replace(NFC, hidden=(8,)).hidden == (8,)
