@@ -186,10 +186,11 @@ def test_total_time_is_the_sum_of_its_phases(tmp_path, tampkit_cli):
     r = tampkit_cli("solve", "unpack", "resolution=0.06", "feasibility=nfc", "--json", str(out))
     assert r.returncode == 0, r.stdout + r.stderr
     s = json.loads(out.read_text())["stats"]
-    phases = ("parse_time", "ground_time", "setup_time", "encode_time", "solve_time", "feasibility_time",
+    phases = ("parse_time", "ground_time", "setup_time", "encode_time", "solve_time", "upper_bound_time",
+              "feasibility_time",
               "interface_time", "learn_time", "validation_time", "verify_time")
     measured = sum(s[p] for p in phases)
-    assert s["encode_time"] + s["solve_time"] == pytest.approx(s["task_time"], abs=1e-5)
+    assert s["encode_time"] + s["solve_time"] + s["upper_bound_time"] == pytest.approx(s["task_time"], abs=1e-5)
     assert measured <= s["total_time"] * 1.0001
     assert s["other_time"] <= 0.05 * s["total_time"], {p: s[p] for p in (*phases, "other_time", "total_time")}
     assert sum(s[p] for p in (*phases, "other_time")) == pytest.approx(s["total_time"], rel=1e-4, abs=1e-5)

@@ -250,8 +250,9 @@ class Idtmp:
         # statistics
         ps = planner.stats
         stats.solver_calls = ps.solver_calls
-        stats.task_time = ps.solve_time + ps.encode_time
+        stats.task_time = ps.solve_time + ps.encode_time + ps.upper_bound_time
         stats.encode_time, stats.solve_time = ps.encode_time, ps.solve_time
+        stats.upper_bound_time = ps.upper_bound_time
         stats.interface_time = max(0.0, self._check_time - self._feasibility_in_check)
         stats.learn_time = max(0.0, self._learn_time - self._encode_in_learn)
         stats.horizon = planner.k if steps is None else len(steps)   # the deepest horizon searched

@@ -55,7 +55,8 @@ class SolveStats:
     validation_time: float = 0.0      # unified-planning's validator
     verify_time: float = 0.0          # the dense geometric replay of a found plan
     encode_time: float = 0.0          # the task planner's encoding (part of task_time)
-    solve_time: float = 0.0           # its solver calls (the rest of task_time)
+    solve_time: float = 0.0           # its solver calls
+    upper_bound_time: float = 0.0     # a classical planner's run for an upper bound (the rest of task_time)
     setup_time: float = 0.0           # building the strategy and the feasibility pipeline (models, physics)
     interface_time: float = 0.0       # following plans through the geometry: queries, world states
     learn_time: float = 0.0           # turning failures into constraints (premises, lessons)

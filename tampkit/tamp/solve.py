@@ -129,7 +129,7 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
 def account_time(stats: SolveStats) -> None:
     """Set other_time: what total_time holds beyond the phases measured one by one."""
     s = stats
-    phases = (s.parse_time + s.ground_time + s.setup_time + s.encode_time + s.solve_time
+    phases = (s.parse_time + s.ground_time + s.setup_time + s.encode_time + s.solve_time + s.upper_bound_time
               + s.feasibility_time + s.interface_time + s.learn_time + s.validation_time + s.verify_time)
     s.other_time = max(0.0, s.total_time - phases)
 
