@@ -530,16 +530,27 @@ def cmd_export(argv: list[str]) -> int:
     # the pack's other problems and its README come along; nothing else of the folder does
     folder = Path(spec.domain).parent
     files += [f for f in sorted(folder.glob("*.pddl")) + sorted(folder.glob("README.md")) if f not in files]
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=str(out.parent)))
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=str(out.parent)))
+    except OSError as exc:
+        raise InputError(f"cannot make this folder ({exc.strerror or exc})", source=str(out)) from None
+    # mkdtemp makes 0700 and the installed files may be read-only: the pack is the user's to edit,
+    # so it gets the modes of any folder and file they make (under their umask)
+    mask = os.umask(0)
+    os.umask(mask)
     try:
         for f in files:
-            shutil.copy2(f, tmp / f.name)
+            shutil.copyfile(f, tmp / f.name)
+            os.chmod(tmp / f.name, 0o666 & ~mask)
+        os.chmod(tmp, 0o777 & ~mask)
         if out.exists():
             out.rmdir()
         tmp.rename(out)                     # all or nothing: never a half-copied pack
-    except BaseException:
+    except BaseException as exc:
         shutil.rmtree(tmp, ignore_errors=True)
+        if isinstance(exc, OSError):        # a full disk, a folder made meanwhile
+            raise InputError(f"cannot write the pack here ({exc.strerror or exc})", source=str(out)) from None
         raise
     print(f"{out}/: {', '.join(sorted(f.name for f in files))} (tampkit solve {out}/)")
     return 0

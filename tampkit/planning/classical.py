@@ -130,6 +130,23 @@ def _working_directory(path: str):
         os.chdir(old)
 
 
+def unsupported_features(task: GroundTask, planner: str) -> list[str]:
+    """The features of the task's problem that the planner cannot take (empty: it takes the problem)."""
+    from unified_planning.shortcuts import OneshotPlanner, get_environment
+
+    engine, params = PLANNERS[planner]
+    get_environment().credits_stream = None
+    kind = task.problem.kind
+    try:
+        with OneshotPlanner(name=engine, params=dict(params)) as p:
+            if p.supports(kind):
+                return []
+            supported = p.supported_kind()
+    except Exception as exc:          # engine missing
+        raise ClassicalError(f"{planner}: {type(exc).__name__}: {exc}") from None
+    return sorted(set(kind.features) - set(supported.features)) or sorted(kind.features)
+
+
 def classical_plan(task: GroundTask, constraints: Sequence[Constraint] = (), *,
                    planner: str = "fast-downward", deadline: float | None = None
                    ) -> list[GroundAction] | None:

@@ -13,7 +13,7 @@ from __future__ import annotations
 from typing import Any, Mapping
 
 from tampkit.errors import InputError
-from tampkit.planning.classical import PLANNERS, ClassicalTaskPlanner
+from tampkit.planning.classical import PLANNERS, ClassicalError, ClassicalTaskPlanner, unsupported_features
 from tampkit.strategies.idtmp import DEFAULTS as IDTMP_DEFAULTS
 from tampkit.strategies.idtmp import Idtmp
 from tampkit.tamp.strategy import StrategySpec
@@ -45,6 +45,17 @@ class Replan(Idtmp):
         self.settings["planner"] = planner
 
     def _make_planner(self, task):
+        # asked before the search: a planner that cannot read the domain would otherwise fail at
+        # its first call, deep in the loop
+        try:
+            missing = unsupported_features(task, self.settings["planner"])
+        except ClassicalError as exc:
+            raise InputError(str(exc), source="strategy.planner") from None
+        if missing:
+            others = [p for p in PLANNERS if p != self.settings["planner"]]
+            raise InputError(f"{self.settings['planner']} cannot plan for this domain: it does not support "
+                             f"{', '.join(f.lower() for f in missing)}; use strategy.planner="
+                             f"{' or '.join(others)}", source="strategy.planner")
         return ClassicalTaskPlanner(task, planner=self.settings["planner"],
                                     max_horizon=int(self.settings["max_horizon"]),
                                     clear_at_last_horizon=bool(self.settings["clear_at_last_horizon"]))

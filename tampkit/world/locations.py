@@ -21,7 +21,7 @@ import random
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
 
-from tampkit.errors import InputError
+from tampkit.errors import InputError, brief
 
 
 @dataclass(frozen=True)
@@ -102,13 +102,26 @@ def sampled_locations(ctx: LocationContext) -> list[Location]:
     return out
 
 
+def _finite(value: float) -> bool:
+    try:
+        return math.isfinite(value)
+    except OverflowError:         # an integer too big for a float (10**400)
+        return False
+
+
 def _check_sampled(settings: Mapping[str, Any]) -> None:
     if not isinstance(settings["count"], int) or settings["count"] < 1:
         raise InputError(f"expected a positive integer, got {settings['count']!r}", source="locations.sampled.count")
     yaws = settings["yaws"]
     if not isinstance(yaws, (list, tuple)) or not yaws or not all(
             isinstance(y, (int, float)) and not isinstance(y, bool) for y in yaws):
-        raise InputError(f"expected a non-empty list of angles in degrees, got {yaws!r}", source="locations.sampled.yaws")
+        raise InputError(f"expected a non-empty list of angles in degrees, got {brief(yaws)}",
+                         source="locations.sampled.yaws")
+    # a yaw of inf or NaN is no heading: a body put down there would get a NaN orientation
+    bad = next((k for k, y in enumerate(yaws) if not _finite(y)), None)
+    if bad is not None:
+        raise InputError(f"yaws[{bad}]: expected a finite angle in degrees, got {brief(yaws[bad])}",
+                         source="locations.sampled.yaws")
 
 
 def _sampled_count(ctx: LocationContext) -> float:
