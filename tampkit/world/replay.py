@@ -129,6 +129,11 @@ def check_urdf(path: str, src: str) -> None:
     if root.tag != "robot":
         raise InputError(f"{key}: {brief(path, 300)} is not a URDF file (its XML root is <{root.tag[:40]}>, "
                          "not <robot>)", source=src)
+    from tampkit.world.robots import urdf_bound_fault
+
+    fault = urdf_bound_fault(p)          # before pybullet, which may take minutes or crash on it
+    if fault is not None:
+        raise InputError(f"{key}: {brief(path, 300)}: {fault}", source=src)
 
 
 def _numbers(value: Any, n: int | None, key: str, src: str, positive: bool = False) -> None:

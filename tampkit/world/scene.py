@@ -397,6 +397,9 @@ def _load_robot(rd: _Reader, data: dict, base_dir: Path) -> RobotSpec:
             raise rd.fail("robot.urdf", f"no shipped robot and no file called {brief(urdf_name, 300)} "
                           f"(shipped: {', '.join(robots.ROBOTS)})")
         urdf, defaults = str(p.resolve()), None
+        fault = robots.urdf_bound_fault(p)      # before pybullet, which may take minutes or crash on it
+        if fault is not None:
+            raise rd.fail("robot.urdf", f"{brief(urdf, 300)}: {fault}")
     base_pos = rd.numbers(data.get("base_position", [0, 0, 0]), 3, "robot.base_position")
     if "base_rpy" in data:
         base_q = quat_from_euler(*rd.numbers(data["base_rpy"], 3, "robot.base_rpy"))
