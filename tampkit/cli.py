@@ -8,6 +8,7 @@ file, line or key; no traceback).
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 import textwrap
@@ -16,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from tampkit.errors import InputError, TampkitError
+from tampkit.errors import InputError, TampkitError, brief
 from tampkit.limits import LimitReached, TimeLimitOverrun
 
 # time_limit bounds the whole command, start-up included: main() restarts this clock per call
@@ -304,13 +305,44 @@ def _size_option(text: str) -> tuple[int, int]:
     return w, h
 
 
+def _document_bounds(opts: dict) -> tuple[float, int]:
+    """--time-limit and --max-waypoints of `replay` and `view` (their defaults: tampkit.world.replay)."""
+    from tampkit.world.replay import MAX_WAYPOINTS, TIME_LIMIT
+
+    limit, most = TIME_LIMIT, MAX_WAYPOINTS
+    if "time-limit" in opts:
+        try:
+            limit = float(str(opts["time-limit"]))
+            if not (math.isfinite(limit) and limit > 0):
+                raise ValueError
+        except ValueError:
+            raise InputError(f"expected a positive number of seconds, got {brief(opts['time-limit'])}",
+                             source="--time-limit") from None
+    if "max-waypoints" in opts:
+        try:
+            most = int(str(opts["max-waypoints"]))
+            if most < 1:
+                raise ValueError
+        except ValueError:
+            raise InputError(f"expected a positive integer, got {brief(opts['max-waypoints'])}",
+                             source="--max-waypoints") from None
+    return limit, most
+
+
+def _time_limit_note(exc: BaseException, limit: float) -> str:
+    phase = getattr(exc, "phase", None) or "reading the plan document"
+    return f"time limit ({limit:g} s) reached while {phase} (--time-limit SECONDS gives it longer)"
+
+
 def cmd_replay(argv: list[str]) -> int:
-    """tampkit replay PLAN.json [--gif OUT] [--size WxH] [--fps N] [--gui] [--quiet]."""
-    from tampkit.world.replay import check_plan_document, load_plan_document, render_gif, show_gui
+    """tampkit replay PLAN.json [--gif OUT] [--size WxH] [--fps N] [--gui] [--quiet] [--time-limit S]."""
+    from tampkit import limits
+    from tampkit.world.replay import check_plan_document, open_plan_document, render_gif, show_gui
 
     pos, opts, _ = _split(argv, COMMANDS["replay"])
     if len(pos) != 1:
         raise InputError(f"usage: tampkit {COMMANDS['replay'].synopsis}", source="command line")
+    time_limit, max_waypoints = _document_bounds(opts)
     kwargs = {}
     if "size" in opts:
         kwargs["size"] = _size_option(str(opts["size"]))
@@ -326,26 +358,37 @@ def cmd_replay(argv: list[str]) -> int:
         raise InputError("--size and --fps set the animation: give --gif OUT.gif too", source="command line")
     if "gif" in opts:
         _output_path(str(opts["gif"]), "--gif")
-    doc = load_plan_document(pos[0], require_plan=True)
-    problems = check_plan_document(doc, source=pos[0])
+    # the limit counts from the command's start, as a solve's does; the GUI window is the user's
+    try:
+        with limits.solving(limits.Deadline(time_limit, start=_STARTED)):
+            limits.mark("reading the plan document")
+            doc = open_plan_document(pos[0], max_waypoints=max_waypoints)
+            problems = check_plan_document(doc, source=pos[0])
+            out = None
+            if "gif" in opts:
+                limits.mark("rendering the animation")
+                out = render_gif(doc, str(opts["gif"]), **kwargs)
+    except (limits.LimitReached, limits.TimeLimitOverrun) as exc:
+        print(f"{pos[0]}: the replay did not finish: {_time_limit_note(exc, time_limit)}")
+        return 1
     if problems:
         print(f"{pos[0]}: the dense replay found {len(problems)} problem(s):")
         for p in problems[:20]:
             print(f"  - {p}")
     elif not opts.get("quiet"):
         print(f"{pos[0]}: {len(doc['plan'])} steps replay collision-free, every released body supported")
-    if "gif" in opts:
-        out = render_gif(doc, str(opts["gif"]), **kwargs)
-        if not opts.get("quiet"):
-            print(f"animation: {out}")
+    if out is not None and not opts.get("quiet"):
+        print(f"animation: {out}")
     if opts.get("gui"):
         show_gui(doc)
     return 1 if problems else 0
 
 
 def cmd_view(argv: list[str]) -> int:
-    """tampkit view PLAN.json [--port N] [--host H]: the plan as an interactive 3-D page in a browser."""
-    from tampkit.world.replay import load_plan_document
+    """tampkit view PLAN.json [--port N] [--host H] [--time-limit S]: the plan as a 3-D page in a browser."""
+    from tampkit import limits
+    from tampkit.world.replay import open_plan_document
+    from tampkit.world.viewer import PlanViewer, build_timeline, check_listen, serve
 
     pos, opts, _ = _split(argv, COMMANDS["view"])
     if len(pos) != 1:
@@ -357,11 +400,20 @@ def cmd_view(argv: list[str]) -> int:
             if not 0 <= port <= 65535:
                 raise ValueError
         except ValueError:
-            raise InputError(f"expected a port number from 0 to 65535, got {opts['port']!r}", source="--port") from None
-    doc = load_plan_document(pos[0], require_plan=True)
-    from tampkit.world.viewer import serve
-
-    serve(doc, host=str(opts.get("host", "127.0.0.1")), port=port, title=Path(pos[0]).name)
+            raise InputError(f"expected a port number from 0 to 65535, got {brief(opts['port'])}",
+                             source="--port") from None
+    time_limit, max_waypoints = _document_bounds(opts)
+    host = str(opts.get("host", "127.0.0.1"))
+    check_listen(host, port)           # before the document: a wrong address is known in a moment
+    try:
+        with limits.solving(limits.Deadline(time_limit, start=_STARTED)):
+            limits.mark("reading the plan document")
+            doc = open_plan_document(pos[0], max_waypoints=max_waypoints)
+            viewer = PlanViewer(doc, host, port, Path(pos[0]).name, timeline=build_timeline(doc))
+    except (limits.LimitReached, limits.TimeLimitOverrun) as exc:
+        print(f"{pos[0]}: the viewer did not start: {_time_limit_note(exc, time_limit)}")
+        return 1
+    serve(doc, viewer=viewer)
     return 0
 
 
@@ -604,27 +656,37 @@ _COMMAND_LIST = [
              "tampkit run domain=path/to/my_pack/ resolution=0.05",
              "tampkit run -m seed=0,1,2 hydra/launcher=joblib"),
             overrides=True, run=cmd_run),
-    Command("replay", "replay PLAN.json [--gif OUT.gif [--size WxH] [--fps N]] [--gui] [--quiet]",
+    Command("replay", "replay PLAN.json [--gif OUT.gif [--size WxH] [--fps N]] [--gui] [--quiet] "
+                      "[--time-limit SECONDS] [--max-waypoints N]",
             "re-check a plan document densely; render it as a GIF or in pybullet's window",
-            "Validate a plan document against its JSON Schema, rebuild its scene in plain pybullet and replay every "
-            "trajectory densely (collisions, joint limits, grasps); exit 0 when it is valid, 1 when the replay "
-            "finds a problem, 2 for a document that is malformed or holds no plan.",
+            "Validate a plan document against its JSON Schema, check every waypoint against the joint limits and "
+            "the 0.25 rad step limit, rebuild its scene in plain pybullet and replay every trajectory densely "
+            "(collisions, grasps, support); exit 0 when it is valid, 1 when the replay finds a problem or its "
+            "time limit passes, 2 for a document that is malformed, too big, breaks a waypoint limit or holds "
+            "no plan.",
             (Option("gif", "OUT.gif", "also render an animated GIF (no display needed), written atomically"),
              Option("size", "WxH", "the GIF's size in pixels (default 320x240)"),
              Option("fps", "N", "the GIF's frames per second (default 20)"),
              Option("gui", None, "replay in pybullet's GUI window (needs a display; remotely, use `tampkit view`)"),
-             Option("quiet", None, "print only the problems found")),
+             Option("quiet", None, "print only the problems found"),
+             Option("time-limit", "SECONDS", "stop the check (and the GIF) after this long, from the command's "
+                                             "start: exit 1 (default 60)"),
+             Option("max-waypoints", "N", "refuse a plan of more waypoints than this (default 20000)")),
             ("tampkit replay plan.json", "tampkit replay plan.json --gif plan.gif --size 480x360 --fps 25"),
             run=cmd_replay),
-    Command("view", "view PLAN.json [--port N] [--host ADDRESS]",
+    Command("view", "view PLAN.json [--port N] [--host ADDRESS] [--time-limit SECONDS] [--max-waypoints N]",
             "serve the scene and the plan as an interactive 3-D page (a browser viewer)",
             "Serve the plan document's scene and plan as an interactive 3-D page (viser): a timeline slider, "
             "play/pause, the carried body following the gripper, and the plan steps beside it. Open the printed "
             "address in a browser; on a remote machine forward the port with `ssh -L 8080:localhost:8080 HOST`. "
-            "Stop it with Ctrl-C.",
+            "Stop it with Ctrl-C. The document gets the same checks as `tampkit replay` gives it before its dense "
+            "replay; a long plan is shown in at most 10000 frames.",
             (Option("port", "N", "the port (default 8080; 0 picks a free one)"),
              Option("host", "ADDRESS", "the address to listen on (default 127.0.0.1: only this machine, "
-                                      "or through SSH forwarding)")),
+                                      "or through SSH forwarding)"),
+             Option("time-limit", "SECONDS", "the most time preparing the page may take, from the command's "
+                                             "start: exit 1 past it (default 60)"),
+             Option("max-waypoints", "N", "refuse a plan of more waypoints than this (default 20000)")),
             ("tampkit view plan.json", "tampkit view plan.json --port 8090"),
             run=cmd_view),
     Command("report", "report RUN_DIR", "rebuild an experiment's summary.md and figures from its results.csv",

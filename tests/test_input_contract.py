@@ -175,22 +175,28 @@ def test_real_plans_step_well_inside_the_bound(solved):
     assert max(steps_of(solved)) <= MAX_WAYPOINT_STEP / 4      # 0.05 rad (interpolation) against 0.25
 
 
-def test_a_jump_between_waypoints_fails_the_replay(tampkit_cli, tmp_path, solved):
+def test_a_jump_between_waypoints_is_bad_input_for_replay_and_view(tampkit_cli, tmp_path, solved):
     doc = json.loads(json.dumps(solved))
     q = doc["plan"][0]["trajectory"][3]
     q[0] += 2.5
-    r = tampkit_cli("replay", str(write(tmp_path, doc)))
-    assert r.returncode == 1 and "Traceback" not in r.stderr
-    assert "step 0 (pick-up red): waypoint 3: joint 0 (lbr_iiwa_joint_1) moves 2.5 rad from waypoint 2" in r.stdout, r.stdout
+    path = str(write(tmp_path, doc))
+    for argv in (("replay", path), ("view", path, "--port", "0")):     # one check, shared
+        r = tampkit_cli(*argv, timeout=120)
+        assert r.returncode == 2 and "Traceback" not in r.stderr, (argv, r.stdout, r.stderr)
+        assert ("doc.json: step 0 (pick-up red): waypoint 3: joint 0 (lbr_iiwa_joint_1) moves 2.5 rad from "
+                "waypoint 2") in r.stderr, r.stderr
 
 
 def test_a_runaway_waypoint_is_rejected_without_interpolating(tampkit_cli, tmp_path, solved):
     doc = json.loads(json.dumps(solved))
-    doc["plan"][1]["trajectory"][3][2] = 1e6
-    t0 = time.perf_counter()
-    r = tampkit_cli("replay", str(write(tmp_path, doc)), timeout=120)
-    assert r.returncode == 1 and time.perf_counter() - t0 < 60
-    assert "step 1 (put-down red): waypoint 3: joint 2 (lbr_iiwa_joint_3) at 1e+06 rad is outside its limits" in r.stdout
+    doc["plan"][1]["trajectory"][3][2] = 1e300
+    path = str(write(tmp_path, doc))
+    for argv in (("replay", path), ("view", path, "--port", "0")):
+        t0 = time.perf_counter()
+        r = tampkit_cli(*argv, timeout=120)
+        assert r.returncode == 2 and time.perf_counter() - t0 < 60, (argv, r.stdout, r.stderr)
+        assert "step 1 (put-down red): waypoint 3: joint 2 (lbr_iiwa_joint_3) at 1e+300 rad is outside its limits" \
+            in r.stderr, r.stderr
 
 
 def test_motion_checker_waypoints_never_exceed_the_bound(tampkit_cli, tmp_path):

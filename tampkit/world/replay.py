@@ -59,6 +59,14 @@ def scene_document(scene) -> dict:
     }
 
 
+# Bounds of `tampkit replay` and `tampkit view`: what they read (checked before the JSON Schema,
+# whose validation is the slow part of reading) and how long they may take. A plan the solver
+# makes has a few hundred waypoints a step; the bounds leave room for long plans while refusing a
+# document whose replay or timeline would take hours and gigabytes.
+MAX_DOCUMENT_BYTES = 64 * 2**20
+MAX_WAYPOINTS = 20_000             # over the whole plan; a step without a trajectory counts as one
+TIME_LIMIT = 60.0                  # seconds: replay's dense check, view's preparation of the page
+
 SCHEMA_FILE = Path(__file__).with_name("plan_document.schema.json")
 
 
@@ -81,17 +89,30 @@ def _schema_fault(doc: Any, src: str) -> InputError | None:
     return InputError(f"{key}: {msg} (the plan document's schema: tampkit/world/{SCHEMA_FILE.name})", source=src)
 
 
-def load_plan_document(path: str | os.PathLike, require_plan: bool = False) -> dict:
+def load_plan_document(path: str | os.PathLike, require_plan: bool = False,
+                       max_waypoints: int = MAX_WAYPOINTS) -> dict:
     """Read a plan document (JSON, as `tampkit solve --json` writes it), validated against its JSON Schema.
 
     require_plan: also refuse a document without a solved geometric plan (what replay and view need).
+    A file over MAX_DOCUMENT_BYTES or a plan over max_waypoints is refused before it is validated.
     Faults are InputErrors naming the file and key.
     """
     src = str(path)
     p = Path(path)
     if not p.is_file():
         raise InputError("plan document not found", source=src)
+    try:
+        size = p.stat().st_size
+    except OSError as exc:
+        raise InputError(f"cannot read the plan document ({exc.strerror or exc})", source=src) from None
+    if size > MAX_DOCUMENT_BYTES:
+        raise InputError(f"is {size / 2**20:.1f} MB, more than the {MAX_DOCUMENT_BYTES // 2**20} MB a plan "
+                         "document may have", source=src)
     doc = read_json(p, "plan document")
+    count = waypoint_count(doc)
+    if count > max_waypoints:
+        raise InputError(f"plan: {count:,} waypoints, more than the {max_waypoints:,} that replay and view take "
+                         "(--max-waypoints N raises the limit; each waypoint is replayed densely)", source=src)
     fault = _schema_fault(doc, src)
     if fault is not None:
         raise fault
@@ -105,6 +126,60 @@ def load_plan_document(path: str | os.PathLike, require_plan: bool = False) -> d
         validate_plan_document(doc, src)
         check_urdf(doc["scene"]["robot"]["urdf"], src)
     return doc
+
+
+def waypoint_count(doc: Any) -> int:
+    """The waypoints of a plan document's plan (a step without a trajectory counts as one); any JSON value."""
+    plan = doc.get("plan") if isinstance(doc, dict) else None
+    if not isinstance(plan, list):
+        return 0
+    return sum(max(1, len(s["trajectory"])) if isinstance(s, dict) and isinstance(s.get("trajectory"), list)
+               else 1 for s in plan)
+
+
+def open_plan_document(path: str | os.PathLike, max_waypoints: int = MAX_WAYPOINTS) -> dict:
+    """The plan document that `tampkit replay` and `tampkit view` use, with every check both make.
+
+    On top of load_plan_document(require_plan=True), every waypoint must be inside the robot's
+    joint limits and within MAX_WAYPOINT_STEP of the one before (what the replay checks first):
+    a document that breaks them is bad input for both commands, and neither interpolates it.
+    """
+    src = str(path)
+    doc = load_plan_document(path, require_plan=True, max_waypoints=max_waypoints)
+    faults = [f for fs in _waypoint_faults(doc, _joint_limits(doc, src)).values() for f in fs]
+    if faults:
+        more = f" (and {len(faults) - 1} more)" if len(faults) > 1 else ""
+        raise InputError(faults[0] + more, source=src)
+    return doc
+
+
+def _joint_limits(doc: dict, src: str):
+    """The robot's controlled joints' limits and its start configuration (what _waypoint_faults reads),
+    from the URDF alone: a client with only the robot in it."""
+    from types import SimpleNamespace
+
+    robot = doc["scene"]["robot"]
+    c = pb.connect(pb.DIRECT)
+    if c < 0:
+        raise TampkitError("pybullet could not open a physics client")
+    try:
+        try:
+            body = pb.loadURDF(robot["urdf"], useFixedBase=True, physicsClientId=c)
+        except pb.error:
+            raise InputError(f"scene.robot.urdf: pybullet cannot load {brief(robot['urdf'])} as a robot",
+                             source=src) from None
+        limits_of = {}
+        for j in range(pb.getNumJoints(body, physicsClientId=c)):
+            info = pb.getJointInfo(body, j, physicsClientId=c)
+            limits_of[info[1].decode()] = (info[8], info[9]) if info[9] >= info[8] else (-math.inf, math.inf)
+    finally:
+        pb.disconnect(physicsClientId=c)
+    for n in robot["joints"]:
+        if n not in limits_of:
+            raise InputError(f"scene.robot.joints: the URDF has no joint {brief(n)}", source=src)
+    return SimpleNamespace(lower=[limits_of[n][0] for n in robot["joints"]],
+                           upper=[limits_of[n][1] for n in robot["joints"]],
+                           initial=[float(v) for v in robot["initial_configuration"]])
 
 
 def check_urdf(path: str, src: str) -> None:

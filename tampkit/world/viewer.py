@@ -10,6 +10,7 @@ browser) draws them. Nothing is rendered on this machine, so it works over SSH p
 
 from __future__ import annotations
 
+import errno
 import math
 import socket
 import threading
@@ -18,7 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tampkit.errors import InputError, TampkitError
+from tampkit import limits
+from tampkit.errors import InputError, TampkitError, brief
 from tampkit.world.bullet import pb
 from tampkit.world.pose import Pose
 from tampkit.world.replay import _dense, _Rebuilt
@@ -47,6 +49,7 @@ class Timeline:
     bodies: dict[str, np.ndarray]              # movable body -> frames x 7
     step: list[int]                            # frame -> plan step index (-1: the initial state)
     first_frame: list[int] = field(default_factory=list)   # plan step -> its first frame
+    stride: int = 1                            # one frame kept of every stride (a long plan is thinned)
 
     def __len__(self) -> int:
         return len(self.step)
@@ -61,8 +64,25 @@ def _rgb(rgba) -> tuple[int, int, int]:
     return tuple(int(round(255 * max(0.0, min(1.0, float(v))))) for v in list(rgba)[:3])  # type: ignore[return-value]
 
 
-def build_timeline(doc: dict, max_step: float = 0.04) -> Timeline:
-    """Sample the plan of a plan document into frames (no joint moving more than max_step radians between two)."""
+# the most frames a timeline keeps: minutes of playback at 30 frames a second. Each frame holds the
+# pose of every robot shape, so a longer plan is thinned (its steps' last frames always kept)
+# rather than making the page, and the memory behind it, grow without bound.
+MAX_FRAMES = 10_000
+
+
+def _segments(traj: list):
+    """(from, to) of each frame-making segment of a trajectory: its first waypoint, then each step."""
+    return zip([traj[0]] + traj[:-1], traj)
+
+
+def build_timeline(doc: dict, max_step: float = 0.04, max_frames: int = MAX_FRAMES) -> Timeline:
+    """Sample the plan of a plan document into frames (no joint moving more than max_step radians between
+    two), at most about max_frames of them: a longer plan keeps one frame of every few."""
+    total = 1
+    for step in doc["plan"]:
+        traj = step.get("trajectory") or []
+        total += sum(1 if a is b else sum(1 for _ in _dense(a, b, max_step)) for a, b in _segments(traj)) or 1
+    stride = max(1, math.ceil(total / max_frames))
     world = _Rebuilt(doc)
     c = world.client
     try:
@@ -94,7 +114,9 @@ def build_timeline(doc: dict, max_step: float = 0.04) -> Timeline:
         world.set_q(world.initial)
         record(-1)
         first = []
+        seen = 0
         for i, step in enumerate(doc["plan"]):
+            limits.check("building the viewer's timeline")
             traj = step.get("trajectory") or []
             attached = step.get("attached")
             grasp = Pose.from_json(step["grasp"]) if step.get("grasp") else None
@@ -102,16 +124,21 @@ def build_timeline(doc: dict, max_step: float = 0.04) -> Timeline:
             if not traj:
                 record(i)
                 continue
-            for a, b in zip([traj[0]] + traj[:-1], traj):
-                for q in ([a] if a is b else _dense(a, b, max_step)):
-                    world.set_q(q)
-                    if attached in poses and grasp is not None:
-                        poses[attached] = world.ee_pose() * grasp      # carried: it follows the hand
-                    record(i)
+            qs = [q for a, b in _segments(traj) for q in ([a] if a is b else _dense(a, b, max_step))]
+            for k, q in enumerate(qs):
+                seen += 1
+                if seen % 256 == 0:
+                    limits.check("building the viewer's timeline")
+                if seen % stride and k != len(qs) - 1:
+                    continue                   # thinned; a step's last frame is where it leaves the bodies
+                world.set_q(q)
+                if attached in poses and grasp is not None:
+                    poses[attached] = world.ee_pose() * grasp      # carried: it follows the hand
+                record(i)
     finally:
         world.close()
     return Timeline(visuals, np.asarray(robot_frames, dtype=float).reshape(len(steps), len(visuals), 7),
-                    {b: np.asarray(f, dtype=float) for b, f in body_frames.items()}, steps, first)
+                    {b: np.asarray(f, dtype=float) for b, f in body_frames.items()}, steps, first, stride)
 
 
 def _cylinder_mesh(radius: float, length: float, segments: int = 24) -> tuple[np.ndarray, np.ndarray]:
@@ -140,36 +167,108 @@ def _step_text(doc: dict, current: int) -> str:
 
 def free_port(host: str = "127.0.0.1") -> int:
     """A TCP port nobody listens on now."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as s:
         s.bind((host, 0))
         return int(s.getsockname()[1])
+
+
+RESOLVE_TIMEOUT = 3.0      # seconds: a name service that does not answer (no network) must not hang `view`
+
+
+def _resolve(host: str, port: int) -> list:
+    """getaddrinfo for a listening socket, given up on after RESOLVE_TIMEOUT (it cannot be interrupted)."""
+    answer: list = []
+
+    def ask() -> None:
+        try:
+            answer.append(socket.getaddrinfo(host, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE))
+        except (OSError, UnicodeError, ValueError) as exc:
+            answer.append(exc)
+
+    t = threading.Thread(target=ask, name="tampkit-resolve", daemon=True)
+    t.start()
+    t.join(RESOLVE_TIMEOUT)
+    if not answer:
+        raise InputError(f"{brief(host)}: no answer from the name service within {RESOLVE_TIMEOUT:g} s; give an "
+                         "IP address (127.0.0.1, 0.0.0.0)", source="--host")
+    if isinstance(answer[0], BaseException):
+        why = getattr(answer[0], "strerror", None) or str(answer[0]) or type(answer[0]).__name__
+        raise InputError(f"{brief(host)}: not an address of this machine or a known host name ({why})",
+                         source="--host")
+    return answer[0]
+
+
+def check_listen(host: str, port: int) -> None:
+    """Refuse, as bad input naming --host or --port, an address this process cannot listen on.
+
+    viser itself would move on to the next port when one cannot be had (so `--port 80` without
+    the privilege quietly served elsewhere) and retries a host name it cannot resolve a thousand
+    times; the address is therefore tried here first, with the same socket options.
+    """
+    if not host or len(host) > 253 or any(c.isspace() or not c.isprintable() for c in host):
+        raise InputError(f"expected an IP address or a host name, got {brief(host)}", source="--host")
+    infos = _resolve(host, port)
+    for family, kind, proto, _, address in infos:
+        with socket.socket(family, kind, proto) as s:
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            if family == socket.AF_INET6:
+                s.setsockopt(socket.IPPROTO_IPV6, socket.IPV6_V6ONLY, 1)
+            try:
+                s.bind(address)
+            except PermissionError:
+                raise InputError(f"{port}: permission denied; ports below "
+                                 f"{_unprivileged_start()} need root or the CAP_NET_BIND_SERVICE capability "
+                                 "(use a port from 1024 up, e.g. --port 8080, or 0 for a free one)",
+                                 source="--port") from None
+            except OSError as exc:
+                if exc.errno == errno.EADDRINUSE:
+                    raise InputError(f"{port}: already in use on {host} (another viewer?); give another "
+                                     "port, or --port 0 for a free one", source="--port") from None
+                raise InputError(f"{brief(host)}: cannot listen there ({exc.strerror or exc}); give an address "
+                                 "of this machine (127.0.0.1, 0.0.0.0)", source="--host") from None
+
+
+def _unprivileged_start() -> int:
+    try:
+        return int(open("/proc/sys/net/ipv4/ip_unprivileged_port_start").read())
+    except (OSError, ValueError):
+        return 1024
 
 
 class PlanViewer:
     """A viser server showing one plan document; show(frame) moves everything to a frame."""
 
     def __init__(self, doc: dict, host: str = "127.0.0.1", port: int = 8080, title: str = "plan",
-                 fps: float = 30.0):
+                 fps: float = 30.0, timeline: Timeline | None = None):
         import viser
 
         self.doc = doc
-        self.timeline = build_timeline(doc)
+        self.timeline = build_timeline(doc) if timeline is None else timeline
         self.fps = fps
         self.frame = 0
         self.playing = False
         self._lock = threading.RLock()
         self._closed = threading.Event()
+        check_listen(host, port)
         if port == 0:
             port = free_port(host)
         try:
             self.server = viser.ViserServer(host=host, port=port, label=f"tampkit: {title}", verbose=False)
         except OSError as exc:
             raise InputError(f"cannot listen on {host}:{port} ({exc.strerror or exc})", source="--port") from None
-        self.port = int(self.server.get_port())
-        self.host = host
-        self._build_scene()
-        self._build_gui(title)
-        self.show(0)
+        try:
+            self.port = int(self.server.get_port())
+            if self.port != port:          # taken meanwhile: viser moved on to another port
+                raise InputError(f"{port}: already in use on {host}; give another port, or --port 0 for a "
+                                 "free one", source="--port")
+            self.host = host
+            self._build_scene()
+            self._build_gui(title)
+            self.show(0)
+        except BaseException:              # its server thread would keep the process alive
+            self.server.stop()
+            raise
         self._player = threading.Thread(target=self._play_loop, daemon=True)
         self._player.start()
 
@@ -286,11 +385,16 @@ class PlanViewer:
         self.server.stop()
 
 
-def serve(doc: dict, host: str = "127.0.0.1", port: int = 8080, title: str = "plan") -> None:
+def serve(doc: dict, host: str = "127.0.0.1", port: int = 8080, title: str = "plan",
+          viewer: PlanViewer | None = None) -> None:
     """Serve the plan until Ctrl-C, printing the address (and how to reach it through SSH)."""
-    viewer = PlanViewer(doc, host, port, title)
-    url = f"http://{'localhost' if host in ('127.0.0.1', '0.0.0.0') else host}:{viewer.port}"
-    print(f"viewer: {url}  ({len(doc['plan'])} steps, {len(viewer.timeline)} frames; Ctrl-C stops it)")
+    if viewer is None:
+        viewer = PlanViewer(doc, host, port, title)
+    host = viewer.host
+    shown = "localhost" if host in ("127.0.0.1", "0.0.0.0") else f"[{host}]" if ":" in host else host
+    url = f"http://{shown}:{viewer.port}"
+    thinned = f", one of every {viewer.timeline.stride} kept" if viewer.timeline.stride > 1 else ""
+    print(f"viewer: {url}  ({len(doc['plan'])} steps, {len(viewer.timeline)} frames{thinned}; Ctrl-C stops it)")
     print(f"on a remote machine: ssh -L {viewer.port}:localhost:{viewer.port} USER@HOST, then open "
           f"http://localhost:{viewer.port} here", flush=True)
     try:
