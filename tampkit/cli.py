@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import sys
 import textwrap
 import time
@@ -720,6 +721,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the `tampkit` console script."""
     global _STARTED
     _STARTED = time.perf_counter()
+    whole_process = argv is None       # the console script or `python -m tampkit`, not an in-process call
     argv = list(sys.argv[1:] if argv is None else argv)
     os.environ.setdefault("HYDRA_FULL_ERROR", "0")
     if not argv or argv[0] in ("-h", "--help"):
@@ -740,8 +742,26 @@ def main(argv: list[str] | None = None) -> int:
     from tampkit import interrupts
 
     interrupts.install()     # SIGTERM (a scheduler, `kill`) takes Ctrl-C's path: cleanup, exit 130
+    code = 130
     try:
-        return cmd.run(argv[1:])  # type: ignore[misc]
+        code = _run(cmd, argv[1:])
+    except KeyboardInterrupt:         # one that came while the outcome was being reported
+        _err("interrupted")
+    finally:
+        if whole_process:
+            # the command is done and its status decided. Python resets its own handlers to the
+            # default as the interpreter shuts down, so a SIGTERM in the last moments would
+            # otherwise kill the process (status 143) after the work succeeded
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+            if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return code
+
+
+def _run(cmd: Command, argv: list[str]) -> int:
+    """One command, its exceptions turned into exit statuses (the table in docs/reliability.md)."""
+    try:
+        return cmd.run(argv)  # type: ignore[misc]
     except _Help:
         print(command_help(cmd))
         return 0

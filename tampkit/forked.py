@@ -4,17 +4,48 @@ Two kinds of work use it: a sweep's run, so that every run starts from the same 
 a large scene file, whose C parser neither a time-limit check nor the alarm can reach. The child
 shares this process's memory copy-on-write, so it costs milliseconds; its answer comes back
 through a pipe. The child ends at SIGTERM (it writes nothing); the parent, which holds what must
-be kept, turns its own signals into an interrupt and kills the child on the way out.
+be kept, turns its own signals into an interrupt and kills the child on the way out. A parent
+that is killed outright (SIGKILL) takes the child with it: the kernel ends the child then.
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import signal
+import sys
+import threading
+import time
 from typing import Any, Callable
 
 from tampkit.errors import InputError, TampkitError
 from tampkit.limits import LimitReached, TimeLimitOverrun
+
+
+_PR_SET_PDEATHSIG = 1          # linux/prctl.h
+
+
+def _die_with(parent: int) -> None:
+    """End this (forked) process when its parent ends, however it ends: a SIGKILLed sweep must not
+    leave its run working on until that run's own time limit, holding the run folder's lock."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            if libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) == 0:
+                if os.getppid() != parent:     # the parent died before the request was made
+                    os._exit(1)
+                return
+        except (OSError, AttributeError):
+            pass
+
+    def watch() -> None:                       # elsewhere: the parent is polled
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="tampkit-parent-watch", daemon=True).start()
 
 
 def can_fork() -> bool:
@@ -31,9 +62,11 @@ def run_forked(fn: Callable[[], Any], timeout: float | None = None, what: str = 
     """
     ctx = mp.get_context("fork")
     receive, send = ctx.Pipe(duplex=False)
+    parent = os.getpid()
 
     def child() -> None:
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        _die_with(parent)
         try:
             send.send(("ok", fn()))
         except InputError as exc:

@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from hydra.errors import HydraException
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
@@ -161,9 +162,23 @@ def main_with_hydra(argv: list[str]) -> int:
     sys.argv = ["tampkit run", *argv]
     _codes.clear()
     _multirun_status.clear()
+    # Hydra turns an exception of its own (writing .hydra/config.yaml on a full disk) into a
+    # traceback and exit status 1 unless HYDRA_FULL_ERROR is set; set, it reaches us as itself
+    saved_full_error = os.environ.get("HYDRA_FULL_ERROR")
+    os.environ["HYDRA_FULL_ERROR"] = "1"
     try:
         _task()
+    except HydraException as exc:    # what the checks before Hydra starts let through (--cfg, --info)
+        raise InputError(str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__,
+                         source="overrides") from None
+    except OSError as exc:          # the disk is full, the folder went away or became read-only
+        raise TampkitError(f"{exc.filename or _failed_write(exc)}: cannot write the run's files "
+                           f"({exc.strerror or exc})") from None
     finally:
+        if saved_full_error is None:
+            os.environ.pop("HYDRA_FULL_ERROR", None)
+        else:
+            os.environ["HYDRA_FULL_ERROR"] = saved_full_error
         sys.argv = saved
         codes = list(_codes)
         for path in _multirun_status:
@@ -175,6 +190,21 @@ def main_with_hydra(argv: list[str]) -> int:
         _codes.clear()
         _multirun_status.clear()
     return max(codes, default=0)
+
+
+def _failed_write(exc: BaseException) -> str:
+    """The file a write that failed at its flush was for (such an OSError has no file name).
+
+    Hydra writes its files with _save_config(cfg, filename, output_dir), whose frame the
+    traceback still holds; any other writer is named by the run folder.
+    """
+    tb, where = exc.__traceback__, "the run folder"
+    while tb is not None:
+        names = tb.tb_frame.f_locals
+        if "output_dir" in names and "filename" in names:
+            where = str(Path(str(names["output_dir"])) / str(names["filename"]))
+        tb = tb.tb_next
+    return where
 
 
 def _record(code: int) -> None:

@@ -120,9 +120,11 @@ def run_sweep(ctx: RunContext) -> int:
             # the run's place in the grid, also where the problem has no use for it (a domain
             # without a scene has no resolution), so that a resume finds it
             row["resolution"], row["seed"] = res, seed
+            # the plan document first: a row is the record that the run is done, so it may not
+            # exist without the document (a full disk between the two would leave such a row)
+            write_json(out / "plans" / f"{variant}_r{res:g}_s{seed}.json", result.document())
             rows.append(row)
             write_rows(results_path, rows)
-            write_json(out / "plans" / f"{variant}_r{res:g}_s{seed}.json", result.document())
             s = result.stats
             verdict = f"{len(result.steps)} actions" if result.solved else f"NOT SOLVED ({result.reason})"
             progress.console.print(
