@@ -39,3 +39,6 @@ class ExperimentSpec:
     report: Callable | None = None     # report(out_dir): rebuild summary and figures from results.csv
     # settings the runner varies itself (dotted keys): a resume may differ in these and nothing else
     varies: tuple[str, ...] = ()
+    # whether its results are solves of the configured domain: the contents of the domain's files
+    # are then part of the settings a resume must match
+    solves: bool = False

@@ -123,17 +123,78 @@ def run_job(cfg: DictConfig) -> int:
         runner = cfg.experiment.get("runner") or cfg.experiment.get("name")
         spec = reg.get("experiments", runner, key="experiment.runner")
     varies = spec.varies if spec is not None else ()
-    current = run_settings.of_config(cfg, varies)
-    # before anything is written: results made otherwise are neither mixed with nor replaced
-    run_settings.check(out, current, varies)
-    run_settings.record(out, current)
-    write_atomic(out / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
-    ctx = RunContext(cfg, out, reg)
-    if spec is None:
-        from tampkit.experiments.sweep import run_single
+    lock = hold_folder(out)
+    try:
+        current = run_settings.of_config(cfg, varies)
+        if spec is None or spec.solves:
+            current = run_settings.with_inputs(current, cfg, reg)
+        # before anything is written: results made otherwise are neither mixed with nor replaced
+        run_settings.check(out, current, varies)
+        run_settings.record(out, current)
+        write_atomic(out / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
+        ctx = RunContext(cfg, out, reg)
+        if spec is None:
+            from tampkit.experiments.sweep import run_single
 
-        return run_single(ctx)
-    return int(spec.run(ctx) or 0)
+            return run_single(ctx)
+        return int(spec.run(ctx) or 0)
+    finally:
+        release_folder(lock)
+
+
+LOCK_NAME = ".tampkit-run.lock"
+
+
+def hold_folder(out: Path) -> int | None:
+    """Take the run folder for this process (fcntl.flock on its lock file), or refuse, naming the run
+    that holds it: two runs in one folder would mix their settings and results.
+
+    The lock goes with the process: a run that is killed, however, leaves the folder free (the
+    file, which stays, only says who had it last). Returns the lock's file descriptor (None where
+    there is no flock).
+    """
+    try:
+        import fcntl
+    except ImportError:               # not POSIX: no lock
+        return None
+    path = out / LOCK_NAME
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError as exc:
+        raise InputError(f"cannot make the run folder's lock file ({exc.strerror or exc})", source=str(path)) from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        try:
+            holder = os.pread(fd, 400, 0).decode("utf-8", "replace").strip() or "another process"
+        finally:
+            os.close(fd)
+        raise InputError(f"another run is using this folder: {holder}; wait for it to end, or use a new folder "
+                         "(hydra.run.dir=DIR)", source=str(out)) from None
+    import shlex
+    import socket
+    import time
+
+    # main_with_hydra makes sys.argv ["tampkit run", *overrides] for the job
+    line = (f"pid {os.getpid()} on {socket.gethostname()}, since {time.strftime('%Y-%m-%d %H:%M:%S')}: "
+            f"{shlex.join(['tampkit', 'run', *sys.argv[1:]])}")
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, (line[:380] + "\n").encode(), 0)
+    except OSError:                   # a full disk: the lock holds all the same, without its note
+        pass
+    return fd
+
+
+def release_folder(fd: int | None) -> None:
+    """Give the run folder back (hold_folder's descriptor)."""
+    if fd is None:
+        return
+    try:
+        os.ftruncate(fd, 0)
+    except OSError:
+        pass
+    os.close(fd)
 
 
 def main_with_hydra(argv: list[str]) -> int:

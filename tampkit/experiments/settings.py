@@ -9,13 +9,14 @@ or summary.md) is a resume when both match, and bad input (exit 2) naming the ke
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import hashlib
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from tampkit.errors import InputError
+from tampkit.errors import InputError, brief
 from tampkit.io import read_json, write_json
 
 SETTINGS_FILE = "settings.json"
@@ -30,10 +31,46 @@ class RunSettings:
 
     experiment: str                  # the experiment's name; "solve" for a run without one
     values: dict[str, Any]           # dotted key -> value (lists as lists)
+    # the problem's files by content: "domain.file" / "domain.problem" / "domain.scene" -> SHA-256
+    inputs: dict[str, str] = field(default_factory=dict)
 
     def to_json(self) -> dict:
         """The settings.json document."""
-        return {"experiment": self.experiment, "settings": self.values}
+        doc: dict[str, Any] = {"experiment": self.experiment, "settings": self.values}
+        if self.inputs:
+            doc["inputs"] = self.inputs
+        return doc
+
+
+INPUT_KEYS = ("domain.file", "domain.problem", "domain.scene")
+
+
+def file_digest(path: str | Path) -> str:
+    """The SHA-256 of a file's bytes (read in blocks)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def with_inputs(current: RunSettings, cfg: DictConfig, reg) -> RunSettings:
+    """current, with the contents of the domain's files (domain, problem, scene) it names.
+
+    A resume compares these instead of the paths: a scene file edited since, at the same path, is
+    other input; the same contents at another path are not.
+    """
+    from tampkit.tamp.solve import resolve_domain
+
+    spec, problem, scene = resolve_domain(cfg, reg)
+    digests = {}
+    for key, path in zip(INPUT_KEYS, (spec.domain, problem, scene)):
+        if path:
+            try:
+                digests[key] = file_digest(path)
+            except OSError as exc:
+                raise InputError(f"cannot read ({exc.strerror or exc})", source=str(path)) from None
+    return RunSettings(current.experiment, current.values, digests)
 
 
 def _flatten(node: Any, prefix: str = "") -> dict[str, Any]:
@@ -71,7 +108,8 @@ def recorded(out_dir: Path, varies: tuple[str, ...] = ()) -> RunSettings | None:
             if not (isinstance(doc, dict) and isinstance(doc.get("settings"), dict)):
                 raise ValueError("expected {experiment, settings}")
             values = {k: v for k, v in doc["settings"].items() if not _skipped(k, (*IGNORED, *varies))}
-            return RunSettings(str(doc.get("experiment")), values)
+            inputs = doc.get("inputs") if isinstance(doc.get("inputs"), dict) else {}
+            return RunSettings(str(doc.get("experiment")), values, {str(k): str(v) for k, v in inputs.items()})
         path = out_dir / "config.yaml"
         if path.is_file():
             return of_config(OmegaConf.to_container(OmegaConf.load(path), resolve=False), varies)
@@ -104,10 +142,20 @@ def check(out_dir: Path, current: RunSettings, varies: tuple[str, ...] = ()) -> 
         raise InputError(f"holds the results of {_what(before.experiment)} ({held}); this run is "
                          f"{_what(current.experiment)} and would replace them; use a new folder "
                          "(hydra.run.dir=DIR)", source=str(out_dir))
+    # the files both know by content are compared by content, not by where they are
+    changed = sorted(k for k in set(before.inputs) & set(current.inputs) if before.inputs[k] != current.inputs[k])
+    if changed:
+        k = changed[0]
+        name = current.values.get(k) or before.values.get(k) or k
+        raise InputError(f"the results here were made from other contents of {k} ({brief(str(name), 200)} has "
+                         "changed since, or names another file); use a new folder, or the files they were made "
+                         "from", source=str(out_dir / "results.csv" if (out_dir / "results.csv").is_file() else out_dir))
+    by_content = set(before.inputs) & set(current.inputs)
     # a setting newer than the record (a folder made by an older tampkit) matches at its default
     defaults = _defaults()
     keys = sorted(k for k in set(before.values) | set(current.values)
-                  if before.values.get(k, _ABSENT) != current.values.get(k, _ABSENT)
+                  if k not in by_content
+                  and before.values.get(k, _ABSENT) != current.values.get(k, _ABSENT)
                   and not (k not in before.values and current.values.get(k) == defaults.get(k, _ABSENT)))
     if keys:
         def side(values: dict) -> str:

@@ -223,4 +223,4 @@ SPECS = [ExperimentSpec("sweep", run_sweep,
                         # a row records its resolution and seed; quick=true and longer lists of
                         # resolutions or seeds only choose which rows to make
                         varies=("resolution", "seed", "quick", "experiment.resolutions",
-                                "experiment.seeds", "experiment.quick"))]
+                                "experiment.seeds", "experiment.quick"), solves=True)]
