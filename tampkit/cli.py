@@ -8,6 +8,7 @@ file, line or key; no traceback).
 
 from __future__ import annotations
 
+import errno
 import math
 import os
 import signal
@@ -755,7 +756,33 @@ def main(argv: list[str] | None = None) -> int:
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
             if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
                 signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if whole_process:
+        _exit(code)
     return code
+
+
+def _exit(code: int) -> None:
+    """End the process now that its outcome is out, without the interpreter's teardown.
+
+    The teardown frees every object one by one; after a large problem (a PDDL file of 20,000
+    objects) that takes seconds after the answer, past the time limit. The operating system takes
+    the memory back at once. What a normal exit does for others still happens first: other
+    threads are waited for, atexit functions run (logging, multiprocessing, temporary folders),
+    and the standard streams are flushed.
+    """
+    import atexit
+    import threading
+
+    for t in threading.enumerate():
+        if t is not threading.current_thread() and not t.daemon:
+            t.join()
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):     # a reader that left, a closed stream
+            pass
+    os._exit(code)
 
 
 def _run(cmd: Command, argv: list[str]) -> int:
@@ -778,3 +805,16 @@ def _run(cmd: Command, argv: list[str]) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
+    except OSError as exc:
+        if exc.errno not in _STORAGE_ERRORS:
+            raise
+        # a full disk or a failing device where nothing names the file (standard output, a
+        # library's own write): the environment, not the input, and no traceback
+        try:
+            _err(f"{exc.filename or 'output'}: cannot write ({exc.strerror or exc})")
+        except OSError:
+            pass
+        return 2
+
+
+_STORAGE_ERRORS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO, errno.EFBIG}
