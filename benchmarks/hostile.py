@@ -646,7 +646,7 @@ def plan_document_cases(w: Work) -> list[Case]:
 
     d = w.plan()
     d["plan"][step]["trajectory"][2][0] = d["plan"][step]["trajectory"][1][0] + 2.5
-    replay("2.5 rad jump between waypoints", d, expect=frozenset({1}), message="2.5", quick=True)
+    replay("2.5 rad jump between waypoints", d, expect=frozenset({2}), message="2.5", quick=True)
     replay("the solved plan as is", w.plan(), expect=frozenset({0}), quick=True)
     d = w.plan()
     d["plan"][step]["trajectory"][1][0] = 1e6
@@ -852,6 +852,392 @@ def output_cases(w: Work) -> list[Case]:
 
 FAMILIES = [time_limit_cases, interrupt_cases, bad_setting_cases, scene_cases, pddl_cases, plan_document_cases,
             output_cases]
+
+
+# --------------------------------------------------------------------------------------------
+# Issue 19, round 2: the bounds of `replay` and `view` and of robot files ("bounds: ..."); signals,
+# faults and orphans of sweeps and solves ("signals: ..."); run folders and resumes ("resumes: ...").
+# One block, appended to FAMILIES below it: `--only bounds:`, `--only signals:`, `--only resumes:`.
+
+
+def _long_plan(doc: dict, waypoints: int) -> dict:
+    """doc with its first step prefixed by waypoints that rock joint 1 by 0.04 rad (inside every limit)."""
+    step = doc["plan"][0]
+    q0 = step["trajectory"][0]
+    extra = [[round(v + (0.04 if k % 2 and j == 0 else 0.0), 4) for j, v in enumerate(q0)] for k in range(waypoints)]
+    step["trajectory"] = extra + [q0] + step["trajectory"]
+    return doc
+
+
+def _chain_urdf(path: Path, links: int, joint: str = "fixed") -> Path:
+    parts = ['<?xml version="1.0"?>', '<robot name="chain">']
+    parts += [f'<link name="l{i}"><collision><geometry><box size="0.01 0.01 0.01"/></geometry></collision></link>'
+              for i in range(links)]
+    parts += [f'<joint name="j{i}" type="{joint}"><parent link="l{i}"/><child link="l{i + 1}"/>'
+              '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+              for i in range(links - 1)]
+    path.write_text("\n".join(parts + ["</robot>"]))
+    return path
+
+
+def _robot_with_extra_links(path: Path, links: int) -> Path:
+    """The shipped iiwa_gripper URDF with links more small boxes fixed to its base."""
+    import tampkit.world.robots as robots
+
+    src = Path(robots.ROBOTS["iiwa_gripper"].urdf).read_text()
+    extra = "".join(f'<link name="x{i}"><collision><geometry><box size="0.01 0.01 0.01"/></geometry></collision>'
+                    f'</link><joint name="xj{i}" type="fixed"><parent link="lbr_iiwa_link_0"/><child link="x{i}"/>'
+                    f'<origin xyz="{-0.3 - 0.02 * (i % 50):.2f} {0.02 * (i // 50):.2f} 0"/></joint>\n'
+                    for i in range(links))
+    path.write_text(src.replace("</robot>", extra + "</robot>"))
+    return path
+
+
+def _unprivileged() -> list[str] | None:
+    """A prefix that runs a command without the right to bind ports below 1024 (None: not possible here)."""
+    if os.geteuid() != 0:
+        return []
+    if shutil.which("setpriv") is None:
+        return None
+    prefix = ["setpriv", "--bounding-set=-net_bind_service", "--inh-caps=-all"]
+    r = subprocess.run([*prefix, PY, "-c", "import socket; socket.socket().bind(('127.0.0.1', 80))"],
+                       capture_output=True)
+    return prefix if r.returncode != 0 else None
+
+
+def _proc_group(pgid: int) -> list[int]:
+    """Live (not zombie) processes of a process group."""
+    out = []
+    for st in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = st.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            out.append(int(st.parent.name))
+    return out
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for st in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = st.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            out.append(int(st.parent.name))
+    return out
+
+
+def _tmpfs(where: Path, size: str) -> Path | None:
+    """A tmpfs of size mounted at where (root only; None where it cannot be mounted)."""
+    if os.geteuid() != 0 or shutil.which("mount") is None:
+        return None
+    where.mkdir(parents=True, exist_ok=True)
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(where)], capture_output=True)
+    return where if r.returncode == 0 else None
+
+
+def _fill(mount: Path) -> None:
+    """Fill a (tmpfs) file system: every later write there fails with ENOSPC."""
+    fd = os.open(mount / ".filler", os.O_WRONLY | os.O_CREAT)
+    try:
+        while os.write(fd, b"\0" * 65536):
+            pass
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def _unmount(mount: Path) -> None:
+    subprocess.run(["umount", "-l", str(mount)], capture_output=True)
+
+
+def _every_row_has_its_plan(folder: Path) -> list[str]:
+    import csv
+
+    if not (folder / "results.csv").is_file():
+        return []
+    with open(folder / "results.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    missing = [f"{r['variant']}_r{float(r['resolution']):g}_s{r['seed']}.json" for r in rows
+               if not (folder / "plans" / f"{r['variant']}_r{float(r['resolution']):g}_s{r['seed']}.json").is_file()]
+    return [f"results.csv rows without their plan document: {missing}"] if missing else []
+
+
+def bounds_signals_resumes_cases(w: Work) -> list[Case]:
+    """Issue 19's bounds, signals and orphans, and runs and resumes (one contiguous block)."""
+    cases: list[Case] = []
+
+    # -- bounds: replay and view ------------------------------------------------------------------
+    def doc_file(name: str, doc: dict) -> Path:
+        f = w.new(f"bounds-{name}") / "plan.json"
+        f.write_text(json.dumps(doc, separators=(",", ":")))
+        return f
+
+    huge = doc_file("100000-waypoints", _long_plan(w.plan(), 100_000))
+    long = doc_file("15000-waypoints", _long_plan(w.plan(), 15_000))
+    base = w.plan()
+    step = next(i for i, s in enumerate(base["plan"]) if len(s["trajectory"]) >= 3)
+    d = w.plan()
+    d["plan"][step]["trajectory"][1][0] = 1e300
+    far = doc_file("1e300-rad", d)
+    d = w.plan()
+    d["plan"][step]["trajectory"][2][0] = d["plan"][step]["trajectory"][1][0] + 2.5
+    jump = doc_file("2.5-rad-jump", d)
+    d = w.plan()
+    d["scene"]["robot"]["initial_configuration"][3] = 10.0
+    start = doc_file("start-outside-limits", d)
+    solved = doc_file("solved", w.plan())
+    for cmd, extra in (("replay", []), ("view", ["--port", "0"])):
+        cases += [
+            Case(f"bounds: {cmd} a {huge.stat().st_size / 1e6:.1f} MB plan of 100,000 waypoints",
+                 [cmd, str(huge), *extra], message="--max-waypoints", max_wall=15, quick=True),
+            Case(f"bounds: {cmd} a 1e300 rad waypoint", [cmd, str(far), *extra], message="outside its limits",
+                 max_wall=20, quick=cmd == "view"),
+            Case(f"bounds: {cmd} a 2.5 rad jump", [cmd, str(jump), *extra], message="2.5 rad", max_wall=20,
+                 quick=cmd == "view"),
+            Case(f"bounds: {cmd} a start configuration outside the limits", [cmd, str(start), *extra],
+                 message="initial_configuration", max_wall=20),
+            Case(f"bounds: {cmd} --time-limit nan", [cmd, str(solved), *extra, "--time-limit", "nan"],
+                 message="--time-limit", max_wall=15),
+            Case(f"bounds: {cmd} --max-waypoints 0", [cmd, str(solved), *extra, "--max-waypoints", "0"],
+                 message="--max-waypoints", max_wall=15),
+        ]
+    cases.append(Case("bounds: replay 15,000 waypoints --time-limit 5", ["replay", str(long), "--time-limit", "5"],
+                      expect=frozenset({0, 1}), time_limit=5, quick=True))
+    cases.append(Case("bounds: replay 100,000 waypoints --max-waypoints 200000 --time-limit 5",
+                      ["replay", str(huge), "--max-waypoints", "200000", "--time-limit", "5"],
+                      expect=frozenset({1}), message="time limit", time_limit=5))
+    cases.append(Case("bounds: view 15,000 waypoints --time-limit 2",
+                      ["view", str(long), "--port", "0", "--time-limit", "2"],
+                      expect=frozenset({1}), message="time limit", time_limit=2))
+
+    # -- bounds: view's address -------------------------------------------------------------------
+    prefix = _unprivileged()
+    if prefix is not None:
+        cases.append(Case("bounds: view --port 80 without the privilege",
+                          shell=" ".join(_quote(a) for a in [*prefix, PY, "-m", "tampkit", "view", str(solved),
+                                                              "--port", "80"]),
+                          message="permission denied", max_wall=15, quick=True,
+                          check=lambda r: ["it served"] if "viewer:" in r.stdout else []))
+    for host in ("999.1.1.1", "no-such-host.invalid", "10.255.255.254", "", "a b", "x" * 300):
+        cases.append(Case(f"bounds: view --host {host[:20]!r}", ["view", str(solved), "--host", host, "--port", "0"],
+                          message="--host", max_wall=15, quick=host == "999.1.1.1"))
+
+    def run_busy(case):
+        import socket
+
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            s.listen()
+            return spawn(["view", str(solved), "--port", str(s.getsockname()[1])], timeout=30)
+
+    cases.append(Case("bounds: view --port in use", run=run_busy, message="already in use", max_wall=15))
+
+    # -- bounds: robot files ------------------------------------------------------------------------
+    scene = w.scene_text()
+
+    def robot_pack(name: str, urdf: Path) -> Path:
+        text = scene.replace("urdf: iiwa_gripper",
+                             f"urdf: {urdf}\n  joints: [{', '.join(f'lbr_iiwa_joint_{i}' for i in range(1, 8))}]\n"
+                             "  end_effector_link: tool\n  initial_configuration: [0.0, 0.03, 0.0, -1.78, 0.0, 1.33, 0.0]")
+        return w.pack_copy(name, scene=text)
+
+    d2000 = robot_pack("robot-2000-links", _robot_with_extra_links(w.new("urdf-2000") / "robot.urdf", 2000))
+    # refused while the scene loads; on a loaded machine the time limit may come first (exit 1)
+    cases.append(Case("bounds: a 2,000-link robot time_limit=5", ["solve", str(d2000), "time_limit=5"],
+                      expect=frozenset({1, 2}), message="robot.urdf", time_limit=5, quick=True))
+    chain = _chain_urdf(w.new("urdf-20000") / "chain.urdf", 20_000)
+    d20000 = robot_pack("robot-20000-links", chain)
+    cases.append(Case("bounds: a 20,000-link robot", ["solve", str(d20000), "time_limit=60"], message="links",
+                      max_wall=20))
+    dof = _chain_urdf(w.new("urdf-130-dof") / "chain.urdf", 130, "revolute")
+    cases.append(Case("bounds: a robot of 130 moving joints",
+                      ["solve", str(robot_pack("robot-130-dof", dof)), "time_limit=60"],
+                      message="degrees of freedom", max_wall=20))
+    d = w.plan()
+    d["scene"]["robot"]["urdf"] = str(chain)
+    cases.append(Case("bounds: replay a plan whose robot has 20,000 links", ["replay", str(doc_file("urdf", d))],
+                      message="links", max_wall=15))
+
+    # -- signals: orphans, late signals, full disks -------------------------------------------------
+    def run_sigkill_sweep(case):
+        d = w.new("sigkill-sweep")
+        argv = [PY, "-m", "tampkit", "run", "+experiment=unpack_sweep", "quick=true", "time_limit=300",
+                f"hydra.run.dir={d / 'out'}"]
+        t0 = time.monotonic()
+        p = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL,
+                             start_new_session=True)
+        probs = []
+        while time.monotonic() - t0 < 90 and p.poll() is None and not _children(p.pid):
+            time.sleep(0.05)
+        if p.poll() is not None or not _children(p.pid):
+            probs.append("no forked run appeared")
+        os.kill(p.pid, signal.SIGKILL)
+        p.wait()
+        killed_at = time.monotonic()
+        while _proc_group(p.pid) and time.monotonic() - killed_at < 3:
+            time.sleep(0.05)
+        left = _proc_group(p.pid)
+        if left:
+            probs.append(f"{len(left)} process(es) of the sweep still running 3 s after it was killed")
+            try:
+                os.killpg(p.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        return Result(128 + signal.SIGKILL, "", "", time.monotonic() - t0, 0.0, probs)
+
+    cases.append(Case("signals: SIGKILL a sweep while its forked run works", run=run_sigkill_sweep,
+                      expect=frozenset({137}), quick=True))
+
+    def run_late_sigterm(case):
+        """SIGTERM at a range of moments around the end of a solve: 0 or 130, never death by the signal."""
+        first = spawn(["solve", "gripper"], timeout=60)
+        probs, statuses = list(first.problems), []
+        for k in range(6):
+            at = max(0.0, first.wall - 0.25 + 0.08 * k)
+            r = spawn(["solve", "gripper"], timeout=60, signal_after=at, sig=signal.SIGTERM)
+            statuses.append(r.status)
+            if "Traceback" in r.stderr:
+                probs.append(f"a traceback (SIGTERM at {at:.2f} s)")
+        if any(s not in (0, 130) for s in statuses):
+            probs.append(f"statuses {statuses}")
+        return Result(0 if not probs else 1, "", "", first.wall, first.peak_mb, probs)
+
+    cases.append(Case("signals: SIGTERM as solve prints its last line", run=run_late_sigterm, expect=frozenset({0})))
+    late = w.new("late-signal") / "late.py"
+    late.write_text("import atexit, os, signal, sys\nsys.argv = ['tampkit', 'plugins']\nfrom tampkit.cli import main\n"
+                    "atexit.register(lambda: os.kill(os.getpid(), signal.SIGTERM))\nraise SystemExit(main())\n")
+    cases.append(Case("signals: SIGTERM in the interpreter's last moments", shell=f"{_quote(PY)} {_quote(str(late))}",
+                      expect=frozenset({0}), max_wall=20))
+
+    if os.geteuid() == 0:
+        def run_full_hydra(case):
+            mount = _tmpfs(w.new("full-hydra") / "disk", "256k")
+            if mount is None:
+                return Result(2, "", "tampkit: error: (skipped: no tmpfs)", 0.0, 0.0)
+            try:
+                _fill(mount)
+                return spawn(["run", "domain=gripper", f"hydra.run.dir={mount / 'run'}"], timeout=60)
+            finally:
+                _unmount(mount)
+
+        cases.append(Case("signals: a full disk under Hydra's config.yaml", run=run_full_hydra,
+                          message="No space left on device", max_wall=20, quick=True))
+
+        def run_full_sweep(case):
+            mount = _tmpfs(w.new("full-sweep") / "disk", "8m")
+            if mount is None:
+                return Result(2, "", "tampkit: error: (skipped: no tmpfs)", 0.0, 0.0)
+            out = mount / "run"
+            try:
+                t0 = time.monotonic()
+                p = subprocess.Popen([PY, "-m", "tampkit", "run", "+experiment=unpack_sweep", "quick=true",
+                                      "time_limit=120", f"hydra.run.dir={out}"], stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True)
+                # full once the first run's row is in: the next run's document cannot be written
+                while p.poll() is None and time.monotonic() - t0 < 200:
+                    if (out / "results.csv").is_file() and (out / "results.csv").read_text().count("\n") >= 2:
+                        _fill(mount)
+                        break
+                    time.sleep(0.02)
+                so, se = p.communicate(timeout=300)
+                res = Result(p.returncode, so, se, time.monotonic() - t0, 0.0)
+                res.problems.extend(_every_row_has_its_plan(out))
+                return res
+            finally:
+                _unmount(mount)
+
+        cases.append(Case("signals: the disk fills during a sweep", run=run_full_sweep,
+                          message="No space left on device", timeout=300))
+
+    def run_stdout_full(case):
+        return spawn(None, shell=f"{_quote(PY)} -m tampkit plugins > /dev/full", timeout=30)
+
+    if Path("/dev/full").exists():
+        cases.append(Case("signals: standard output on a full device", run=run_stdout_full,
+                          message="No space left on device", max_wall=20))
+
+    # -- resumes: run folders -----------------------------------------------------------------------
+    def run_two_sweeps(case):
+        d = w.new("two-sweeps-one-folder") / "out"
+        common = [PY, "-m", "tampkit", "run", "+experiment=unpack_sweep", "domain=gripper", "quick=true",
+                  "experiment.quick.variants=[relevant]", f"hydra.run.dir={d}"]
+        t0 = time.monotonic()
+        first = subprocess.Popen(common, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                 stdin=subprocess.DEVNULL)
+        while not (d / "settings.json").exists() and first.poll() is None and time.monotonic() - t0 < 60:
+            time.sleep(0.02)
+        res = spawn(common[3:] + ["generalisation=state"], timeout=60)
+        first.communicate(timeout=120)
+        if first.returncode != 0:
+            res.problems.append(f"the first sweep ended with {first.returncode}")
+        return res
+
+    cases.append(Case("resumes: two sweeps with different settings in one folder at once", run=run_two_sweeps,
+                      message="another run is using this folder", quick=True))
+
+    edited = w.pack_copy("resume-edited-scene")
+    out = w.new("resume-edited-scene-out") / "out"
+    prep = subprocess.run([PY, "-m", "tampkit", "run", f"domain={edited}", "resolution=0.1", "time_limit=60",
+                           f"hydra.run.dir={out}"], capture_output=True, text=True)
+    if prep.returncode != 0:
+        print(f"warning: could not prepare the resume case: {prep.stderr[-300:]}", file=sys.stderr)
+    (edited / "scene.yaml").write_text((edited / "scene.yaml").read_text().replace("0.65]", "0.651]", 1))
+    cases.append(Case("resumes: resume after the scene file was edited",
+                      ["run", f"domain={edited}", "resolution=0.1", "time_limit=60", f"hydra.run.dir={out}"],
+                      message="other contents of domain.scene", max_wall=30,
+                      untouched=[out / "results.csv", out / "settings.json"]))
+    cases.append(Case("resumes: replan strategy.planner=pyperplan on Unpack",
+                      ["solve", "unpack", "strategy=replan", "strategy.planner=pyperplan", "time_limit=60"],
+                      message="strategy.planner", max_wall=40, quick=True))
+    afile = w.new("export-under-a-file") / "afile"
+    afile.write_text("x")
+    cases += [
+        Case("resumes: export to /proc/x/pack", ["export", "unpack", "/proc/x/pack"], message="/proc/x/pack",
+             max_wall=15, quick=True),
+        Case("resumes: export under a file", ["export", "unpack", str(afile / "pack")], message="afile", max_wall=15),
+    ]
+    exported = w.new("export-modes") / "pack"
+
+    def modes(res: Result) -> list[str]:
+        mask = os.umask(0)
+        os.umask(mask)
+        probs = []
+        if not exported.is_dir():
+            return ["no pack folder"]
+        if stat_mode(exported) != 0o777 & ~mask:
+            probs.append(f"folder mode {stat_mode(exported):o}")
+        bad = [f"{f.name} {stat_mode(f):o}" for f in exported.iterdir() if stat_mode(f) != 0o666 & ~mask]
+        return probs + ([f"file modes {bad}"] if bad else [])
+
+    cases.append(Case("resumes: exported pack modes", ["export", "unpack", str(exported)], expect=frozenset({0}),
+                      max_wall=15, check=modes))
+    for yaws in ("[inf]", "[0,nan]", "[-inf,90]"):
+        cases.append(Case(f"resumes: sampled yaws {yaws}", ["solve", "unpack", "resolution=0.1", "locations=sampled",
+                                                            f"locations.sampled.yaws={yaws}"],
+                          message="locations.sampled.yaws", max_wall=20, quick=yaws == "[inf]"))
+    nan_scene = scene.replace("\nregions:", "\nlocations: {generator: sampled, count: 4, yaws: [0, .nan]}\nregions:", 1)
+    cases.append(Case("resumes: sampled yaws .nan in the scene file",
+                      ["solve", str(w.pack_copy("scene-nan-yaw", scene=nan_scene)), "resolution=0.1"],
+                      message="yaws", max_wall=20))
+    objects = w.gripper_balls(20_000)
+    cases.append(Case("resumes: a 20,000-object problem time_limit=20",
+                      ["solve", str(objects / "domain.pddl"), str(objects / "problem.pddl"), "time_limit=20"],
+                      expect=frozenset({0, 1}), time_limit=20))
+    return cases
+
+
+def stat_mode(p: Path) -> int:
+    import stat
+
+    return stat.S_IMODE(p.stat().st_mode)
+
+
+FAMILIES.append(bounds_signals_resumes_cases)
 
 
 # --------------------------------------------------------------------------------------------
