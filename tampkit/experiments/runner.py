@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from hydra.errors import HydraException
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
@@ -122,17 +123,78 @@ def run_job(cfg: DictConfig) -> int:
         runner = cfg.experiment.get("runner") or cfg.experiment.get("name")
         spec = reg.get("experiments", runner, key="experiment.runner")
     varies = spec.varies if spec is not None else ()
-    current = run_settings.of_config(cfg, varies)
-    # before anything is written: results made otherwise are neither mixed with nor replaced
-    run_settings.check(out, current, varies)
-    run_settings.record(out, current)
-    write_atomic(out / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
-    ctx = RunContext(cfg, out, reg)
-    if spec is None:
-        from tampkit.experiments.sweep import run_single
+    lock = hold_folder(out)
+    try:
+        current = run_settings.of_config(cfg, varies)
+        if spec is None or spec.solves:
+            current = run_settings.with_inputs(current, cfg, reg)
+        # before anything is written: results made otherwise are neither mixed with nor replaced
+        run_settings.check(out, current, varies)
+        run_settings.record(out, current)
+        write_atomic(out / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
+        ctx = RunContext(cfg, out, reg)
+        if spec is None:
+            from tampkit.experiments.sweep import run_single
 
-        return run_single(ctx)
-    return int(spec.run(ctx) or 0)
+            return run_single(ctx)
+        return int(spec.run(ctx) or 0)
+    finally:
+        release_folder(lock)
+
+
+LOCK_NAME = ".tampkit-run.lock"
+
+
+def hold_folder(out: Path) -> int | None:
+    """Take the run folder for this process (fcntl.flock on its lock file), or refuse, naming the run
+    that holds it: two runs in one folder would mix their settings and results.
+
+    The lock goes with the process: a run that is killed, however, leaves the folder free (the
+    file, which stays, only says who had it last). Returns the lock's file descriptor (None where
+    there is no flock).
+    """
+    try:
+        import fcntl
+    except ImportError:               # not POSIX: no lock
+        return None
+    path = out / LOCK_NAME
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError as exc:
+        raise InputError(f"cannot make the run folder's lock file ({exc.strerror or exc})", source=str(path)) from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        try:
+            holder = os.pread(fd, 400, 0).decode("utf-8", "replace").strip() or "another process"
+        finally:
+            os.close(fd)
+        raise InputError(f"another run is using this folder: {holder}; wait for it to end, or use a new folder "
+                         "(hydra.run.dir=DIR)", source=str(out)) from None
+    import shlex
+    import socket
+    import time
+
+    # main_with_hydra makes sys.argv ["tampkit run", *overrides] for the job
+    line = (f"pid {os.getpid()} on {socket.gethostname()}, since {time.strftime('%Y-%m-%d %H:%M:%S')}: "
+            f"{shlex.join(['tampkit', 'run', *sys.argv[1:]])}")
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, (line[:380] + "\n").encode(), 0)
+    except OSError:                   # a full disk: the lock holds all the same, without its note
+        pass
+    return fd
+
+
+def release_folder(fd: int | None) -> None:
+    """Give the run folder back (hold_folder's descriptor)."""
+    if fd is None:
+        return
+    try:
+        os.ftruncate(fd, 0)
+    except OSError:
+        pass
+    os.close(fd)
 
 
 def main_with_hydra(argv: list[str]) -> int:
@@ -161,9 +223,23 @@ def main_with_hydra(argv: list[str]) -> int:
     sys.argv = ["tampkit run", *argv]
     _codes.clear()
     _multirun_status.clear()
+    # Hydra turns an exception of its own (writing .hydra/config.yaml on a full disk) into a
+    # traceback and exit status 1 unless HYDRA_FULL_ERROR is set; set, it reaches us as itself
+    saved_full_error = os.environ.get("HYDRA_FULL_ERROR")
+    os.environ["HYDRA_FULL_ERROR"] = "1"
     try:
         _task()
+    except HydraException as exc:    # what the checks before Hydra starts let through (--cfg, --info)
+        raise InputError(str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__,
+                         source="overrides") from None
+    except OSError as exc:          # the disk is full, the folder went away or became read-only
+        raise TampkitError(f"{exc.filename or _failed_write(exc)}: cannot write the run's files "
+                           f"({exc.strerror or exc})") from None
     finally:
+        if saved_full_error is None:
+            os.environ.pop("HYDRA_FULL_ERROR", None)
+        else:
+            os.environ["HYDRA_FULL_ERROR"] = saved_full_error
         sys.argv = saved
         codes = list(_codes)
         for path in _multirun_status:
@@ -175,6 +251,21 @@ def main_with_hydra(argv: list[str]) -> int:
         _codes.clear()
         _multirun_status.clear()
     return max(codes, default=0)
+
+
+def _failed_write(exc: BaseException) -> str:
+    """The file a write that failed at its flush was for (such an OSError has no file name).
+
+    Hydra writes its files with _save_config(cfg, filename, output_dir), whose frame the
+    traceback still holds; any other writer is named by the run folder.
+    """
+    tb, where = exc.__traceback__, "the run folder"
+    while tb is not None:
+        names = tb.tb_frame.f_locals
+        if "output_dir" in names and "filename" in names:
+            where = str(Path(str(names["output_dir"])) / str(names["filename"]))
+        tb = tb.tb_next
+    return where
 
 
 def _record(code: int) -> None:
