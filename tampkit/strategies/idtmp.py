@@ -298,7 +298,8 @@ class Idtmp:
                 r = entry.result
                 steps.append(PlanStep(a.name, a.args, kind, body, direction,
                                       [list(q) for q in (r.trajectory or [])], r.attached,
-                                      r.grasp.body_in_hand if r.grasp is not None else None))
+                                      r.grasp.body_in_hand if r.grasp is not None else None,
+                                      entry.query.target_pose if entry.query is not None else None))
             state = entry.after
         return steps
 

@@ -20,6 +20,9 @@ class PlanStep:
     trajectory: list[list[float]] = field(default_factory=list)
     attached: str | None = None
     grasp: Pose | None = None
+    # where the task planner's step puts the body (a place) or finds it (a pick), from the symbolic
+    # location and not from the checker: the final check holds the trajectory to it
+    target: Pose | None = None
 
     @property
     def text(self) -> str:
@@ -32,7 +35,8 @@ class PlanStep:
                 "direction": self.direction,
                 "trajectory": [[float(v) for v in q] for q in self.trajectory],
                 "attached": self.attached,
-                "grasp": self.grasp.to_json() if self.grasp is not None else None}
+                "grasp": self.grasp.to_json() if self.grasp is not None else None,
+                **({"target": self.target.to_json()} if self.target is not None else {})}
 
 
 @dataclass

@@ -7,6 +7,11 @@ passes it is checkable by anyone with the URDF file and pybullet. The rules are 
 docs/motion.md: shapes collide when they penetrate deeper than `tolerance`; links joined by a
 joint (parent and child) and links rigidly joined by fixed joints never count; a carried body
 never collides with the hand (the end-effector link and the links rigidly attached to it).
+
+It holds a plan to physics whatever made it (a checker plugin may answer anything): a body moves
+only in the hand, and only along with it; a pick ends with the tool at the body in a grasp the
+gripper can make; a place releases the body at the step's target; each step starts where the one
+before ended. See docs/reliability.md#the-final-check-of-a-plan.
 """
 
 from __future__ import annotations
@@ -27,10 +32,13 @@ from tampkit import limits
 from tampkit.errors import InputError, TampkitError, brief
 from tampkit.io import read_json, write_atomic
 from tampkit.world.pose import Pose
+from tampkit.world.tolerances import HOLD_ANGLE as _HOLD_ANGLE
+from tampkit.world.tolerances import HOLD_POSITION as _HOLD_POSITION
+from tampkit.world.tolerances import REPLAY_TOLERANCE, length
 
 _JOINT_TOLERANCE = 1e-6      # radians: continuity and limits of waypoints
-_HOLD_POSITION = 1e-3        # metres: a held body must sit this close to EE * grasp
-_HOLD_ANGLE = 1e-2           # radians
+# a grasp direction is the face of the box the hand comes from, in the box's frame (docs/motion.md)
+_FACES = {"+x": (0, 1.0), "-x": (0, -1.0), "+y": (1, 1.0), "-y": (1, -1.0), "+z": (2, 1.0)}
 SUPPORT_GAP = 2e-3           # metres: a released body rests on another when its bottom is this close above its top
 # radians: the most any joint may move between two consecutive waypoints of a trajectory. The
 # motion checker's waypoints are 0.05 rad apart (checkers.motion.interpolation, at most this
@@ -217,6 +225,12 @@ def validate_plan_document(doc: Any, src: str = "plan document") -> None:
             _quaternion(grasp.get("orientation"), f"{where}.grasp.orientation", src)
         elif held is not None:
             raise InputError(f"{where}.grasp: a step that carries {held} needs its grasp", source=src)
+        target = step.get("target")
+        if target is not None:
+            if not isinstance(target, dict):
+                raise InputError(f"{where}.target: expected {{position: [3], orientation: [4]}}", source=src)
+            _numbers(target.get("position"), 3, f"{where}.target.position", src)
+            _quaternion(target.get("orientation"), f"{where}.target.orientation", src)
 
 
 class _Rebuilt:
@@ -274,6 +288,7 @@ class _Rebuilt:
             self.self_pairs = [(a, b) for i, a in enumerate(shaped) for b in shaped[i + 1:]
                                if group[a] != group[b] and parent.get(b) != a and parent.get(a) != b]
             self.bodies: dict[str, int] = {}
+            self.half_extents: dict[str, list[float]] = {}
             self.movable: set[str] = set()
             self.initial_poses: dict[str, Pose] = {}
             for body in scene["bodies"]:
@@ -286,6 +301,7 @@ class _Rebuilt:
                 self.bodies[name] = pb.createMultiBody(0.0, col, vis, pose.position, pose.orientation,
                                                        physicsClientId=c)
                 self.initial_poses[name] = pose
+                self.half_extents[name] = [float(v) for v in he]
                 if body.get("movable"):
                     self.movable.add(name)
             self._index_bodies()
@@ -347,7 +363,7 @@ class _Rebuilt:
                 continue
             for pt in pb.getClosestPoints(self.bodies[body], self.bodies[name], 0.0, physicsClientId=c):
                 if pt[8] < -tol:
-                    out.append(f"released {body} ends inside {name} ({-pt[8] * 1000:.1f} mm)")
+                    out.append(f"released {body} ends inside {name} ({length(-pt[8])})")
                     break
         # the nearest body below: its footprint under the centre, its top below the bottom (+ gap)
         below = ((self._lo[:, 0] <= centre[0]) & (centre[0] <= self._hi[:, 0])
@@ -355,9 +371,18 @@ class _Rebuilt:
         below[self._row[body]] = False
         best = float(np.min(lo[2] - self._hi[below, 2])) if below.any() else None
         if best is None or best > gap:
-            what = "nothing below it" if best is None else f"{best * 1000:.1f} mm above the nearest body below it"
+            what = "nothing below it" if best is None else f"{length(best)} above the nearest body below it"
             out.append(f"released {body} is not supported ({what})")
         return out
+
+    def resting_on(self, body: str, gap: float, tol: float) -> list[str]:
+        """The movable bodies standing on body where they are (their bottom within gap of its top, footprints overlapping)."""
+        row = self._row[body]
+        lo, hi = self._lo[row], self._hi[row]
+        on = ((self._lo[:, 2] >= hi[2] - gap) & (self._lo[:, 2] <= hi[2] + gap)
+              & np.all(self._lo[:, :2] < hi[:2] - tol, axis=1) & np.all(lo[:2] + tol < self._hi[:, :2], axis=1))
+        on[row] = False
+        return [self._order[i] for i in np.flatnonzero(on) if self._order[i] in self.movable]
 
     def resting_overlaps(self, tol: float) -> list[str]:
         """Pairs of bodies that interpenetrate where they stand (static pairs excluded)."""
@@ -369,7 +394,7 @@ class _Rebuilt:
         for a, b in sorted(pairs):
             for pt in pb.getClosestPoints(self.bodies[a], self.bodies[b], 0.0, physicsClientId=c):
                 if pt[8] < -tol:
-                    out.append(f"{a} and {b} interpenetrate by {-pt[8] * 1000:.1f} mm")
+                    out.append(f"{a} and {b} interpenetrate by {length(-pt[8])}")
                     break
         return out
 
@@ -419,13 +444,75 @@ def _dense(a: Sequence[float], b: Sequence[float], max_step: float):
         yield [x + t * (y - x) for x, y in zip(a, b)]
 
 
-def check_plan_document(doc: dict, tolerance: float = 1e-5, max_step: float = 0.01,
+def _rotation_columns(q) -> tuple[tuple[float, float, float], ...]:
+    """The x, y and z axes of a frame rotated by quaternion q (xyzw), in the outer frame."""
+    x, y, z, w = q
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return ((1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w)),
+            (2 * (x * y - z * w), 1 - 2 * (x * x + z * z), 2 * (y * z + x * w)),
+            (2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)))
+
+
+def _angle_to(v: Sequence[float], axis: int, sign: float) -> float:
+    """The angle between unit vector v and the box axis `axis` pointing `sign`."""
+    return math.acos(max(-1.0, min(1.0, sign * v[axis])))
+
+
+def grasp_fault(grasp: Pose, direction: str | None, half_extents: Sequence[float]) -> str | None:
+    """Why grasp (the body's pose in the tool frame) is no grasp the gripper can make; None if it is one.
+
+    The gripper's grasps (docs/motion.md, "Grasps"): the tool's approach axis (z) points into the
+    face `direction` of the box, the finger axis (y) lies along one of the box's axes across that
+    face (horizontal for a side grasp), and the tool point lies on the box's centre line through
+    that face, between the centre and the face, so that the fingertips reach the face or past it.
+    A step without a direction is held to the best of the five. Within HOLD_POSITION and HOLD_ANGLE.
+    """
+    tool = grasp.inverse()                # the tool frame in the body's frame
+    _, y_axis, z_axis = _rotation_columns(tool.orientation)
+    faces = [direction] if direction is not None else list(_FACES)
+    if direction is not None and direction not in _FACES:
+        return f"no grasp direction {brief(direction)} (the gripper grasps from {', '.join(_FACES)})"
+    best: tuple[float, str] | None = None
+    for d in faces:
+        axis, sign = _FACES[d]
+        across = [k for k in range(3) if k != axis and (d == "+z" or k != 2)]
+        approach = _angle_to(z_axis, axis, -sign)
+        fingers = min(min(_angle_to(y_axis, k, 1.0), _angle_to(y_axis, k, -1.0)) for k in across)
+        p = tool.position
+        off_centre = math.sqrt(sum(p[k] ** 2 for k in range(3) if k != axis))
+        depth = sign * p[axis]            # from the centre towards the face
+        faults = []
+        if approach > _HOLD_ANGLE:
+            faults.append(f"the hand's approach axis is {approach:.3f} rad off the {d} face's normal")
+        if fingers > _HOLD_ANGLE:
+            faults.append(f"the finger axis is {fingers:.3f} rad off the box's axes across the {d} face")
+        if off_centre > _HOLD_POSITION:
+            faults.append(f"the tool point is {length(off_centre)} off the box's centre line through the {d} face")
+        if depth > half_extents[axis] + _HOLD_POSITION:
+            faults.append(f"the fingertips stop {length(depth - half_extents[axis])} short of the {d} face")
+        elif depth < -_HOLD_POSITION:
+            faults.append(f"the tool point is {length(-depth)} beyond the box's centre (the hand inside the box)")
+        if not faults:
+            return None
+        score = approach + fingers + off_centre + max(0.0, depth - half_extents[axis], -depth)
+        if best is None or score < best[0]:
+            best = (score, f"a grasp from {d}: " + "; ".join(faults))
+    assert best is not None
+    return f"the gripper cannot make this grasp ({best[1]})"
+
+
+def check_plan_document(doc: dict, tolerance: float = REPLAY_TOLERANCE, max_step: float = 0.01,
                         support_gap: float = SUPPORT_GAP, source: str = "plan document") -> list[str]:
     """Problems found by a dense geometric replay of a plan document (empty: the plan is geometrically valid).
 
-    Besides collisions along the trajectories, the replay checks physics at rest: every body a
-    place releases must stand on another body (its bottom within support_gap of that body's top,
-    its centre above that body's footprint), and after the last step no two bodies interpenetrate.
+    The plan is held to physics whatever produced it (docs/reliability.md#the-final-check-of-a-plan):
+    each step starts where the one before ended; a body moves only while carried, rigidly with the
+    hand, in the grasp it was picked with; a pick ends with the tool at the body, in a grasp the
+    gripper can make (grasp_fault), and lifts no body another stands on; a place releases the body
+    it carries at the step's `target` (when the document gives one) and on another body (its bottom
+    within support_gap of that body's top, its centre above that body's footprint); no trajectory
+    collides; after the last step no two bodies interpenetrate.
     """
     world = _Rebuilt(doc, source=source)
     problems: list[str] = []
@@ -439,6 +526,7 @@ def check_plan_document(doc: dict, tolerance: float = 1e-5, max_step: float = 0.
         for name, pose in poses.items():
             world.set_pose(name, pose)
         held: str | None = None
+        held_grasp: Pose | None = None        # the grasp the held body was picked with
         q_prev = world.initial
         for i, step in enumerate(doc["plan"]):
             kind, body = step.get("kind", "other"), step.get("body")
@@ -454,21 +542,30 @@ def check_plan_document(doc: dict, tolerance: float = 1e-5, max_step: float = 0.
                                 if i else f"{label}: does not start at the initial configuration ({gap:.3g} rad away)")
             attached = step.get("attached")
             grasp = Pose.from_json(step["grasp"]) if step.get("grasp") else None
+            target = Pose.from_json(step["target"]) if step.get("target") else None
             if attached is not None:
                 if attached not in world.movable:
                     problems.append(f"{label}: carries {attached!r}, which is not a movable body")
                     continue
                 if held != attached:
+                    # a body nobody picked would move with the hand from wherever it stands
                     problems.append(f"{label}: carries {attached} but the hand holds {held or 'nothing'}")
+                    continue
                 if grasp is None:
                     problems.append(f"{label}: carries {attached} without a grasp")
                     continue
+                if held_grasp is not None:
+                    pg, ag = _pose_gap(grasp, held_grasp)
+                    if pg > _HOLD_POSITION or ag > _HOLD_ANGLE:
+                        problems.append(f"{label}: carries {attached} in another grasp than the one it was picked "
+                                        f"with ({length(pg)}, {ag:.3f} rad off): it would slide in the hand")
                 world.set_q(traj[0])
                 pg, ag = _pose_gap(world.ee_pose() * grasp, poses[attached])
                 if pg > _HOLD_POSITION or ag > _HOLD_ANGLE:
                     problems.append(f"{label}: {attached} is not in the hand at the start "
-                                    f"({pg * 1000:.1f} mm, {ag:.3f} rad off)")
-            elif held is not None:
+                                    f"({length(pg)}, {ag:.3f} rad off)")
+            elif held is not None and (kind == "place" or any(
+                    max(abs(a - b) for a, b in zip(q, traj[0])) > _JOINT_TOLERANCE for q in traj)):
                 problems.append(f"{label}: the robot moves while holding {held} but does not carry it")
             # dense replay
             first, count = None, 0
@@ -485,25 +582,48 @@ def check_plan_document(doc: dict, tolerance: float = 1e-5, max_step: float = 0.
             if first is not None:
                 k, (what, other, depth) = first
                 problems.append(f"{label}: {count} colliding configuration(s), first before waypoint {k}: "
-                                f"{what} penetrates {other} by {depth * 1000:.1f} mm")
+                                f"{what} penetrates {other} by {length(depth)}")
             # effects on what the hand holds
             world.set_q(traj[-1])
+            if attached is not None:
+                # the carried body stays where the hand leaves it (and a carried "other" step moves it)
+                poses[attached] = world.ee_pose() * grasp
+                world.set_pose(attached, poses[attached])
             if kind == "pick":
                 if held is not None:
                     problems.append(f"{label}: picks {body} while holding {held}")
                 if body not in world.movable or grasp is None:
                     problems.append(f"{label}: a pick needs a movable body and a grasp")
                 else:
+                    fault = grasp_fault(grasp, step.get("direction"), world.half_extents[body])
+                    if fault is not None:
+                        problems.append(f"{label}: {fault}")
                     pg, ag = _pose_gap(world.ee_pose() * grasp, poses[body])
                     if pg > _HOLD_POSITION or ag > _HOLD_ANGLE:
                         problems.append(f"{label}: the hand does not reach {body} "
-                                        f"({pg * 1000:.1f} mm, {ag:.3f} rad off the grasp)")
-                    held = body
-            elif kind == "place" and attached is not None and grasp is not None:
-                poses[attached] = world.ee_pose() * grasp      # released: it stays where it is
-                world.set_pose(attached, poses[attached])
-                held = None
-                problems.extend(f"{label}: {p}" for p in world.unsupported(attached, support_gap, tolerance))
+                                        f"({length(pg)}, {ag:.3f} rad off the grasp)")
+                    if target is not None:
+                        pg, ag = _pose_gap(target, poses[body])
+                        if pg > _HOLD_POSITION or ag > _HOLD_ANGLE:
+                            problems.append(f"{label}: {body} is not where the step picks it from "
+                                            f"({length(pg)}, {ag:.3f} rad from its target)")
+                    on_top = world.resting_on(body, support_gap, tolerance)
+                    if on_top:
+                        problems.append(f"{label}: picks {body} while {', '.join(on_top)} stand(s) on it")
+                    held, held_grasp = body, grasp
+            elif kind == "place":
+                if attached is None or held is None or attached != held or (body is not None and body != attached):
+                    problems.append(f"{label}: a place must carry the body the hand holds "
+                                    f"(holds {held or 'nothing'}, carries {attached or 'nothing'}, "
+                                    f"places {body or 'nothing'})")
+                if attached is not None and grasp is not None and attached == held:
+                    held, held_grasp = None, None
+                    if target is not None:
+                        pg, ag = _pose_gap(poses[attached], target)
+                        if pg > _HOLD_POSITION or ag > _HOLD_ANGLE:
+                            problems.append(f"{label}: releases {attached} {length(pg)} and {ag:.3f} rad away "
+                                            "from the step's target")
+                    problems.extend(f"{label}: {p}" for p in world.unsupported(attached, support_gap, tolerance))
             q_prev = traj[-1]
         if held is None:
             problems.extend(f"after the last step: {p}" for p in world.resting_overlaps(tolerance))
