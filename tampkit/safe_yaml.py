@@ -37,7 +37,8 @@ FORK_ABOVE = 1_000_000      # characters: about 10,000 bodies, a second or more 
 
 def load_yaml(text: str, source: str) -> Any:
     """Parse one YAML document safely; InputError (naming the file and line) on a syntax error, on a
-    recursive alias, or when aliases expand it by more than MAX_ALIAS_NODES nodes."""
+    recursive alias, on a key given twice in one mapping, or when aliases expand it by more than
+    MAX_ALIAS_NODES nodes."""
     if len(text) > FORK_ABOVE and math.isfinite(limits.remaining()) and can_fork():
         return _load_in_child(text, source)
     return _load(text, source)
@@ -134,6 +135,26 @@ def _check_expansion(root: yaml.Node, source: str) -> None:
             raise InputError("a YAML alias refers to a node that contains it (a recursive structure)",
                              source=source, line=node.start_mark.line + 1, column=node.start_mark.column + 1)
         on_path.add(key)
+        if isinstance(node, yaml.MappingNode):
+            _check_unique_keys(node, source)
         stack.append((node, True))
         stack.extend((c, False) for c in _children(node)
                      if not isinstance(c, yaml.ScalarNode) and id(c) not in size)
+
+
+def _check_unique_keys(node: yaml.MappingNode, source: str) -> None:
+    """Refuse a mapping that gives one key twice (PyYAML keeps the last value silently).
+
+    A scene with `base_position` twice means one of the two is a mistake; which one the user
+    meant is theirs to say. Merge keys (`<<`) may repeat: they are not values.
+    """
+    seen: dict[tuple[str, str], yaml.Node] = {}
+    for k, _ in node.value:
+        if not isinstance(k, yaml.ScalarNode) or k.tag == "tag:yaml.org,2002:merge":
+            continue
+        first = seen.get((k.tag, k.value))
+        if first is not None:
+            raise InputError(f"duplicate key {k.value[:80]!r} (first given at line {first.start_mark.line + 1}; "
+                             "YAML would keep only the last value)",
+                             source=source, line=k.start_mark.line + 1, column=k.start_mark.column + 1)
+        seen[(k.tag, k.value)] = k

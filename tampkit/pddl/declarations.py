@@ -9,7 +9,9 @@ with the file, line and column, in tampkit's words:
 * a problem whose `(:domain NAME)` is not the domain file's name;
 * an undeclared type in :constants, :objects, predicate or action parameters;
 * a name declared twice: an object or constant twice, an object that is also a type, predicate
-  or action (unified-planning gives them one namespace), a parameter twice in one action.
+  or action (unified-planning gives them one namespace), a parameter twice in one action;
+* a feature that unified-planning's reader cannot read (derived predicates, preferences), which it
+  would report as a syntax error somewhere else: refused as unsupported, naming the feature.
 """
 
 from __future__ import annotations
@@ -17,7 +19,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from tampkit.errors import InputError, brief
+from tampkit.errors import InputError, UnsupportedFeature, brief
+from tampkit.pddl.support import UNREADABLE, WHAT_IS_SUPPORTED
 
 # Parentheses deep a PDDL file may nest (define, goal and a formula nested 90 deep fit). The
 # parser recurses about 40 Python frames per level; tampkit parses with room for this depth.
@@ -155,6 +158,8 @@ def check_declarations(domain_file: str | Path, problem_file: str | Path | None 
     ptree, pok = read_sexps(_read(Path(problem_file)), str(problem_file)) if problem_file is not None else ([], True)
     if not (dok and pok):
         return                          # a syntax error comes first: unified-planning's parser names its place
+    _refuse_unreadable(dtree, dsrc)
+    _refuse_unreadable(ptree, str(problem_file))
     ddef, dname = _define(dtree, "domain", dsrc)
     if ddef is None:
         return                          # not a domain: unified-planning's parser says what is wrong
@@ -238,3 +243,26 @@ def _parameters(items: list, src: str, what: str, check_type) -> None:
             raise InputError(f"parameter {brief(name.text)} of {what} is declared twice (first at "
                              f"{first.line}:{first.column})", source=src, line=name.line, column=name.column)
         seen[key] = name
+
+
+def _refuse_unreadable(tree: list, src: str) -> None:
+    """UnsupportedFeature (file:line:col) at the first use of a feature of support.UNREADABLE.
+
+    A `(:derived ...)` section, `:derived-predicates` among the requirements, a `(preference ...)`
+    form anywhere (goals, preconditions, constraints). Iterative: no recursion limit.
+    """
+    stack = list(reversed(tree))
+    while stack:
+        node = stack.pop()
+        if isinstance(node, Atom):
+            continue
+        head = node.head()
+        what, at = UNREADABLE.get(head), node
+        if head == ":requirements":
+            req = next((a for a in node.items[1:] if isinstance(a, Atom) and a.text.lower() in UNREADABLE), None)
+            if req is not None:
+                what, at = UNREADABLE[req.text.lower()], req
+        if what is not None:
+            raise UnsupportedFeature(f"unsupported PDDL feature: {what} ({WHAT_IS_SUPPORTED})",
+                                     source=src, line=at.line, column=at.column)
+        stack.extend(reversed(node.items))

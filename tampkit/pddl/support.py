@@ -69,6 +69,16 @@ def check_supported(problem, source: str | None = None) -> list[str]:
         uniq = sorted(set(bad))
         raise UnsupportedFeature(
             "unsupported PDDL feature" + ("s" if len(uniq) > 1 else "") + ": " + "; ".join(uniq)
-            + " (tampkit plans with typed STRIPS plus negative, disjunctive and quantified "
-            "conditions, equality, constants, conditional and forall effects)", source=source)
+            + f" ({WHAT_IS_SUPPORTED})", source=source)
     return notes
+
+
+WHAT_IS_SUPPORTED = ("tampkit plans with typed STRIPS plus negative, disjunctive and quantified conditions, "
+                     "equality, constants, conditional and forall effects")
+# features unified-planning's reader cannot read at all (it reports a syntax error at some later
+# parenthesis): found in the text first, by tampkit.pddl.declarations, and named
+UNREADABLE = {
+    ":derived": "derived predicates (:derived)",
+    ":derived-predicates": "derived predicates (:derived-predicates)",
+    "preference": "preferences (preference ...)",
+}

@@ -3,6 +3,10 @@
 Errors (InputError, exit status 2), before any planning:
 * two bodies interpenetrate at their scene poses (a movable body inside another, or inside its
   support) by more than START_DEPTH;
+* the robot's initial configuration is outside the URDF's joint limits;
+* the robot at its initial configuration penetrates a body (its base inside a table, a shelf
+  through the arm, a box inside the base) or itself by more than START_DEPTH. The motion checker
+  would reject every query from such a start, and the search would run to its time limit.
 * a PDDL object that a pick or place action takes as its body has no movable body in the scene.
 
 Warnings (returned, printed as notes): a movable body that stands in no region (it gets no
@@ -11,12 +15,15 @@ start location, so the task planner can never pick it up).
 
 from __future__ import annotations
 
+import numpy as np
+
 from tampkit.errors import InputError
 from tampkit.pddl.grounding import GroundTask
 from tampkit.world.geometry import Box, aabb_arrays, footprints_meeting, penetration
 from tampkit.world.scene import Discretisation, Scene
+from tampkit.world.tolerances import START_DEPTH, length
 
-START_DEPTH = 1e-4      # metres: deeper interpenetration at the start is a scene error
+__all__ = ["START_DEPTH", "check_start_state", "check_robot_start"]
 
 
 def check_start_state(scene: Scene, disc: Discretisation, task: GroundTask) -> list[str]:
@@ -38,7 +45,8 @@ def check_start_state(scene: Scene, disc: Discretisation, task: GroundTask) -> l
         a, b = bodies[i], bodies[j]
         if (depth := penetration(boxes[i], boxes[j])) > START_DEPTH:
             raise InputError(f"bodies[{j}] ({b.name}) intersects bodies[{i}] "
-                             f"({a.name}) by {depth * 1000:.1f} mm at the start", source=src)
+                             f"({a.name}) by {length(depth)} at the start", source=src)
+    check_robot_start(scene, lo, hi)
     up = task.problem
     movable = {b.name for b in scene.movable}
     for name, binding in scene.bindings.actions.items():
@@ -62,3 +70,32 @@ def check_start_state(scene: Scene, disc: Discretisation, task: GroundTask) -> l
             warnings.append(f"warning: {src}: bodies[{index[b.name]}] ({b.name}) stands in no region "
                             "(its bottom on no region's surface): it has no start location and is never picked up")
     return warnings
+
+
+def check_robot_start(scene: Scene, lo: np.ndarray | None = None, hi: np.ndarray | None = None) -> None:
+    """InputError naming the key or the body when the robot's start is impossible (module docstring).
+
+    lo, hi: the bodies' bounding boxes (aabb_arrays), when the caller has them; only the bodies
+    whose boxes meet the robot's are built in pybullet, so a scene of 100,000 boxes stays cheap.
+    """
+    from tampkit.world.replay import body_document, robot_at_start, robot_document, robot_penetrations_at_start
+
+    src = scene.path
+    robot = robot_document(scene.robot)
+    out_of_limits, rlo, rhi = robot_at_start(robot, source=src)
+    if out_of_limits:
+        key, _, what = out_of_limits[0].partition(": ")
+        raise InputError(f"robot.initial_configuration: {what}", source=src)
+    bodies = list(scene.bodies)
+    if lo is None or hi is None:
+        lo, hi = aabb_arrays([Box(b.half_extents, b.pose) for b in bodies])
+    margin = 1e-3
+    near = np.flatnonzero(np.all(lo < np.asarray(rhi) + margin, axis=1) & np.all(np.asarray(rlo) - margin < hi, axis=1)) \
+        if bodies else []
+    index = {b.name: k for k, b in enumerate(bodies)}
+    hits = robot_penetrations_at_start(robot, [body_document(bodies[k]) for k in near], START_DEPTH, source=src)
+    if hits:
+        what, other, depth = hits[0]
+        other = f"bodies[{index[other]}] ({other})" if other in index else other
+        raise InputError(f"the robot at its initial configuration: {what} penetrates {other} by {length(depth)} "
+                         "(move the robot's base_position, the body, or robot.initial_configuration)", source=src)

@@ -47,20 +47,28 @@ SUPPORT_GAP = 2e-3           # metres: a released body rests on another when its
 MAX_WAYPOINT_STEP = 0.25
 
 
+def robot_document(robot) -> dict:
+    """The plan document's "scene.robot" part for a tampkit RobotSpec."""
+    return {"urdf": str(Path(robot.urdf).resolve()),
+            "base_position": [float(v) for v in robot.base_pose.position],
+            "base_orientation": [float(v) for v in robot.base_pose.orientation],
+            "joints": list(robot.joints), "end_effector_link": robot.end_effector_link,
+            "initial_configuration": [float(v) for v in robot.initial_configuration]}
+
+
+def body_document(body) -> dict:
+    """One entry of the plan document's "scene.bodies" for a tampkit BodySpec."""
+    return {"name": body.name, "shape": body.shape, "half_extents": [float(v) for v in body.half_extents],
+            "position": [float(v) for v in body.pose.position],
+            "orientation": [float(v) for v in body.pose.orientation],
+            "movable": bool(body.movable), "color": [float(v) for v in body.color]}
+
+
 def scene_document(scene) -> dict:
     """The plan document's "scene" part for a tampkit Scene: robot, every body, every region."""
-    r = scene.robot
     return {
-        "robot": {"urdf": str(Path(r.urdf).resolve()),
-                  "base_position": [float(v) for v in r.base_pose.position],
-                  "base_orientation": [float(v) for v in r.base_pose.orientation],
-                  "joints": list(r.joints), "end_effector_link": r.end_effector_link,
-                  "initial_configuration": [float(v) for v in r.initial_configuration]},
-        "bodies": [{"name": b.name, "shape": b.shape, "half_extents": [float(v) for v in b.half_extents],
-                    "position": [float(v) for v in b.pose.position],
-                    "orientation": [float(v) for v in b.pose.orientation],
-                    "movable": bool(b.movable), "color": [float(v) for v in b.color]}
-                   for b in scene.bodies],
+        "robot": robot_document(scene.robot),
+        "bodies": [body_document(b) for b in scene.bodies],
         "regions": [{"name": g.name, "support": g.support, "center": [float(v) for v in g.center],
                      "half_extents": [float(g.half_extents[0]), float(g.half_extents[1]), 0.0]}
                     for g in scene.regions],
@@ -427,6 +435,31 @@ class _Rebuilt:
                     out.append((f"carried {held}", f"robot link {self.link_names[pt[4]]}", -pt[8]))
                     break
         return out
+
+
+def robot_at_start(robot: dict, source: str = "scene") -> tuple[list[str], np.ndarray, np.ndarray]:
+    """The robot (plan-document form) at its initial configuration, alone: its joints outside the
+    URDF's limits (messages naming scene.robot.initial_configuration) and its bounding box (lo, hi)."""
+    alone = _Rebuilt({"scene": {"robot": robot, "bodies": [], "regions": []}, "plan": []}, source=source)
+    try:
+        out_of_limits = _waypoint_faults({"scene": {"robot": robot}, "plan": []}, alone).get(-1, [])
+        alone.set_q(alone.initial)
+        lo, hi = alone._robot_aabb()
+        return out_of_limits, lo, hi
+    finally:
+        alone.close()
+
+
+def robot_penetrations_at_start(robot: dict, bodies: Sequence[dict], tolerance: float,
+                                source: str = "scene") -> list[tuple[str, str, float]]:
+    """(what, with what, depth) for every penetration deeper than tolerance of the robot at its initial
+    configuration: against bodies (plan-document forms) and against itself, by the final check's rules."""
+    world = _Rebuilt({"scene": {"robot": robot, "bodies": list(bodies), "regions": []}, "plan": []}, source=source)
+    try:
+        world.set_q(world.initial)
+        return world.penetrations(None, tolerance)
+    finally:
+        world.close()
 
 
 def _pose_gap(a: Pose, b: Pose) -> tuple[float, float]:

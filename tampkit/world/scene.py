@@ -200,6 +200,7 @@ def discretise(scene: Scene, resolution: float, generator: LocationsSpec | None 
     for ctx in contexts:
         limits.check("discretising the regions")
         for loc in gen.generate(ctx):
+            _check_location(loc, gen.name, ctx.region.name)
             if loc.name in locations:
                 raise InputError(f"location generator {gen.name!r} named two locations {loc.name!r}",
                                  source=f"locations.{gen.name}")
@@ -222,6 +223,27 @@ def discretise(scene: Scene, resolution: float, generator: LocationsSpec | None 
 
         initial[body.name] = min(grid, key=gap).name
     return Discretisation(float(resolution), locations, initial, gen.name)
+
+
+def _check_location(loc: Any, generator: str, region: str) -> None:
+    """Refuse, naming the generator, a location that no placement can use: not a Location, a
+    non-finite position or yaw (NaN would reach the PDDL problem as a location nothing can reach,
+    and the search would end in "no plan" with no cause named)."""
+    key = f"locations.{generator}"
+    if not isinstance(loc, Location):
+        raise InputError(f"location generator {generator!r} returned {brief(loc)} for region {region!r}, "
+                         "not a tampkit.world.locations.Location", source=key)
+    pos = loc.position
+    if not (isinstance(pos, (tuple, list)) and len(pos) == 3
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in pos)):
+        raise InputError(f"location generator {generator!r} returned location {brief(loc.name)} in region "
+                         f"{region!r} at position {brief(pos)}: expected 3 finite numbers", source=key)
+    if loc.yaw is not None and not (isinstance(loc.yaw, (int, float)) and math.isfinite(loc.yaw)):
+        raise InputError(f"location generator {generator!r} returned location {brief(loc.name)} in region "
+                         f"{region!r} with yaw {brief(loc.yaw)}: expected a finite angle or none", source=key)
+    if not isinstance(loc.name, str) or not loc.name:
+        raise InputError(f"location generator {generator!r} returned a location without a name in region "
+                         f"{region!r}", source=key)
 
 
 STANDING_GAP = 0.01     # metres: a body stands in a region whose surface is this close to its bottom

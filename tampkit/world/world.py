@@ -40,11 +40,12 @@ from tampkit.feasibility.protocol import Grasp, WorldState
 from tampkit.world.geometry import Box
 from tampkit.world.pose import Pose
 from tampkit.world.scene import BodySpec, Scene
+from tampkit.world.tolerances import CONTACT_TOLERANCE
 
 SELF = "robot"   # the name collisions() reports for self-collision
-# 10 um: contacts (a box on its support, a box released just above it) are not collisions, while
-# a replay that counts any visible penetration as a collision finds none in our trajectories.
-DEFAULT_TOLERANCE = 1e-5
+# 10 um: contacts (a box on its support, a box released just above it) are not collisions. The
+# loader is stricter and the final check laxer (tampkit.world.tolerances: why they are ordered).
+DEFAULT_TOLERANCE = CONTACT_TOLERANCE
 
 
 class World:
