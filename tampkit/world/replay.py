@@ -547,6 +547,14 @@ def check_plan_document(doc: dict, tolerance: float = REPLAY_TOLERANCE, max_step
     within support_gap of that body's top, its centre above that body's footprint); no trajectory
     collides; after the last step no two bodies interpenetrate.
     """
+    try:
+        validate_plan_document(doc, source)
+    except InputError as exc:
+        # a malformed step (a checker's NaN waypoint, a carried body without its grasp) is a plan
+        # that cannot happen, not bad input: `tampkit replay` has refused such documents on loading
+        if exc.detail.startswith("plan["):
+            return [exc.detail]
+        raise
     world = _Rebuilt(doc, source=source)
     problems: list[str] = []
     try:
