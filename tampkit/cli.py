@@ -158,12 +158,13 @@ def usage() -> str:
 
 def _domain_settings(domain: str, problem: str | None, scene: str | None) -> tuple[list[str], dict]:
     """How DOMAIN/PROBLEM/--scene select the problem: overrides and domain.* values (set after composition)."""
-    from tampkit.domain_pack import looks_like_path, pack_files, pack_settings
+    from tampkit.domain_pack import is_registered_name, looks_like_path, pack_files, pack_settings
     from tampkit.plugins.manager import registry
 
     reg = registry()
     values: dict[str, str | None] = {}
-    if domain in reg.domains and not (Path(domain).exists() and "/" in domain):
+    # a registered name wins over a local folder of that name (a note says so: config.compose)
+    if is_registered_name(domain, reg.domains):
         if problem is not None:
             values["problem"] = problem
         if scene is not None:
@@ -221,10 +222,8 @@ def cmd_solve(argv: list[str]) -> int:
         print("\r\033[K", end="", file=sys.stderr, flush=True)
     # the document first: a reader that stops early (`| head`) must not cost the user the plan
     path = write_json(str(opts["json"]), result.document()) if "json" in opts else None
-    if not opts.get("quiet"):
-        print(result.text())
-    elif not result.solved:
-        print(f"no plan: {result.reason}")
+    # --quiet still says what came of it: the one line, never nothing at all
+    print(result.headline() if opts.get("quiet") else result.text())
     if path is not None:
         print(f"plan document: {path}")
     return 0 if result.solved else 1
@@ -566,7 +565,7 @@ _COMMAND_LIST = [
             "checked symbolically and geometrically) and statistics. " + _DOMAIN_HELP,
             (Option("scene", "SCENE.yaml", "the scene file (geometry and its bindings to the PDDL)"),
              Option("json", "OUT.json", "write the plan document (docs/plan-document.md), atomically"),
-             Option("quiet", None, "print nothing but the plan document's path (and a reason if unsolved)")),
+             Option("quiet", None, "print one line: solved (in how long) or why there is no plan; and the plan document's path")),
             ("tampkit solve unpack resolution=0.1 --json plan.json",
              "tampkit solve path/to/my_pack/ feasibility=nfc",
              "tampkit solve my/domain.pddl my/problem.pddl --scene my/scene.yaml",

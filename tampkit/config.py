@@ -315,7 +315,7 @@ def compose(overrides: list[str], reg, domain: dict[str, Any] | None = None) -> 
     from tampkit.domain_pack import expand_domain_overrides
 
     prepare_config_store(reg)
-    overrides = expand_domain_overrides(list(overrides))      # domain=PATH names a pack's files
+    overrides = expand_domain_overrides(list(overrides), reg.domains)      # domain=PATH names a pack's files
     try:
         cfg = _hydra_compose(overrides)
     except InputError:

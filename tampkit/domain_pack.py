@@ -100,6 +100,25 @@ def looks_like_path(value: str) -> bool:
     return "/" in value or value.endswith(".pddl") or value in (".", "..") or Path(value).exists()
 
 
+def is_registered_name(value: str, registered) -> bool:
+    """Whether DOMAIN (or domain=VALUE) means the registered domain of that name.
+
+    A bare registered name always does, even where a file or folder of that name exists in the
+    current folder: the same command must not change meaning with the folder it runs in. A name
+    with a slash (`./unpack`, `unpack/`) or ending in .pddl is always a path.
+    """
+    return value in registered and "/" not in value and not value.endswith(".pddl")
+
+
+def shadow_note(value: str) -> str | None:
+    """The note for a registered name that a local file or folder of the same name does not replace."""
+    if Path(value).exists():
+        kind = "folder" if Path(value).is_dir() else "file"
+        return (f"note: {value!r} is the registered domain; the {kind} ./{value} here is not used "
+                f"(write ./{value} to use it)")
+    return None
+
+
 def pack_files(domain: str, problem: str | None = None, scene: str | None = None,
                source: str = "DOMAIN") -> PackFiles:
     """The files a DOMAIN path names: a pack folder (domain.pddl, its problem, scene.yaml if present)
@@ -138,9 +157,34 @@ def pack_files(domain: str, problem: str | None = None, scene: str | None = None
     else:
         beside = folder / "scene.yaml"
         scene_path = beside if beside.is_file() else None
+        if scene_path is None:
+            _refuse_a_scene_by_another_name(folder, source=f"{source} {domain}")
     name = folder.resolve().name if p.name == "domain.pddl" else p.stem
     return PackFiles(name, str(p.resolve()), str(problem_path.resolve()),
                      str(scene_path.resolve()) if scene_path is not None else None)
+
+
+def _refuse_a_scene_by_another_name(folder: Path, source: str) -> None:
+    """InputError when a pack has no scene.yaml but a YAML file that looks like a scene.
+
+    Without a scene the problem is solved symbolically: its locations never exist, and the answer
+    (say, "relaxed reachability rules the goal out") would hide that the scene was never read.
+    A file looks like a scene when it has top-level `robot:` and `bodies:` keys (the first 64 kB).
+    """
+    found = []
+    for f in sorted([*folder.glob("*.yaml"), *folder.glob("*.yml")]):
+        try:
+            with f.open("rb") as fh:
+                head = fh.read(65536).decode("utf-8", "replace")
+        except OSError:
+            continue
+        if re.search(r"(?m)^robot\s*:", head) and re.search(r"(?m)^bodies\s*:", head):
+            found.append(f.name)
+    if found:
+        raise InputError(f"the pack has no scene.yaml, but {', '.join(found)} looks like a scene: rename it "
+                         f"scene.yaml, or name it (--scene {folder / found[0]} for solve and check, "
+                         f"domain.scene=... for run); without a scene the problem would be solved symbolically",
+                         source=source)
 
 
 def pack_settings(files: PackFiles) -> dict[str, str | None]:
@@ -148,14 +192,28 @@ def pack_settings(files: PackFiles) -> dict[str, str | None]:
     return {"name": files.name, "file": files.domain, "problem": files.problem, "scene": files.scene}
 
 
-def expand_domain_overrides(overrides: list[str]) -> list[str]:
+def expand_domain_overrides(overrides: list[str], registered=None) -> list[str]:
     """Overrides with `domain=PATH` (a pack folder or a domain file) turned into the domain.* settings
-    that name its files, so that `tampkit run` and experiments take custom packs like `solve` does."""
+    that name its files, so that `tampkit run` and experiments take custom packs like `solve` does.
+
+    registered: the registered domains' names (default: the shipped ones); such a name stays the
+    registered domain (is_registered_name), with a note on stderr when a local path shadows it.
+    """
+    import sys
+
+    names = set(registered) if registered is not None else {s.name for s in shipped_domains()}
     out: list[str] = []
     for o in overrides:
         key, eq, value = o.partition("=")
-        if eq and key == "domain" and "," not in value and looks_like_path(value):
-            settings = pack_settings(pack_files(value, source="domain="))
+        if eq and key == "domain" and is_registered_name(value, names):
+            note = shadow_note(value)
+            if note is not None:
+                print(note, file=sys.stderr)
+            out.append(o)
+        elif eq and key == "domain" and "," not in value and looks_like_path(value):
+            # a scene the user names (domain.scene=PATH) is the pack's, whatever scene.yaml says
+            named = next((x.partition("=")[2].strip("'\"") for x in overrides if x.startswith("domain.scene=")), None)
+            settings = pack_settings(pack_files(value, scene=named or None, source="domain="))
             out.extend(f"domain.{k}=null" if v is None else f"domain.{k}='{v}'" for k, v in settings.items())
         else:
             out.append(o)

@@ -85,6 +85,10 @@ class SolveResult:
     notes: list[str] = field(default_factory=list)
     checkers: dict[str, dict] = field(default_factory=dict)   # per checker: calls, rejected, time
 
+    def headline(self) -> str:
+        """The one line that says what came of the solve (what `tampkit solve --quiet` prints)."""
+        return next(line for line in self.text().splitlines() if line.startswith(("solved ", "no plan for ")))
+
     def text(self) -> str:
         """The plan and statistics as `tampkit solve` prints them."""
         p, s = self.problem, self.stats
@@ -98,7 +102,11 @@ class SolveResult:
             head += f" ({where}, seed {p['seed']}, {p['strategy']} + {'/'.join(p['pipeline'])}{gen})"
         else:
             head += f" (seed {p['seed']}, {p['strategy']}, symbolic)"
-        lines = [f"note: {n}" for n in self.notes]
+        # one line per distinct note: a search that rejects many plans for one reason says so once
+        counts: dict[str, int] = {}
+        for n in self.notes:
+            counts[n] = counts.get(n, 0) + 1
+        lines = [f"note: {n}" + (f" ({k} times)" if k > 1 else "") for n, k in counts.items()]
         if self.solved:
             lines.append(f"solved {head} in {s.total_time:.2f} s")
             if s.proven_shortest:
