@@ -163,3 +163,26 @@ def test_unreadable_features_are_refused_as_unsupported_naming_them(tmp_path, re
     assert f"unsupported PDDL feature: {feature}" in text and "syntax error" not in text, text
     f = d if where[0] == "domain" else p
     assert text.startswith(f"{f}:{where[1]}:{where[2]}: "), text
+
+
+# -- a step that only static bodies block ------------------------------------------------------------
+
+
+def test_a_goal_that_only_static_bodies_rule_out_stops_at_once_naming_the_step(tmp_path):
+    """A fixed lid over green: no top grasp, whatever moves. Said early, and the search stops (it ran
+    to the maximum horizon 100 before, with no cause named)."""
+    from tampkit import config
+    from tampkit.plugins.manager import registry
+    from tampkit.tamp import solve as _solve
+
+    pack = tmp_path / "blocked"
+    pack.mkdir()
+    for f in ("domain.pddl", "problem.pddl"):
+        (pack / f).write_text((UNPACK / f).read_text())
+    _pack(pack, lambda t: _with_body(t, "{name: lid, size: [0.04, 0.04, 0.01], position: [0.52, 0.25, 0.74]}"))
+    cfg = config.compose([f"domain={pack}", "resolution=0.1", "time_limit=120"], registry())
+    r = _solve.solve(cfg, registry())
+    assert not r.solved
+    assert r.reason.startswith("the scene rules the goal out") and "(pick-up green region1_0_0 pz)" in r.reason, r.reason
+    assert "lid" in r.reason and r.stats.plans_tried <= 3 and r.stats.horizon < 10
+    assert any("fails whatever the movable bodies do" in n for n in r.notes)

@@ -53,6 +53,7 @@ from tampkit.planning.smt import SmtPlanner
 from tampkit.tamp.pipeline import FeasibilityPipeline
 from tampkit.tamp.problem import TampProblem
 from tampkit.tamp.result import PlanStep, SolveResult, SolveStats
+from tampkit.tamp.scene_facts import stop_if_scene_forbids
 from tampkit.tamp.strategy import StrategySpec
 
 GENERALISATIONS = tuple(g.value for g in Generalisation)
@@ -207,6 +208,9 @@ class Idtmp:
                             continue
                     break
                 self._learn(planner, plan, failure, iface)
+                if (why := stop_if_scene_forbids(planner, problem, plan, failure, notes)) is not None:
+                    reason = why          # a step that only static bodies block, and the goal needs it
+                    break
                 if progress is not None:
                     progress({"plans_tried": stats.plans_tried, "horizon": planner.k,
                               "solver_calls": planner.stats.solver_calls,
