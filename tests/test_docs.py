@@ -35,19 +35,25 @@ def test_there_are_runnable_blocks():
     assert {"getting-started.md", "writing-a-checker.md", "writing-a-strategy.md", "plan-document.md"} <= pages
 
 
-@pytest.mark.parametrize("page,line,script", runnable_blocks(), ids=lambda v: str(v) if isinstance(v, (int, str)) and len(str(v)) < 40 else "")
-def test_runnable_block(tmp_path, page, line, script):
-    """Run the block with bash -e from a scratch folder holding the checkout's domains/ and examples/."""
+def _pages_with_blocks() -> list[str]:
+    return sorted({p for p, _, _ in runnable_blocks()})
+
+
+@pytest.mark.parametrize("page", _pages_with_blocks())
+def test_runnable_blocks_top_to_bottom(tmp_path, page):
+    """A page's blocks, in order, with bash -e in one scratch folder holding the checkout's domains/
+    and examples/: a reader who follows the page from the top gets exit 0 from every block."""
     os.symlink(ROOT / "domains", tmp_path / "domains")
     shutil.copytree(ROOT / "examples", tmp_path / "examples",
                     ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__"))
     env = dict(os.environ)
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     env.pop("PYTHONPATH", None)
-    r = subprocess.run(["bash", "-euo", "pipefail", "-c", script], cwd=tmp_path, env=env,
-                       capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, f"{page}:{line}: exit {r.returncode}\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
-    assert "Traceback" not in r.stderr, f"{page}:{line}\n{r.stderr[-3000:]}"
+    for _, line, script in (b for b in runnable_blocks() if b[0] == page):
+        r = subprocess.run(["bash", "-euo", "pipefail", "-c", script], cwd=tmp_path, env=env,
+                           capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, f"{page}:{line}: exit {r.returncode}\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
+        assert "Traceback" not in r.stderr, f"{page}:{line}\n{r.stderr[-3000:]}"
 
 
 def test_generated_references_are_current():
