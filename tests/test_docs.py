@@ -131,3 +131,29 @@ def test_plan_document_page_names_every_schema_field():
     missing = [k for k in walk(schema, "") if k.split(".")[-1] not in text]
     assert not missing, missing
     assert json.loads((ROOT / "tampkit/world/plan_document.schema.json").read_text())["title"]
+
+
+def test_the_training_defaults_in_learned_md_are_what_the_experiments_use():
+    """docs/learned.md's table of train.* settings against the composed train_nfc and train_dvh."""
+    from omegaconf import OmegaConf
+
+    from tampkit import config
+    from tampkit.plugins.manager import registry
+
+    composed = {e: OmegaConf.to_container(config.compose([f"+experiment={e}"], registry()).train)
+                for e in ("train_nfc", "train_dvh")}
+    rows = re.findall(r"^\| `(train\.[^|]+)` \| ([^|]+) \| ([^|]+) \|", (DOCS / "learned.md").read_text(), re.M)
+    checked = 0
+    for keys, nfc, dvh in rows:
+        names = [k.strip("` ").removeprefix("train.") for k in keys.split(",")]
+        for experiment, text in (("train_nfc", nfc), ("train_dvh", dvh)):
+            values = [v.strip() for v in text.split(",")] if len(names) > 1 else [text.strip()]
+            for name, value in zip(names, values):
+                if value == "the preset's":
+                    continue
+                got = composed[experiment]
+                for part in name.split("."):
+                    got = got[part]
+                assert str(got if got is not None else "null").replace("'", "") == value, (experiment, name, value, got)
+                checked += 1
+    assert checked >= 24
