@@ -746,14 +746,34 @@ def _camera(doc: dict, size: tuple[int, int]):
     return view, proj
 
 
+REGION_COLOR = (0.98, 0.86, 0.35, 1.0)     # a tint the tables, boxes and the robot do not have
+
+
+def _draw_regions(doc: dict, world: _Rebuilt) -> None:
+    """Draw each region as a thin tinted plate on its support's top: visual only, nothing collides with it.
+
+    The plate stands 1 mm above the surface (no flicker against the support's top face) and is
+    0.5 mm thick, under a body's bottom by no more than that.
+    """
+    for region in doc["scene"].get("regions") or []:
+        hx, hy = float(region["half_extents"][0]), float(region["half_extents"][1])
+        cx, cy, cz = (float(v) for v in region["center"])
+        if not all(math.isfinite(v) for v in (hx, hy, cx, cy, cz)) or hx <= 0 or hy <= 0:
+            continue
+        vis = pb.createVisualShape(pb.GEOM_BOX, halfExtents=[hx, hy, 0.00025], rgbaColor=list(REGION_COLOR),
+                                   physicsClientId=world.client)
+        pb.createMultiBody(0.0, -1, vis, [cx, cy, cz + 0.001], physicsClientId=world.client)
+
+
 def render_gif(doc: dict, out_path: str | os.PathLike, size: tuple[int, int] = (320, 240), fps: int = 20,
                max_step: float = 0.05, max_frames: int = 600) -> Path:
-    """Render the plan as an animated GIF with TinyRenderer (no display); written atomically."""
+    """Render the plan as an animated GIF with TinyRenderer (no display), its regions drawn; written atomically."""
     from PIL import Image
 
     out = Path(out_path)
     world = _Rebuilt(doc)
     try:
+        _draw_regions(doc, world)
         view, proj = _camera(doc, size)
         count = sum(1 for _ in _frames(doc, world, max_step))
         keep = max(1, math.ceil(count / max_frames))        # subsample long plans
@@ -780,6 +800,7 @@ def show_gui(doc: dict, fps: int = 30, max_step: float = 0.02, loop: bool = True
                            "serves the plan to a browser, and --gif OUT.gif renders an animation")
     world = _Rebuilt(doc, pb.GUI)
     try:
+        _draw_regions(doc, world)
         pb.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0, physicsClientId=world.client)
         while pb.isConnected(physicsClientId=world.client):
             for _ in _frames(doc, world, max_step):
