@@ -855,6 +855,193 @@ FAMILIES = [time_limit_cases, interrupt_cases, bad_setting_cases, scene_cases, p
 
 
 # --------------------------------------------------------------------------------------------
+# issue 19, soundness section (final check, start states and scene values, PDDL features, a new
+# user's friction): one contiguous block; `--only soundness/` selects these cases.
+
+YES_PLUGIN = REPO / "tests" / "data" / "yes_plugin"
+
+
+def soundness_cases(w: Work) -> list[Case]:
+    """Plans that cannot happen never get exit 0; impossible starts and unreadable inputs are exit 2
+    naming the body, key or feature; the friction a new user met."""
+    cases: list[Case] = []
+    yes_env = {"PYTHONPATH": str(YES_PLUGIN)}
+
+    def not_solved(res: Result) -> list[str]:
+        return ["says solved"] if re.search(r"^solved ", res.stdout, re.M) else []
+
+    # -- the final check of a plan: a checker that says yes to everything ----------------------
+    for mode in ("cheat", "given", "none"):
+        out = w.new(f"yes-{mode}") / "plan.json"
+        cases.append(Case(f"soundness/plan: yes-to-everything checker ({mode}), max_horizon=2",
+                          ["solve", "unpack", "feasibility=yes", f"checkers.yes.mode={mode}", "resolution=0.1",
+                           "strategy.max_horizon=2", "--json", str(out)], expect=frozenset({1}),
+                          env=yes_env, json_out=out, check=not_solved, max_wall=60))
+    cases.append(Case("soundness/plan: yes-to-everything checker (cheat), time_limit=10",
+                      ["solve", "unpack", "feasibility=yes", "checkers.yes.mode=cheat", "resolution=0.1",
+                       "time_limit=10"], expect=frozenset({1}), env=yes_env, time_limit=10, check=not_solved))
+
+    # -- doctored plan documents: tampkit replay finds each --------------------------------------
+    def replay(name: str, doc: dict, message: str) -> None:
+        f = w.new(f"sound-{name}") / "plan.json"
+        f.write_text(json.dumps(doc))
+        cases.append(Case(f"soundness/plan: {name}", ["replay", str(f)], expect=frozenset({1}), message=message,
+                          max_wall=60))
+
+    d = w.plan()
+    d["plan"][0]["trajectory"] = d["plan"][0]["trajectory"][:1]
+    replay("a pick that ends 0.5 m from its box", d, "does not reach")
+    d = w.plan()
+    q0 = d["plan"][0]["trajectory"][0]
+    d["plan"][0]["trajectory"] = [q0]
+    d["plan"][1]["trajectory"][0] = list(q0)
+    pose = next(b for b in d["scene"]["bodies"] if b["name"] == d["plan"][0]["body"])
+    # a "grasp" that puts the box where it stands with the hand at home: computed with plain pybullet
+    import pybullet as pb
+    c = pb.connect(pb.DIRECT)
+    try:
+        r = d["scene"]["robot"]
+        rid = pb.loadURDF(r["urdf"], r["base_position"], r["base_orientation"], useFixedBase=True, physicsClientId=c)
+        info = [pb.getJointInfo(rid, j, physicsClientId=c) for j in range(pb.getNumJoints(rid, physicsClientId=c))]
+        for name, v in zip(r["joints"], q0):
+            pb.resetJointState(rid, next(i[0] for i in info if i[1].decode() == name), v, physicsClientId=c)
+        ee = next(i[0] for i in info if i[12].decode() == r["end_effector_link"])
+        s = pb.getLinkState(rid, ee, computeForwardKinematics=True, physicsClientId=c)
+        inv = pb.invertTransform(s[4], s[5])
+        pos, orn = pb.multiplyTransforms(inv[0], inv[1], pose["position"], pose["orientation"])
+    finally:
+        pb.disconnect(physicsClientId=c)
+    d["plan"][0]["grasp"] = {"position": list(pos), "orientation": list(orn)}
+    replay("a grasp made up to reach the box from home", d, "cannot make this grasp")
+    d = w.plan()
+    d["plan"][1]["grasp"]["position"][0] += 0.05
+    replay("a body that jumps in the hand", d, "another grasp")
+    d = w.plan()
+    d["plan"][2]["trajectory"][0][1] += 0.1
+    replay("a discontinuity between steps", d, "from where the previous step ended")
+    d = w.plan()
+    d["plan"][1]["target"]["position"][1] += 0.1
+    replay("a release away from the target", d, "away from the step's target")
+    d = w.plan()
+    d["plan"][1]["attached"] = "green"
+    replay("a body carried that nobody picked", d, "but the hand holds")
+    d = w.plan()
+    d["plan"][0]["direction"] = "+y"
+    replay("a grasp from another direction than the step's", d, "cannot make this grasp")
+    d = w.plan()
+    d["plan"][1]["attached"] = None
+    replay("a place that carries nothing", d, "a place must carry")
+    d = w.plan()
+    red = next(b for b in d["scene"]["bodies"] if b["name"] == d["plan"][0]["body"])
+    d["scene"]["bodies"].append({"name": "lid", "shape": "box", "half_extents": [0.01, 0.01, 0.01],
+                                 "position": [red["position"][0], red["position"][1],
+                                              red["position"][2] + red["half_extents"][2] + 0.01],
+                                 "orientation": [0, 0, 0, 1], "movable": True})
+    replay("a pick under a load", d, "stand(s) on it")
+    d = w.plan()
+    d["plan"][-1]["grasp"]["position"][2] += 1.4e-4
+    f = w.new("sound-contact-scale") / "plan.json"
+    f.write_text(json.dumps(d))
+    cases.append(Case("soundness/friction: a contact-scale penetration shows its size", ["replay", str(f)],
+                      expect=frozenset({1}), message=" um", max_wall=60,
+                      check=lambda res: ["prints 0.0 mm"] if "0.0 mm" in res.stdout else []))
+
+    # -- start states and scene values -----------------------------------------------------------
+    text = w.scene_text()
+    home = "  base_position: [0.0, 0.0, 0.6]  # on top of the pedestal"
+
+    def scene(name: str, edited: str, message: str) -> None:
+        assert edited != text, name
+        pack = w.pack_copy(f"sound-{name}", scene=edited)
+        cases.append(Case(f"soundness/start: {name}", ["solve", str(pack), "resolution=0.1", "time_limit=30"],
+                          message=message, max_wall=30))
+
+    def body(extra: str) -> str:
+        return text.replace("\nregions:", f"  - {extra}\n\nregions:", 1)
+
+    scene("robot base inside the table", text.replace("base_position: [0.0, 0.0, 0.6]", "base_position: [0.5, 0.0, 0.5]"),
+          "bodies[1] (table)")
+    scene("start configuration outside the joint limits",
+          text.replace(home, home + "\n  initial_configuration: [0.0, 0.03, 0.0, -2.5, 0.0, 1.33, 0.0]"),
+          "robot.initial_configuration")
+    scene("a static bar through the arm", body("{name: bar, size: [0.02, 0.6, 0.02], position: [0.27, 0.0, 1.3]}"),
+          "(bar)")
+    scene("a box inside the robot's base",
+          body("{name: intruder, size: [0.05, 0.05, 0.05], position: [0.0, 0.0, 0.65], movable: true}"), "(intruder)")
+    scene("two boxes overlapping by 0.05 mm",
+          text.replace("position: [0.465, 0.25, 0.675]", "position: [0.47005, 0.25, 0.675]"), "by 50 um")
+    scene("base_position given twice", text.replace(home, home + "\n  base_position: [0.0, 0.0, 0.7]"),
+          "duplicate key 'base_position'")
+    scene("a body's key given twice", text.replace("{name: green, size:", "{name: green, movable: false, size:"),
+          "duplicate key 'movable'")
+    site = w.new("sound-nan-generator") / "site"
+    (site / "tampkit_nan_locations").mkdir(parents=True)
+    (site / "tampkit_nan_locations" / "__init__.py").write_text(
+        "from tampkit.plugins import hookimpl\n"
+        "from tampkit.world.locations import Location, LocationsSpec\n\n"
+        "def _nan(ctx):\n"
+        "    return [Location(f'{ctx.region.name}_n{k}', ctx.region.name, (k,), (float('nan'), 0.0, ctx.region.center[2]))\n"
+        "            for k in range(3)]\n\n"
+        "@hookimpl\n"
+        "def tampkit_register_locations():\n"
+        "    return [LocationsSpec('nanloc', _nan, 'test only: NaN positions')]\n")
+    info = site / "tampkit_nan_locations-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: tampkit-nan-locations\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[tampkit]\nnanloc = tampkit_nan_locations\n")
+    cases.append(Case("soundness/start: a placement generator that returns NaN positions",
+                      ["solve", "unpack", "locations=nanloc", "time_limit=30"], env={"PYTHONPATH": str(site)},
+                      message="location generator 'nanloc'", max_wall=30))
+
+    # -- PDDL features unified-planning cannot read ----------------------------------------------
+    dom = ("(define (domain d)\n  (:requirements :strips{req})\n  (:predicates (p ?x) (q ?x))\n  {derived}\n"
+           "  (:action a :parameters (?x) :precondition {pre} :effect (not (p ?x))))\n")
+    prob = "(define (problem pr) (:domain d) (:objects o) (:init (p o))\n  (:goal {goal}))\n"
+    for name, req, derived, pre, goal, message in (
+            ("a derived predicate", "", "(:derived (q ?x) (p ?x))", "(q ?x)", "(not (p o))", "derived predicates"),
+            ("the :derived-predicates requirement", " :derived-predicates", "", "(p ?x)", "(not (p o))",
+             "derived predicates"),
+            ("a preference in a precondition", " :preferences", "", "(and (p ?x) (preference pa (q ?x)))",
+             "(not (p o))", "preferences"),
+            ("a preference in the goal", "", "", "(p ?x)", "(and (not (p o)) (preference g (q o)))", "preferences")):
+        d_ = w.new(f"sound-pddl-{name}")
+        (d_ / "domain.pddl").write_text(dom.format(req=req, derived=derived, pre=pre))
+        (d_ / "problem.pddl").write_text(prob.format(goal=goal))
+        cases.append(Case(f"soundness/pddl: {name}", ["solve", str(d_ / "domain.pddl"), str(d_ / "problem.pddl")],
+                          message=f"unsupported PDDL feature: {message}", max_wall=20,
+                          check=lambda res: ["called a syntax error"] if "syntax error" in res.stderr else []))
+
+    # -- friction a new user met -----------------------------------------------------------------
+    pack = w.pack_copy("sound-renamed-scene")
+    (pack / "scene.yaml").rename(pack / "my_scene.yaml")
+    cases.append(Case("soundness/friction: a pack whose scene file has another name", ["solve", str(pack)],
+                      message="my_scene.yaml", max_wall=20))
+    here = w.new("sound-shadow")
+    shutil.copytree(w.pack(), here / "unpack")
+    cases.append(Case("soundness/friction: a local folder named like a registered domain",
+                      shell=f"cd {here} && {PY} -m tampkit solve unpack resolution=0.1 --quiet", expect=frozenset({0}),
+                      max_wall=60, check=lambda res: [] if "is the registered domain" in res.stderr
+                      else ["no note that the folder is not used"]))
+    blocked = w.pack_copy("sound-static-lid", scene=body("{name: lid, size: [0.04, 0.04, 0.01], "
+                                                          "position: [0.52, 0.25, 0.74]}"))
+    cases.append(Case("soundness/friction: a pick blocked only by a fixed lid", ["solve", str(blocked), "resolution=0.1",
+                                                                                  "time_limit=60"],
+                      expect=frozenset({1}), message="(pick-up green region1_0_0 pz)", time_limit=60, max_wall=40,
+                      check=lambda res: [] if "the scene rules the goal out" in res.stdout else ["no cause named"]))
+    cases.append(Case("soundness/friction: solve --quiet without --json", ["solve", "unpack", "resolution=0.1", "--quiet"],
+                      expect=frozenset({0}), max_wall=60,
+                      check=lambda res: [] if res.stdout.startswith("solved unpack") else ["printed nothing"]))
+    cases.append(Case("soundness/friction: the first getting-started command", ["solve", "unpack", "resolution=0.1"],
+                      expect=frozenset({0}), max_wall=60,
+                      check=lambda res: ["the replay rejected a plan the checker made"]
+                      if "dense replay rejected" in res.stdout else []))
+    return cases
+
+
+FAMILIES.append(soundness_cases)
+
+
+# --------------------------------------------------------------------------------------------
 # the table
 
 
