@@ -186,3 +186,43 @@ def test_a_goal_that_only_static_bodies_rule_out_stops_at_once_naming_the_step(t
     assert r.reason.startswith("the scene rules the goal out") and "(pick-up green region1_0_0 pz)" in r.reason, r.reason
     assert "lid" in r.reason and r.stats.plans_tried <= 3 and r.stats.horizon < 10
     assert any("fails whatever the movable bodies do" in n for n in r.notes)
+
+
+# -- a new user's friction ---------------------------------------------------------------------------
+
+
+def test_a_pack_whose_scene_has_another_name_is_refused_naming_it(tmp_path):
+    from tampkit.domain_pack import expand_domain_overrides, pack_files
+
+    pack = tmp_path / "renamed"
+    pack.mkdir()
+    for f in ("domain.pddl", "problem.pddl"):
+        (pack / f).write_text((UNPACK / f).read_text())
+    (pack / "my_scene.yaml").write_text((UNPACK / "scene.yaml").read_text())
+    (pack / "notes.yaml").write_text("todo: [rename things]\n")            # not a scene: not named
+    with pytest.raises(InputError) as err:
+        pack_files(str(pack))
+    assert "no scene.yaml, but my_scene.yaml looks like a scene" in str(err.value) and "notes.yaml" not in str(err.value)
+    # named, it is used; a symbolic pack (no YAML that looks like a scene) still loads
+    assert pack_files(str(pack), scene=str(pack / "my_scene.yaml")).scene == str((pack / "my_scene.yaml").resolve())
+    assert any(o.startswith("domain.scene='") and "my_scene.yaml" in o for o in expand_domain_overrides(
+        [f"domain={pack}", f"domain.scene={pack / 'my_scene.yaml'}"]))
+    (pack / "my_scene.yaml").unlink()
+    assert pack_files(str(pack)).scene is None
+
+
+def test_a_registered_name_is_the_registered_domain_even_beside_a_folder_of_that_name(tmp_path, monkeypatch, capsys):
+    from tampkit.domain_pack import expand_domain_overrides
+
+    (tmp_path / "unpack").mkdir()
+    monkeypatch.chdir(tmp_path)
+    assert expand_domain_overrides(["domain=unpack"], {"unpack"}) == ["domain=unpack"]
+    assert "'unpack' is the registered domain; the folder ./unpack here is not used" in capsys.readouterr().err
+    # with a slash it is the folder (an empty one here: refused as a pack without domain.pddl)
+    with pytest.raises(InputError, match="domain.pddl"):
+        expand_domain_overrides(["domain=./unpack"], {"unpack"})
+
+
+def test_solve_quiet_without_json_prints_its_outcome(tampkit_cli):
+    r = tampkit_cli("solve", "blocksworld", "p01", "--quiet")
+    assert r.returncode == 0 and r.stdout.startswith("solved blocksworld") and len(r.stdout.splitlines()) == 1, r.stdout
