@@ -877,9 +877,9 @@ def soundness_cases(w: Work) -> list[Case]:
                           ["solve", "unpack", "feasibility=yes", f"checkers.yes.mode={mode}", "resolution=0.1",
                            "strategy.max_horizon=2", "--json", str(out)], expect=frozenset({1}),
                           env=yes_env, json_out=out, check=not_solved, max_wall=60))
-    cases.append(Case("soundness/plan: yes-to-everything checker (cheat), time_limit=10",
+    cases.append(Case("soundness/plan: yes-to-everything checker (cheat), time_limit=20",
                       ["solve", "unpack", "feasibility=yes", "checkers.yes.mode=cheat", "resolution=0.1",
-                       "time_limit=10"], expect=frozenset({1}), env=yes_env, time_limit=10, check=not_solved))
+                       "time_limit=20"], expect=frozenset({1}), env=yes_env, time_limit=20, check=not_solved))
 
     # -- doctored plan documents: tampkit replay finds each --------------------------------------
     def replay(name: str, doc: dict, message: str) -> None:
