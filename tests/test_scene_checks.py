@@ -226,3 +226,11 @@ def test_a_registered_name_is_the_registered_domain_even_beside_a_folder_of_that
 def test_solve_quiet_without_json_prints_its_outcome(tampkit_cli):
     r = tampkit_cli("solve", "blocksworld", "p01", "--quiet")
     assert r.returncode == 0 and r.stdout.startswith("solved blocksworld") and len(r.stdout.splitlines()) == 1, r.stdout
+
+
+def test_a_generator_that_fails_or_returns_no_list_is_named():
+    scene = load_scene(UNPACK / "scene.yaml")
+    with pytest.raises(InputError, match="location generator 'none' failed on region 'region1': TypeError"):
+        discretise(scene, 0.1, LocationsSpec("none", lambda ctx: None))
+    with pytest.raises(InputError, match="location generator 'boom' failed on region 'region1': ZeroDivisionError"):
+        discretise(scene, 0.1, LocationsSpec("boom", lambda ctx: 1 / 0))

@@ -199,7 +199,7 @@ def discretise(scene: Scene, resolution: float, generator: LocationsSpec | None 
     locations: dict[str, Location] = {}
     for ctx in contexts:
         limits.check("discretising the regions")
-        for loc in gen.generate(ctx):
+        for loc in _generated(gen, ctx):
             _check_location(loc, gen.name, ctx.region.name)
             if loc.name in locations:
                 raise InputError(f"location generator {gen.name!r} named two locations {loc.name!r}",
@@ -223,6 +223,22 @@ def discretise(scene: Scene, resolution: float, generator: LocationsSpec | None 
 
         initial[body.name] = min(grid, key=gap).name
     return Discretisation(float(resolution), locations, initial, gen.name)
+
+
+def _generated(gen: LocationsSpec, ctx: LocationContext) -> list:
+    """What a generator returns for one region, as a list; a generator that fails or returns no
+    sequence is bad input naming it (a plugin's bug must not end in a traceback)."""
+    from tampkit.errors import TampkitError
+
+    key = f"locations.{gen.name}"
+    try:
+        out = gen.generate(ctx)
+        return list(out)
+    except TampkitError:
+        raise                     # its own InputError, or a limit: already says what is wrong
+    except Exception as exc:      # noqa: BLE001 - any fault of a plugin's code
+        raise InputError(f"location generator {gen.name!r} failed on region {ctx.region.name!r}: "
+                         f"{type(exc).__name__}: {brief(str(exc))}", source=key) from None
 
 
 def _check_location(loc: Any, generator: str, region: str) -> None:
