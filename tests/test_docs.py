@@ -35,19 +35,25 @@ def test_there_are_runnable_blocks():
     assert {"getting-started.md", "writing-a-checker.md", "writing-a-strategy.md", "plan-document.md"} <= pages
 
 
-@pytest.mark.parametrize("page,line,script", runnable_blocks(), ids=lambda v: str(v) if isinstance(v, (int, str)) and len(str(v)) < 40 else "")
-def test_runnable_block(tmp_path, page, line, script):
-    """Run the block with bash -e from a scratch folder holding the checkout's domains/ and examples/."""
+def _pages_with_blocks() -> list[str]:
+    return sorted({p for p, _, _ in runnable_blocks()})
+
+
+@pytest.mark.parametrize("page", _pages_with_blocks())
+def test_runnable_blocks_top_to_bottom(tmp_path, page):
+    """A page's blocks, in order, with bash -e in one scratch folder holding the checkout's domains/
+    and examples/: a reader who follows the page from the top gets exit 0 from every block."""
     os.symlink(ROOT / "domains", tmp_path / "domains")
     shutil.copytree(ROOT / "examples", tmp_path / "examples",
                     ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__"))
     env = dict(os.environ)
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     env.pop("PYTHONPATH", None)
-    r = subprocess.run(["bash", "-euo", "pipefail", "-c", script], cwd=tmp_path, env=env,
-                       capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, f"{page}:{line}: exit {r.returncode}\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
-    assert "Traceback" not in r.stderr, f"{page}:{line}\n{r.stderr[-3000:]}"
+    for _, line, script in (b for b in runnable_blocks() if b[0] == page):
+        r = subprocess.run(["bash", "-euo", "pipefail", "-c", script], cwd=tmp_path, env=env,
+                           capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, f"{page}:{line}: exit {r.returncode}\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
+        assert "Traceback" not in r.stderr, f"{page}:{line}\n{r.stderr[-3000:]}"
 
 
 def test_generated_references_are_current():
@@ -125,3 +131,29 @@ def test_plan_document_page_names_every_schema_field():
     missing = [k for k in walk(schema, "") if k.split(".")[-1] not in text]
     assert not missing, missing
     assert json.loads((ROOT / "tampkit/world/plan_document.schema.json").read_text())["title"]
+
+
+def test_the_training_defaults_in_learned_md_are_what_the_experiments_use():
+    """docs/learned.md's table of train.* settings against the composed train_nfc and train_dvh."""
+    from omegaconf import OmegaConf
+
+    from tampkit import config
+    from tampkit.plugins.manager import registry
+
+    composed = {e: OmegaConf.to_container(config.compose([f"+experiment={e}"], registry()).train)
+                for e in ("train_nfc", "train_dvh")}
+    rows = re.findall(r"^\| `(train\.[^|]+)` \| ([^|]+) \| ([^|]+) \|", (DOCS / "learned.md").read_text(), re.M)
+    checked = 0
+    for keys, nfc, dvh in rows:
+        names = [k.strip("` ").removeprefix("train.") for k in keys.split(",")]
+        for experiment, text in (("train_nfc", nfc), ("train_dvh", dvh)):
+            values = [v.strip() for v in text.split(",")] if len(names) > 1 else [text.strip()]
+            for name, value in zip(names, values):
+                if value == "the preset's":
+                    continue
+                got = composed[experiment]
+                for part in name.split("."):
+                    got = got[part]
+                assert str(got if got is not None else "null").replace("'", "") == value, (experiment, name, value, got)
+                checked += 1
+    assert checked >= 24

@@ -53,6 +53,7 @@ from tampkit.planning.smt import SmtPlanner
 from tampkit.tamp.pipeline import FeasibilityPipeline
 from tampkit.tamp.problem import TampProblem
 from tampkit.tamp.result import PlanStep, SolveResult, SolveStats
+from tampkit.tamp.scene_facts import stop_if_scene_forbids
 from tampkit.tamp.strategy import StrategySpec
 
 GENERALISATIONS = tuple(g.value for g in Generalisation)
@@ -238,6 +239,9 @@ class Idtmp:
                 if failure.screened:
                     self._screened_here.append((plan, failure))
                     self._learn_siblings(planner, plan, failure, iface, pipeline)
+                elif (why := stop_if_scene_forbids(planner, problem, plan, failure, notes)) is not None:
+                    reason = why          # a step that only static bodies block, and the goal needs it
+                    break
                 if progress is not None:
                     progress({"plans_tried": stats.plans_tried, "horizon": planner.k,
                               "solver_calls": planner.stats.solver_calls,
@@ -442,7 +446,8 @@ class Idtmp:
                 r = entry.result
                 steps.append(PlanStep(a.name, a.args, kind, body, direction,
                                       [list(q) for q in (r.trajectory or [])], r.attached,
-                                      r.grasp.body_in_hand if r.grasp is not None else None))
+                                      r.grasp.body_in_hand if r.grasp is not None else None,
+                                      entry.query.target_pose if entry.query is not None else None))
             state = entry.after
         return steps
 

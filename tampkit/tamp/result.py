@@ -20,6 +20,9 @@ class PlanStep:
     trajectory: list[list[float]] = field(default_factory=list)
     attached: str | None = None
     grasp: Pose | None = None
+    # where the task planner's step puts the body (a place) or finds it (a pick), from the symbolic
+    # location and not from the checker: the final check holds the trajectory to it
+    target: Pose | None = None
 
     @property
     def text(self) -> str:
@@ -32,7 +35,8 @@ class PlanStep:
                 "direction": self.direction,
                 "trajectory": [[float(v) for v in q] for q in self.trajectory],
                 "attached": self.attached,
-                "grasp": self.grasp.to_json() if self.grasp is not None else None}
+                "grasp": self.grasp.to_json() if self.grasp is not None else None,
+                **({"target": self.target.to_json()} if self.target is not None else {})}
 
 
 @dataclass
@@ -93,6 +97,10 @@ class SolveResult:
     notes: list[str] = field(default_factory=list)
     checkers: dict[str, dict] = field(default_factory=dict)   # per checker: calls, rejected, time
 
+    def headline(self) -> str:
+        """The one line that says what came of the solve (what `tampkit solve --quiet` prints)."""
+        return next(line for line in self.text().splitlines() if line.startswith(("solved ", "no plan for ")))
+
     def text(self) -> str:
         """The plan and statistics as `tampkit solve` prints them."""
         p, s = self.problem, self.stats
@@ -106,7 +114,11 @@ class SolveResult:
             head += f" ({where}, seed {p['seed']}, {p['strategy']} + {'/'.join(p['pipeline'])}{gen})"
         else:
             head += f" (seed {p['seed']}, {p['strategy']}, symbolic)"
-        lines = [f"note: {n}" for n in self.notes]
+        # one line per distinct note: a search that rejects many plans for one reason says so once
+        counts: dict[str, int] = {}
+        for n in self.notes:
+            counts[n] = counts.get(n, 0) + 1
+        lines = [f"note: {n}" + (f" ({k} times)" if k > 1 else "") for n, k in counts.items()]
         if self.solved:
             lines.append(f"solved {head} in {s.total_time:.2f} s")
             if s.proven_shortest:
