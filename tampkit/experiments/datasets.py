@@ -40,7 +40,7 @@ def make_dataset(ctx: RunContext, path: Path | None = None) -> dict | None:
         settings["size"] = min(settings["size"], QUICK_SIZE)
     plan = plan_from_settings(settings, (plain(cfg.checkers) or {}).get("motion", {}))
     path = path or dataset_path(ctx)
-    claim(path, plan)              # a folder made with other settings is refused before any work
+    claim(path, plan, write=False)    # a folder made with other settings is refused before any work
     console = Console(stderr=True)
     part, parts = int(settings["part"]), int(settings["parts"])
     job = f" (part {part} of {parts})" if parts > 1 else ""
@@ -64,7 +64,8 @@ def make_dataset(ctx: RunContext, path: Path | None = None) -> dict | None:
                 console.print(f"labelled {done} of {total} scenes ({rate or 'starting'})")
 
         manifest = generate(plan, path, workers=int(settings["workers"]), part=part, parts=parts,
-                            progress=progress)
+                            progress=progress, note=lambda text: console.print(f"note: {text}", markup=False,
+                                                                                highlight=False))
     dt = time.perf_counter() - t0
     if manifest is None:
         console.print(f"part {part} of {parts} done in {dt:.0f} s; the manifest is written by the job that "

@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import multiprocessing as mp
 import os
+import signal
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -33,6 +34,7 @@ from tampkit.feasibility.sampler import check_sampler, robot_setup, sample_scene
 from tampkit.io import read_json, write_json
 
 MAX_RESAMPLES = 1000     # start-colliding scenes resampled per scene before giving up
+MAX_WORKERS = 1024       # local worker processes (each loads the robot into its own pybullet world)
 
 
 @dataclass(frozen=True)
@@ -50,6 +52,12 @@ class GenerationPlan:
         """generation.json's content."""
         return {"size": self.size, "seed": self.seed, "shard_size": self.shard_size,
                 "config": {"robot": self.robot, "sampler": self.sampler, "motion": self.motion}}
+
+    @property
+    def settings_sha256(self) -> str:
+        """What every shard records it was made from (the checksum of seed and config)."""
+        plan = json.loads(json.dumps(self.to_json()))
+        return ds.settings_sha256(plan["seed"], plan["config"])
 
     @property
     def shard_count(self) -> int:
@@ -70,17 +78,18 @@ def plan_from_settings(dataset: Mapping[str, Any], motion: Mapping[str, Any]) ->
         v = dataset[key]
         if isinstance(v, bool) or not isinstance(v, int):
             raise InputError(f"expected a whole number, got {v!r}", source=f"dataset.{key}")
-    if dataset["size"] < 1:
-        raise InputError(f"expected at least 1 scene, got {dataset['size']}", source="dataset.size")
-    if dataset["shard_size"] < 1:
-        raise InputError(f"expected at least 1, got {dataset['shard_size']}", source="dataset.shard_size")
-    if dataset["seed"] < 0:
-        raise InputError(f"expected a non-negative seed, got {dataset['seed']}", source="dataset.seed")
+    check_size(dataset["size"], dataset["shard_size"])
+    if not 0 <= dataset["seed"] < 2 ** 63:
+        raise InputError(f"expected a seed from 0 to 2**63 - 1, got {dataset['seed']}", source="dataset.seed")
     if dataset["parts"] < 1 or not 0 <= dataset["part"] < dataset["parts"]:
         raise InputError(f"expected 0 <= part < parts, got part={dataset['part']} parts={dataset['parts']}",
                          source="dataset.part")
-    if dataset["workers"] < 0:
-        raise InputError(f"expected 0 (one per core) or more, got {dataset['workers']}", source="dataset.workers")
+    if not 0 <= dataset["workers"] <= MAX_WORKERS:
+        raise InputError(f"expected 0 (one per core) to {MAX_WORKERS}, got {dataset['workers']}",
+                         source="dataset.workers")
+    if dataset["parts"] > ds.MAX_SHARDS:
+        raise InputError(f"expected at most {ds.MAX_SHARDS} parts (one per shard at most), got {dataset['parts']}",
+                         source="dataset.parts")
     sampler = check_sampler(dict(dataset["sampler"]))
     robot = dict(dataset["robot"])
     robot_setup(robot)
@@ -91,10 +100,37 @@ def plan_from_settings(dataset: Mapping[str, Any], motion: Mapping[str, Any]) ->
                           {k: list(v) if isinstance(v, tuple) else v for k, v in sampler.items()}, settings)
 
 
-def scene_seed(seed: int, index: int) -> int:
-    """The 63-bit seed of scene index of a dataset with seed (its sampler and its motion checker use it)."""
-    state = np.random.SeedSequence([int(seed), int(index)]).generate_state(2, np.uint32)
-    return int((int(state[0]) << 32 | int(state[1])) >> 1)
+def _bytes_text(n: float) -> str:
+    for unit in ("bytes", "kB", "MB", "GB", "TB", "PB", "EB"):
+        if n < 1000 or unit == "EB":
+            return f"{n:.0f} {unit}" if unit == "bytes" else f"{n:.1f} {unit}"
+        n /= 1000
+    return f"{n} bytes"
+
+
+def check_size(size: int, shard_size: int) -> None:
+    """Refuse a dataset size or shard size beyond the bounds (InputError naming the key, with the bound and why)."""
+    per_scene = ds.row_bytes(ds.ARRAYS)
+    if size < 1:
+        raise InputError(f"expected at least 1 scene, got {size}", source="dataset.size")
+    if size > ds.MAX_SCENES:
+        raise InputError(f"{size:,} scenes is more than the maximum {ds.MAX_SCENES:,}: training holds every scene in "
+                         f"memory ({per_scene} bytes each), so this many would need {_bytes_text(size * per_scene)} "
+                         f"of memory, and up to as much disk; the maximum needs {_bytes_text(ds.MAX_SCENES * per_scene)}",
+                         source="dataset.size")
+    if shard_size < 1:
+        raise InputError(f"expected at least 1, got {shard_size}", source="dataset.shard_size")
+    if shard_size > ds.MAX_SHARD_SIZE:
+        raise InputError(f"{shard_size:,} scenes per shard is more than the maximum {ds.MAX_SHARD_SIZE:,} (a worker "
+                         f"holds a shard in memory, {per_scene} bytes a scene)", source="dataset.shard_size")
+    shards = (size + shard_size - 1) // shard_size
+    if shards > ds.MAX_SHARDS:
+        raise InputError(f"{size:,} scenes in shards of {shard_size:,} make {shards:,} shards, more than the maximum "
+                         f"{ds.MAX_SHARDS:,} (each is two files); raise dataset.shard_size to at least "
+                         f"{(size + ds.MAX_SHARDS - 1) // ds.MAX_SHARDS:,}", source="dataset.shard_size")
+
+
+scene_seed = ds.scene_seed
 
 
 # ---------------------------------------------------------------------------------------------
@@ -146,9 +182,26 @@ class ShardMaker:
 
 
 _WORKER: dict[str, Any] = {}
+PR_SET_PDEATHSIG = 1
 
 
-def _init_worker(plan: GenerationPlan, queue) -> None:
+def _die_with_parent(parent: int) -> None:
+    """Have the kernel kill this worker when its parent dies (Linux), so a SIGKILLed command leaves no workers."""
+    import ctypes
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):      # not Linux: the parent's own cleanup has to do
+        pass
+    if os.getppid() != parent:            # the parent died before prctl took effect
+        os._exit(1)
+
+
+def _init_worker(plan: GenerationPlan, queue, parent: int) -> None:
+    # Ctrl-C reaches the whole process group: the parent alone decides, and stops the workers
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent(parent)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     _WORKER["maker"] = ShardMaker(plan)
     _WORKER["queue"] = queue
@@ -158,11 +211,7 @@ def _worker_shard(folder: str, index: int) -> dict:
     maker: ShardMaker = _WORKER["maker"]
     queue = _WORKER["queue"]
     arrays, extra = maker.make(index, (lambda n: queue.put(n)) if queue is not None else None)
-    return ds.write_shard(Path(folder), index, arrays, extra)
-
-
-# ---------------------------------------------------------------------------------------------
-# A job: some or all shards, then the manifest when every shard is there
+    return ds.write_shard(Path(folder), index, arrays, extra, maker.plan.settings_sha256)
 
 
 def available_cores() -> int:
@@ -173,21 +222,42 @@ def available_cores() -> int:
         return os.cpu_count() or 1
 
 
-def existing_summary(folder: Path, index: int) -> dict | None:
-    """The summary of shard index if its file is present and matches the summary's checksum."""
+def existing_summary(folder: Path, index: int, plan: GenerationPlan | None = None,
+                     note: Callable[[str], None] | None = None) -> dict | None:
+    """The summary of shard index if its file is present and matches the summary's checksum; with plan,
+    only if the shard was also made from the plan's settings and holds its scenes (else note says why)."""
     spath = folder / ds.shard_name(index).replace(".npz", ".json")
     dpath = folder / ds.shard_name(index)
     if not (spath.is_file() and dpath.is_file()):
         return None
     try:
         summary = json.loads(spath.read_text())
-        return summary if summary.get("sha256") == ds.sha256(dpath.read_bytes()) else None
+        data = dpath.read_bytes()
+        if not isinstance(summary, dict) or summary.get("sha256") != ds.sha256(data):
+            return None
     except (OSError, ValueError, UnicodeDecodeError, RecursionError):
         return None
+    if plan is None:
+        return summary
+    first, count = plan.shard_range(index)
+    try:
+        made = ds.shard_settings(data)
+        if made != plan.settings_sha256 or summary.get("settings_sha256") != made:
+            raise InputError("made from other settings (or by an older tampkit)", source=str(dpath))
+        arrays = ds.read_shard(dpath, count)
+        ds.check_shard(arrays, first, str(dpath), plan.seed)
+        if summary != {**summary, **ds.shard_summary(arrays), "first": first, "file": ds.shard_name(index)}:
+            raise InputError("its summary does not match its contents", source=str(dpath))
+    except InputError as exc:
+        if note is not None:
+            note(f"{exc}: not kept, made again")
+        return None
+    return summary
 
 
-def claim(folder: Path, plan: GenerationPlan) -> None:
-    """Record the plan in generation.json, or refuse a folder made with other settings."""
+def claim(folder: Path, plan: GenerationPlan, write: bool = True) -> bool:
+    """Record the plan in generation.json, or refuse a folder made with other settings; True if this call
+    wrote it (write=False: only the check)."""
     gpath = folder / "generation.json"
     want = plan.to_json()
     if gpath.is_file():
@@ -196,12 +266,30 @@ def claim(folder: Path, plan: GenerationPlan) -> None:
         if diff:
             raise InputError("this folder holds a dataset made with other settings (differing: "
                              f"{', '.join(diff[:6])}); choose another dataset.path", source=str(gpath))
-        return
+        return False
+    if folder.exists() and not folder.is_dir():
+        raise InputError("is a file, not a folder; choose another dataset.path", source=str(folder))
     if folder.exists() and any(p.name not in (".", "..") for p in folder.iterdir()):
         if not (folder / ds.SHARDS).is_dir():
             raise InputError("the folder exists and is not a dataset; choose another dataset.path",
                              source=str(folder))
+    if not write:
+        return False
     write_json(gpath, want)
+    return True
+
+
+def release(folder: Path, made_folder: bool) -> None:
+    """Undo a claim that no shard came of: generation.json (and the folders, if this job made them) go."""
+    shards = folder / ds.SHARDS
+    if shards.is_dir() and any(shards.glob("shard-*.npz")):
+        return
+    (folder / "generation.json").unlink(missing_ok=True)
+    for d in ([shards, folder] if made_folder else [shards]):
+        try:
+            d.rmdir()
+        except OSError:
+            pass
 
 
 def _differences(a: Any, b: Any, prefix: str = "") -> list[str]:
@@ -220,23 +308,38 @@ def _differences(a: Any, b: Any, prefix: str = "") -> list[str]:
 
 
 def generate(plan: GenerationPlan, folder: str | Path, *, workers: int = 0, part: int = 0, parts: int = 1,
-             progress: Callable[[int, int], None] | None = None) -> dict | None:
+             progress: Callable[[int, int], None] | None = None,
+             note: Callable[[str], None] | None = None) -> dict | None:
     """Make this job's missing shards, then the manifest if every shard exists; returns it (or None).
 
-    progress(done, total) is called as scenes are labelled (done counts the scenes already on disk).
+    progress(done, total) is called as scenes are labelled (done counts the scenes already on disk);
+    note(text) gets what a resume did not keep. An interrupt (KeyboardInterrupt) stops the workers at
+    once; the shards already written stay. A claim that no shard came of is released on any failure.
     """
     folder = Path(folder)
-    claim(folder, plan)
+    made_folder = not folder.exists()
+    claimed = claim(folder, plan)
+    try:
+        return _generate(plan, folder, workers, part, parts, progress, note)
+    except BaseException:
+        if claimed:
+            release(folder, made_folder)
+        raise
+
+
+def _generate(plan: GenerationPlan, folder: Path, workers: int, part: int, parts: int,
+              progress: Callable[[int, int], None] | None, note: Callable[[str], None] | None) -> dict | None:
+    from tampkit import interrupts
+
     (folder / ds.SHARDS).mkdir(parents=True, exist_ok=True)
-    mine = [i for i in range(plan.shard_count) if i % parts == part]
+    mine = range(part, plan.shard_count, parts)
     summaries: dict[int, dict] = {}
     todo = []
     for i in mine:
-        s = existing_summary(folder, i)
+        s = existing_summary(folder, i, plan, note)
         if s is None:
             todo.append(i)
-            for stale in (folder / ds.SHARDS).glob(f".shard-{i:05d}.*.tmp"):
-                stale.unlink(missing_ok=True)       # a run killed while writing shard i
+            _remove_temporaries(folder, i)       # a run killed while writing shard i
         else:
             summaries[i] = s
     total = sum(plan.shard_range(i)[1] for i in mine)
@@ -252,20 +355,25 @@ def generate(plan: GenerationPlan, folder: str | Path, *, workers: int = 0, part
                 def tick(n: int) -> None:
                     nonlocal done
                     done += n
+                    if interrupts.requested():
+                        raise KeyboardInterrupt
                     if progress is not None:
                         progress(done, total)
                 arrays, extra = maker.make(i, tick)
-                summaries[i] = ds.write_shard(folder, i, arrays, extra)
+                summaries[i] = ds.write_shard(folder, i, arrays, extra, plan.settings_sha256)
         finally:
             maker.close()
     elif todo:
         ctx = mp.get_context("spawn")
         queue = ctx.Queue()
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
-                                 initargs=(plan, queue)) as pool:
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
+                                   initargs=(plan, queue, os.getpid()))
+        try:
             futures = {pool.submit(_worker_shard, str(folder), i): i for i in todo}
             pending = set(futures)
             while pending:
+                if interrupts.requested():      # one swallowed where Python ignores exceptions
+                    raise KeyboardInterrupt
                 while not queue.empty():
                     done += queue.get()
                 if progress is not None:
@@ -278,16 +386,65 @@ def generate(plan: GenerationPlan, folder: str | Path, *, workers: int = 0, part
                     time.sleep(0.1)
             while not queue.empty():
                 done += queue.get()
+            pool.shutdown(wait=True)
+        except BaseException:
+            _stop_pool(pool)
+            for i in todo:
+                if i not in summaries and not (folder / ds.shard_name(i)).is_file():
+                    _remove_temporaries(folder, i)
+            raise
+        finally:
+            queue.close()
+            queue.join_thread()
+            del pool, queue
+            _stop_resource_tracker()
         if progress is not None:
             progress(done, total)
     return finish(plan, folder)
+
+
+def _remove_temporaries(folder: Path, index: int) -> None:
+    for stale in (folder / ds.SHARDS).glob(f".shard-{index:05d}.*.tmp"):
+        stale.unlink(missing_ok=True)
+
+
+def _stop_pool(pool: ProcessPoolExecutor) -> None:
+    """Stop a pool now: queued shards are cancelled, running ones killed (their shards are not written)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    deadline = time.monotonic() + 2.0
+    for p in procs:
+        p.join(max(0.0, deadline - time.monotonic()))
+        if p.is_alive():
+            p.kill()
+            p.join(1.0)
+    manager = getattr(pool, "_executor_manager_thread", None)
+    if manager is not None:
+        manager.join(2.0)             # it lets go of the pool's queues once it sees the workers gone
+
+
+def _stop_resource_tracker() -> None:
+    """End multiprocessing's resource tracker once the pool's semaphores are gone, so that no process of
+    this command outlives it (the tracker would otherwise end only after this process has)."""
+    import gc
+    from multiprocessing import resource_tracker
+
+    gc.collect()                      # the pool's queues: their semaphores unregister now, not at exit
+    tracker = resource_tracker._resource_tracker
+    try:
+        tracker._stop()
+    except Exception:                 # noqa: BLE001 - a tracker already gone, or another Python's internals
+        pass
 
 
 def finish(plan: GenerationPlan, folder: Path) -> dict | None:
     """Write manifest.json once every shard is present (from the shard summaries); None while some are missing."""
     summaries = []
     for i in range(plan.shard_count):
-        s = existing_summary(folder, i)
+        s = existing_summary(folder, i, plan)
         if s is None:
             return None
         summaries.append(s)
