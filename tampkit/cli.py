@@ -464,9 +464,37 @@ def cmd_dataset(argv: list[str]) -> int:
         print(f"{pos[0]}: {m['size']} scenes in {len(m['shards'])} shards verified (checksums, arrays, labels)")
         return 0
     if len(pos) != 2:
-        raise InputError("usage: tampkit dataset show DIR INDEX [--png OUT.png] [--pack OUT_DIR]",
+        raise InputError("usage: tampkit dataset show DIR INDEX [--png OUT.png] [--pack OUT_DIR [--overwrite]]",
                          source="command line")
     return _dataset_show(pos[0], pos[1], opts)
+
+
+PACK_FILES = ("domain.pddl", "problem.pddl", "scene.yaml", "README.md")
+
+
+def _pack_folder(value: str, dataset: str, overwrite: bool) -> Path:
+    """The --pack folder, refused before any work: an existing pack is replaced only with --overwrite,
+    and never a folder that holds anything else, the dataset's own folder, or a file."""
+    p = Path(value)
+    where = f"--pack {value}"
+    data = Path(dataset).resolve()
+    if p.resolve() == data or data in p.resolve().parents:
+        raise InputError(f"is inside the dataset's folder {dataset}; give a folder outside it", source=where)
+    if p.exists() and not p.is_dir():
+        raise InputError("is a file, not a folder", source=where)
+    if p.is_dir() and any(p.iterdir()):
+        others = sorted(q.name for q in p.iterdir() if q.name not in PACK_FILES)
+        if others:
+            raise InputError(f"exists and holds other files ({', '.join(others[:3])}); give a new folder",
+                             source=where)
+        if not overwrite:
+            raise InputError("holds a pack already; give a new folder, or --overwrite to replace it", source=where)
+    ancestor = p.absolute()
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir() or not os.access(ancestor, os.W_OK | os.X_OK):
+        raise InputError("cannot be written (permission denied)", source=where)
+    return p
 
 
 def _dataset_show(folder: str, index_text: str, opts: dict) -> int:
@@ -476,6 +504,10 @@ def _dataset_show(folder: str, index_text: str, opts: dict) -> int:
 
     if "png" in opts:
         _output_path(str(opts["png"]), "--png")
+    if "pack" in opts:
+        _pack_folder(str(opts["pack"]), folder, bool(opts.get("overwrite")))
+    elif opts.get("overwrite"):
+        raise InputError("--overwrite is an option of --pack", source="command line")
     data = ds.FeasibilityDataset.open(folder)
     try:
         index = int(index_text)
@@ -619,13 +651,14 @@ _COMMAND_LIST = [
     Command("report", "report RUN_DIR", "rebuild an experiment's summary.md and figures from its results.csv",
             "Rebuild summary.md and the figures of an experiment's run directory from its results.csv.",
             (), ("tampkit report outputs/2026-01-01/12-00-00-4242",), run=cmd_report),
-    Command("dataset", "dataset info|verify|show DIR [INDEX] [--png OUT.png] [--pack OUT_DIR]",
+    Command("dataset", "dataset info|verify|show DIR [INDEX] [--png OUT.png] [--pack OUT_DIR [--overwrite]]",
             "inspect a feasibility dataset: info, verify, show one sample",
             "info: a feasibility dataset's size, label rates and failure reasons. verify: check every shard "
             "(checksums, arrays, labels); exit 2 on any fault. show DIR INDEX: one sample's labels, its images "
             "as PNG, its scene as a domain pack.",
             (Option("png", "OUT.png", "show: write the sample's figure"),
-             Option("pack", "OUT_DIR", "show: write the sample's scene as a domain pack")),
+             Option("pack", "OUT_DIR", "show: write the sample's scene as a domain pack (a new or empty folder)"),
+             Option("overwrite", None, "show: replace the pack an earlier --pack wrote into OUT_DIR")),
             ("tampkit dataset info data/train", "tampkit dataset show data/train 0 --pack scene0/"),
             run=cmd_dataset),
     Command("export", "export DOMAIN DIR", "copy a registered domain pack into a new folder, to edit it",
@@ -685,3 +718,5 @@ def main(argv: list[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
+    finally:
+        interrupts.settle()           # a signal during Python's own shutdown: no traceback, same status

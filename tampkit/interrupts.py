@@ -31,6 +31,21 @@ def _raise_interrupt(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
+def _remember(signum, frame) -> None:
+    _REQUESTED.set()
+
+
+def settle() -> None:
+    """The command's work is over: a Ctrl-C or SIGTERM from now on is remembered, not raised, so that
+    it cannot surface as a traceback in an exit handler (torch's, logging's) while Python shuts down,
+    and the exit status stays the finished command's. install() makes them raise again."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        if signal.getsignal(sig) is _raise_interrupt:
+            signal.signal(sig, _remember)
+
+
 def requested() -> bool:
     """Whether Ctrl-C or SIGTERM has arrived since install(): checked before a result is recorded."""
     return _REQUESTED.is_set()
@@ -42,7 +57,7 @@ def install() -> None:
     if threading.current_thread() is not threading.main_thread():
         return                        # tampkit called from a library's thread: signals are its business
     signal.signal(signal.SIGTERM, _raise_interrupt)
-    if signal.getsignal(signal.SIGINT) in (signal.default_int_handler, _raise_interrupt):
+    if signal.getsignal(signal.SIGINT) in (signal.default_int_handler, _raise_interrupt, _remember):
         signal.signal(signal.SIGINT, _raise_interrupt)    # (an ignored SIGINT, `nohup`, stays ignored)
     _TERMINATED.clear()               # a new command: an earlier signal (in-process callers) is past
     _REQUESTED.clear()

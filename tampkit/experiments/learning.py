@@ -17,6 +17,8 @@ from __future__ import annotations
 import csv
 import datetime
 import io
+import math
+import os
 import time
 from pathlib import Path
 
@@ -28,6 +30,70 @@ from tampkit.experiments import ExperimentSpec, RunContext
 from tampkit.io import write_atomic, write_json
 
 QUICK_EPOCHS = 2
+MAX_PARAMETERS = 50_000_000      # Adam keeps three copies of each weight beside it, all in memory
+
+
+class TrainingDiverged(Exception):
+    """The training loss stopped being a finite number."""
+
+    def __init__(self, epoch: int, what: str, value: float, batch: int | None = None):
+        super().__init__(f"the {what} is {value} at epoch {epoch}" + (f", batch {batch}" if batch else ""))
+        self.epoch = epoch
+
+
+def finite(obj):
+    """JSON data with every non-finite number as null (JSON has no NaN; a reader would choke on it)."""
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [finite(v) for v in obj]
+    return obj
+
+
+def check_model(settings: dict):
+    """The architecture of `train.model`, its name and size checked (InputError naming the key)."""
+    import torch
+
+    from tampkit.feasibility.models import ARCHITECTURES, FeasibilityNet, architecture, parameter_count
+
+    name = settings.get("name") or "nfc"
+    if name not in ARCHITECTURES:
+        raise InputError(f"unknown model {name!r} (models: {', '.join(ARCHITECTURES)})", source="train.model.name")
+    arch = architecture(settings)
+    with torch.device("meta"):        # counted without allocating a single weight
+        count = parameter_count(FeasibilityNet(arch))
+    if count > MAX_PARAMETERS:
+        raise InputError(f"this network has {count:,} parameters, more than the maximum {MAX_PARAMETERS:,} (about "
+                         f"{16 * count / 1e9:.1f} GB to train); make train.model.hidden or filters smaller",
+                         source="train.model")
+    return arch
+
+
+def checkpoint_path(ctx: RunContext, settings: dict, arch, data_path: Path) -> Path:
+    """Where the checkpoint goes (train.output or the run directory), refused if it would land in the
+    training dataset's folder, replace a folder or a file that is not a checkpoint, or cannot be written."""
+    value = settings.get("output")
+    out = Path(value) if value else ctx.out_dir / f"{arch.name}.safetensors"
+    key = f"train.output={value}" if value else "train.output"
+    data = data_path.resolve()
+    for p in (out, out.with_suffix(".md")):
+        r = p.resolve()
+        if r == data or data in r.parents:
+            raise InputError(f"{p} is inside the training dataset's folder {data_path}: writing it would change the "
+                             "dataset; give a path outside it", source=key)
+    if out.is_dir():
+        raise InputError("is a folder; give a file name", source=key)
+    if out.exists() and out.suffix != ".safetensors":
+        raise InputError("exists and is not a checkpoint (.safetensors): it would be overwritten", source=key)
+    ancestor = out.absolute().parent
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir() or not os.access(ancestor, os.W_OK | os.X_OK) or (
+            out.exists() and not os.access(out, os.W_OK)):
+        raise InputError("cannot be written", source=key)
+    return out
 
 
 def _dataset(ctx: RunContext):
@@ -63,17 +129,19 @@ def run_train(ctx: RunContext) -> int:
     from tampkit import __version__
     from tampkit.feasibility.checkpoint import write_checkpoint
     from tampkit.feasibility.evaluation import metrics, predict, training_figure
-    from tampkit.feasibility.models import architecture, parameter_count
+    from tampkit.feasibility.models import parameter_count
     from tampkit.feasibility.training import check_settings, train
+
+    from tampkit.experiments.datasets import dataset_path
 
     cfg = ctx.cfg
     settings = plain(cfg.train)
-    arch = architecture(settings.get("model") or {})
-    if cfg.quick:
-        settings["epochs"] = min(int(settings["epochs"]), QUICK_EPOCHS)
+    arch = check_model(settings.get("model") or {})
     tsettings = check_settings(settings)
+    if cfg.quick:
+        tsettings["epochs"] = min(int(tsettings["epochs"]), QUICK_EPOCHS)
+    out = checkpoint_path(ctx, settings, arch, dataset_path(ctx))     # before any work
     data = _dataset(ctx)
-    out = Path(settings["output"]) if settings.get("output") else ctx.out_dir / f"{arch.name}.safetensors"
     console = Console(stderr=True)
     console.print(f"training {arch.name} ({arch.image.name} image {arch.image.pixels[0]} x {arch.image.pixels[1]}) "
                   f"on {data.path}: {len(data)} scenes")
@@ -81,8 +149,15 @@ def run_train(ctx: RunContext) -> int:
                   TextColumn("{task.fields[info]}"), TimeElapsedColumn(), console=console) as bar:
         task = bar.add_task("epoch 1", total=None, info="")
 
+        rows: list[dict] = []
+
         def progress(ev: dict) -> None:
+            # a diverged training is stopped at once: nothing it makes could be used
+            for what, k in (("training loss", "loss"), ("training loss", "train_loss"), ("validation loss", "val_loss")):
+                if k in ev and not math.isfinite(ev[k]):
+                    raise TrainingDiverged(ev["epoch"], what, ev[k], None if ev.get("done") else ev.get("batch"))
             if ev.get("done"):
+                rows.append({k: v for k, v in ev.items() if k not in ("done", "best_epoch")})
                 line = (f"epoch {ev['epoch']:3d}: train loss {ev['train_loss']:.4f}, validation loss "
                         f"{ev['val_loss']:.4f}, accuracy {100 * ev['val_accuracy']:.2f} %, false feasible "
                         f"{100 * ev['val_false_feasible_rate']:.2f} %, false infeasible "
@@ -92,7 +167,10 @@ def run_train(ctx: RunContext) -> int:
             bar.update(task, description=f"epoch {ev['epoch']}", completed=ev["batch"], total=ev["batches"],
                        info=f"loss {ev['loss']:.4f}")
 
-        result = train(data, arch, tsettings, progress)
+        try:
+            result = train(data, arch, tsettings, progress)
+        except TrainingDiverged as exc:
+            return _diverged(ctx, exc, rows, tsettings, out, console)
     model = result.model
     probs = predict(model, data, result.val_index, arch)
     val = metrics(probs, data.arrays["feasible"][result.val_index], 0.5)
@@ -108,6 +186,7 @@ def run_train(ctx: RunContext) -> int:
             "metrics": {"validation": {**val, "dataset": str(data.path)}},
             "tampkit_version": __version__,
             "created": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
+    card = finite(card)
     write_checkpoint(out, model, card)
     training_figure(result.history, f"{arch.name} on {data.path}", ctx.out_dir / "training.png")
     buf = io.StringIO()
@@ -115,7 +194,8 @@ def run_train(ctx: RunContext) -> int:
     w.writeheader()
     w.writerows(result.history)
     write_atomic(ctx.out_dir / "history.csv", buf.getvalue())
-    write_json(ctx.out_dir / "metrics.json", {**_flat(val), "split": "validation", "checkpoint": str(out)})
+    write_json(ctx.out_dir / "metrics.json", finite({**_flat(val), "diverged": False, "split": "validation",
+                                                     "checkpoint": str(out)}))
     o = val["overall"]
     summary = (f"# {cfg.experiment.get('name', 'train')}\n\n"
                f"{arch.name}: {parameter_count(model)} parameters; {len(data)} scenes ({data.path}); "
@@ -128,6 +208,29 @@ def run_train(ctx: RunContext) -> int:
     write_atomic(ctx.out_dir / "summary.md", summary)
     console.print(summary.replace("![training](training.png)\n", f"curves: {ctx.out_dir / 'training.png'}"), soft_wrap=True)
     return 0
+
+
+def _diverged(ctx: RunContext, exc: TrainingDiverged, rows: list[dict], settings: dict, out: Path,
+              console) -> int:
+    """A diverged training: metrics.json says so (no NaN in it), no checkpoint is written; exit status 1."""
+    import sys
+
+    reason = f"training diverged: {exc}"
+    if rows:
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(finite(rows))
+        write_atomic(ctx.out_dir / "history.csv", buf.getvalue())
+    write_json(ctx.out_dir / "metrics.json", {"diverged": True, "reason": reason, "epoch": exc.epoch,
+                                              "split": "validation", "checkpoint": None,
+                                              "accuracy": None, "false_feasible_rate": None,
+                                              "false_infeasible_rate": None, "roc_auc": None})
+    hint = (f"lower train.lr (now {settings['lr']:g}) or train.pos_weight (now {settings['pos_weight']!r}); "
+            f"no checkpoint was written ({out})")
+    write_atomic(ctx.out_dir / "summary.md", f"# {ctx.cfg.experiment.get('name', 'train')}\n\n{reason}: {hint}.\n")
+    print(f"tampkit: {reason}: {hint}", file=sys.stderr)
+    return 1
 
 
 def _command() -> str:
@@ -173,14 +276,14 @@ def run_evaluate(ctx: RunContext) -> int:
     report = {**_flat(m), "sweep": sweep(probs, labels), "dataset": str(data.path), "scenes": len(data),
               "dataset_seed": data.manifest["seed"], "dataset_manifest_sha256": data.checksum(),
               "checkpoint": ckpt.path, "seconds": round(time.perf_counter() - t0, 3)}
-    write_json(ctx.out_dir / "metrics.json", report)
+    write_json(ctx.out_dir / "metrics.json", finite(report))
     if cfg.experiment.get("record_in_card"):
         from tampkit.feasibility.checkpoint import record_in_card
 
-        record_in_card(ckpt.path, "metrics.held_out", {**m, "dataset": str(data.path), "scenes": len(data),
+        record_in_card(ckpt.path, "metrics.held_out", finite({**m, "dataset": str(data.path), "scenes": len(data),
                                                         "command": _command(),
                                                         "dataset_seed": data.manifest["seed"],
-                                                        "dataset_manifest_sha256": data.checksum()})
+                                                        "dataset_manifest_sha256": data.checksum()}))
         console.print(f"recorded these metrics in the model card of {ckpt.path}")
     evaluation_figure(probs, labels, f"{ckpt.arch.name} ({Path(ckpt.path).name}) on {data.path}",
                       ctx.out_dir / "evaluation.png")

@@ -28,6 +28,7 @@ from tampkit.errors import InputError
 from tampkit.feasibility import images, symmetry
 from tampkit.feasibility.dataset import FeasibilityDataset
 from tampkit.feasibility.models import Architecture, FeasibilityNet
+from tampkit.world.scene import DIRECTIONS
 
 DEFAULTS: dict[str, Any] = {
     "epochs": 40,             # at most; early stopping usually ends sooner
@@ -42,6 +43,7 @@ DEFAULTS: dict[str, Any] = {
     "lr_patience": 2,         # ... after this many epochs without a better validation loss
     "augment": "symmetry",    # "symmetry" (see the module docstring) or "none"
 }
+MAX_THREADS = 256
 
 
 @dataclass
@@ -97,15 +99,23 @@ def check_settings(settings: Mapping[str, Any]) -> dict[str, Any]:
     for key in ("epochs", "patience", "batch_size", "threads"):
         if isinstance(s[key], bool) or not isinstance(s[key], int) or s[key] < 1:
             raise InputError(f"expected a positive whole number, got {s[key]!r}", source=f"train.{key}")
-    if not isinstance(s["seed"], int) or isinstance(s["seed"], bool) or s["seed"] < 0:
-        raise InputError(f"expected a non-negative whole number, got {s['seed']!r}", source="train.seed")
+    if s["threads"] > MAX_THREADS:      # torch's thread pool crashes the process far above this
+        raise InputError(f"expected at most {MAX_THREADS} threads, got {s['threads']}", source="train.threads")
+    if not isinstance(s["seed"], int) or isinstance(s["seed"], bool) or not 0 <= s["seed"] < 2 ** 63:
+        raise InputError(f"expected a whole number from 0 to 2**63 - 1, got {s['seed']!r}", source="train.seed")
+    w = s["pos_weight"]
+    weights = w if isinstance(w, (list, tuple)) else [w]
+    if w != "balance" and (not weights or (isinstance(w, (list, tuple)) and len(w) != len(DIRECTIONS)) or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0 for v in weights)):
+        raise InputError(f"expected balance, a positive number or {len(DIRECTIONS)} positive numbers (one per "
+                         f"direction), got {w!r}", source="train.pos_weight")
     for key in ("lr", "split"):
         v = s[key]
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-            raise InputError(f"expected a positive number, got {v!r}", source=f"train.{key}")
+            raise InputError(f"expected a positive finite number, got {v!r}", source=f"train.{key}")
     if not 0 < s["split"] < 1:
         raise InputError(f"expected a share between 0 and 1, got {s['split']}", source="train.split")
-    if not isinstance(s["lr_decay"], (int, float)) or isinstance(s["lr_decay"], bool) or not 0 < s["lr_decay"] <= 1:
+    if not isinstance(s["lr_decay"], (int, float)) or isinstance(s["lr_decay"], bool) or not 0 < s["lr_decay"] <= 1:  # nan fails too
         raise InputError(f"expected a factor in (0, 1], got {s['lr_decay']!r}", source="train.lr_decay")
     if isinstance(s["lr_patience"], bool) or not isinstance(s["lr_patience"], int) or s["lr_patience"] < 1:
         raise InputError(f"expected a positive whole number, got {s['lr_patience']!r}", source="train.lr_patience")
