@@ -680,6 +680,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the `tampkit` console script."""
     global _STARTED
     _STARTED = time.perf_counter()
+    entry_point = argv is None        # the console script and `python -m tampkit`; not in-process callers
     argv = list(sys.argv[1:] if argv is None else argv)
     os.environ.setdefault("HYDRA_FULL_ERROR", "0")
     if not argv or argv[0] in ("-h", "--help"):
@@ -719,4 +720,5 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(devnull, sys.stdout.fileno())
         return 0
     finally:
-        interrupts.settle()           # a signal during Python's own shutdown: no traceback, same status
+        if entry_point:               # the process ends next: a signal in its teardown must not raise
+            interrupts.settle()

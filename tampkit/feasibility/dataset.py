@@ -575,7 +575,7 @@ def info_text(path: str | Path) -> str:
              f"tampkit {m['tampkit_version']}"]
     gen = m.get("generation", {})
     if gen.get("seconds"):
-        lines.append(f"generated in {gen['seconds']:.0f} s of worker time ({gen.get('scenes_per_worker_second', 0):.1f} "
+        lines.append(f"generated in {gen['seconds']:.0f} s of worker time ({gen.get('scenes_per_worker_second') or 0:.1f} "
                      f"scenes per worker-second), {gen.get('rejected', 0)} start-colliding scenes resampled")
     labels = sum(m["feasible_rate"].values()) / len(DIRECTIONS)
     lines.append(f"feasible labels: {100 * labels:.1f} % (paper: 21.4 %); scenes feasible in at least one "
