@@ -243,15 +243,25 @@ def test_wrong_typed_manifest_values_are_bad_input(two, tmp_path):
 
 
 def test_train_output_inside_the_dataset_is_refused(two, tmp_path, tampkit_cli):
+    from types import SimpleNamespace
+
+    from tampkit.experiments.learning import checkpoint_path
+    from tampkit.feasibility.models import NFC
+
     folder = two[7][0]
     before = (folder / "manifest.json").read_bytes()
-    for out in (folder / "manifest.json", folder / "shards" / "nfc.safetensors"):
-        r = tampkit_cli("run", "+experiment=train_nfc", f"dataset.path={folder}", f"train.output={out}",
-                        "train.epochs=1", f"hydra.run.dir={tmp_path / 'run'}")
-        assert r.returncode == 2 and "train.output" in r.stderr and "dataset" in r.stderr, r.stderr[-800:]
-        assert "Traceback" not in r.stderr
+    r = tampkit_cli("run", "+experiment=train_nfc", f"dataset.path={folder}", f"train.output={folder / 'manifest.json'}",
+                    "train.epochs=1", f"hydra.run.dir={tmp_path / 'run'}")
+    assert r.returncode == 2 and "train.output" in r.stderr and "dataset" in r.stderr, r.stderr[-800:]
+    assert "Traceback" not in r.stderr
     assert (folder / "manifest.json").read_bytes() == before
-    assert not (folder / "shards" / "nfc.safetensors").exists() and not (folder / "shards" / "nfc.md").exists()
+    ctx = SimpleNamespace(out_dir=tmp_path / "run")
+    for out in (folder / "shards" / "nfc.safetensors", folder, folder / ".." / folder.name / "x.safetensors",
+                tmp_path / "run", tmp_path / "notes.txt"):
+        (tmp_path / "notes.txt").write_text("mine")
+        with pytest.raises(InputError, match="train.output"):
+            checkpoint_path(ctx, {"output": str(out)}, NFC, folder)
+    assert checkpoint_path(ctx, {"output": None}, NFC, folder) == tmp_path / "run" / "nfc.safetensors"
 
 
 def test_dataset_show_keeps_an_existing_pack(two, tmp_path):
@@ -330,12 +340,16 @@ def test_bad_training_settings_name_the_key(key, value):
 
 
 def test_learning_settings_from_the_command_line(two, tmp_path, tampkit_cli):
-    folder = two[7][0]
-    for setting, key in (("train.pos_weight=-2", "train.pos_weight"), ("train.model.name=resnet", "train.model.name"),
-                         ("train.model.hidden=[100000,100000]", "train.model")):
-        r = tampkit_cli("run", "+experiment=train_nfc", f"dataset.path={folder}", setting,
-                        f"hydra.run.dir={tmp_path / key}")
-        assert r.returncode == 2 and key in r.stderr and "Traceback" not in r.stderr, r.stderr[-800:]
+    from tampkit.experiments.learning import check_model
+
+    r = tampkit_cli("run", "+experiment=train_nfc", f"dataset.path={two[7][0]}", "train.pos_weight=-2",
+                    f"hydra.run.dir={tmp_path / 'run'}")
+    assert r.returncode == 2 and "train.pos_weight" in r.stderr and "Traceback" not in r.stderr, r.stderr[-800:]
+    assert not (tmp_path / "run" / "nfc.safetensors").exists()
+    for model, key in (({"name": "resnet"}, "train.model.name"), ({"hidden": [100000, 100000]}, "train.model")):
+        with pytest.raises(InputError, match=key):
+            check_model(model)
+    assert check_model({"name": "dvh"}).name == "dvh"
 
 
 def test_a_diverged_training_writes_no_nan(two, tmp_path, tampkit_cli):
