@@ -855,6 +855,352 @@ FAMILIES = [time_limit_cases, interrupt_cases, bad_setting_cases, scene_cases, p
 
 
 # --------------------------------------------------------------------------------------------
+# datasets, signals during their generation, learning settings (issue 19: bounds) -- one block.
+# Inputs are built lazily (two 8-scene datasets, made on first use), so that --only elsewhere
+# costs nothing.
+
+
+class _Datasets:
+    """Small datasets made once (tampkit run +experiment=make_dataset), and copies to doctor."""
+
+    def __init__(self, w: Work):
+        self.w = w
+        self.made: dict[int, Path] = {}
+
+    def get(self, seed: int) -> Path:
+        if seed not in self.made:
+            d = self.w.root / f"dataset-seed{seed}"
+            r = subprocess.run([PY, "-m", "tampkit", "run", "+experiment=make_dataset", "dataset.size=8",
+                                "dataset.shard_size=4", f"dataset.seed={seed}", "dataset.workers=1",
+                                f"dataset.path={d}", f"hydra.run.dir={d}-run"], capture_output=True, text=True)
+            if r.returncode != 0:
+                raise SystemExit(f"make_dataset failed: {r.stderr[-2000:]}")
+            self.made[seed] = d
+        return self.made[seed]
+
+    def copy(self, name: str, seed: int = 7) -> Path:
+        dst = self.w.new(name) / "ds"
+        shutil.copytree(self.get(seed), dst)
+        return dst
+
+
+def _manifest_edit(folder: Path, edit: Callable[[dict], None]) -> None:
+    m = json.loads((folder / "manifest.json").read_text())
+    edit(m)
+    (folder / "manifest.json").write_text(json.dumps(m))
+
+
+def _set(path: str, value) -> Callable[[dict], None]:
+    def edit(m: dict) -> None:
+        keys = [int(k) if k.isdigit() else k for k in path.split(".")]
+        node = m
+        for k in keys[:-1]:
+            node = node[k]
+        node[keys[-1]] = value(node[keys[-1]]) if callable(value) else value
+    return edit
+
+
+def _lazy(build: Callable[[], list[str]], keep: Callable[[], list[Path]] | None = None,
+          after: Callable[[Result], list[str]] | None = None) -> Callable[[Case], Result]:
+    """A case's run: build its inputs now, run it, then check that `keep` files kept their bytes."""
+    def run(case: Case) -> Result:
+        case.argv = build()
+        kept = {f: f.read_bytes() for f in (keep() if keep else [])}
+        res = spawn(case.argv, env=case.env, timeout=case.timeout)
+        res.problems.extend(f"{f.name} was changed" for f, b in kept.items() if not f.exists() or f.read_bytes() != b)
+        if after:
+            res.problems.extend(after(res))
+        return res
+    return run
+
+
+def _foreign_shard(ds: _Datasets, name: str, update_checksum: bool, drop_manifest: bool = False) -> Path:
+    """A copy of the seed-7 dataset whose shard 1 (and its summary) comes from the seed-8 dataset."""
+    d = ds.copy(name)
+    other = ds.get(8)
+    for ext in (".npz", ".json"):
+        shutil.copyfile(other / f"shards/shard-00001{ext}", d / f"shards/shard-00001{ext}")
+    if update_checksum:
+        sha = json.loads((other / "manifest.json").read_text())["shards"][1]["sha256"]
+        _manifest_edit(d, _set("shards.1.sha256", sha))
+    if drop_manifest:
+        (d / "manifest.json").unlink()
+    return d
+
+
+def _bomb_shard(d: Path, rows: int, bodies: int = 6) -> None:
+    """Shard 0 rewritten: its boxes array declares rows x bodies x 7 float32 (zeros: a small file); the
+    manifest's checksum updated, the settings record kept, as a forger would."""
+    import zipfile
+
+    import numpy as np
+
+    p = d / "shards/shard-00000.npz"
+    orig = zipfile.ZipFile(p)
+    members = {n: orig.read(n) for n in orig.namelist()}
+    comment = orig.comment
+    orig.close()
+    with zipfile.ZipFile(p, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        zf.comment = comment
+        for n, data in members.items():
+            if n != "boxes.npy":
+                zf.writestr(n, data)
+                continue
+            with zf.open(n, "w", force_zip64=True) as f:
+                np.lib.format.write_array_header_1_0(f, {"descr": "<f4", "fortran_order": False,
+                                                         "shape": (rows, bodies, 7)})
+                chunk, left = bytes(1 << 22), rows * bodies * 7 * 4
+                while left:
+                    f.write(chunk[:min(left, len(chunk))])
+                    left -= min(left, len(chunk))
+    import hashlib
+    _manifest_edit(d, _set("shards.0.sha256", hashlib.sha256(p.read_bytes()).hexdigest()))
+
+
+def _until_shard(argv: list[str], shards: Path, sig: int, group: bool, after_kill_s: float = 0.0) -> Result:
+    """Run argv; once a shard file exists, send sig (to the process or its group); the Result as spawn's.
+    After SIGKILL, waits after_kill_s and reports any process of its group still running."""
+    full_env = dict(os.environ, PYTHONUNBUFFERED="1")
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        t0 = time.monotonic()
+        p = subprocess.Popen([PY, "-m", "tampkit", *argv], stdout=out, stderr=err, stdin=subprocess.DEVNULL,
+                             env=full_env, start_new_session=True)
+        sent, status, ru, problems = None, None, None, []
+        while True:
+            pid, st, ru = os.wait4(p.pid, os.WNOHANG)
+            if pid:
+                status = os.waitstatus_to_exitcode(st)
+                break
+            if sent is None and shards.is_dir() and any(shards.glob("shard-*.npz")):
+                time.sleep(0.5)            # the pool is busy with the next shards
+                (os.killpg if group else os.kill)(p.pid, sig)
+                sent = time.monotonic()
+            if time.monotonic() - t0 > 300:
+                os.killpg(p.pid, signal.SIGKILL)
+                problems.append("hung: killed by the harness after 300 s")
+            time.sleep(0.02)
+        wall = time.monotonic() - t0
+        p.returncode = status
+        if sent is None:
+            problems.append("finished before a shard was written; no signal sent")
+        elif sig != signal.SIGKILL and time.monotonic() - sent > 3.0:
+            problems.append(f"took {time.monotonic() - sent:.1f} s to stop after the signal")
+        time.sleep(after_kill_s)
+        if _group_alive(p.pid):
+            problems.append("processes of its group (workers, resource tracker) still running after it ended")
+            try:
+                os.killpg(p.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        if status is not None and status < 0:
+            status = 128 - status
+        out.seek(0)
+        err.seek(0)
+        res = Result(status, out.read().decode("utf-8", "replace"), err.read().decode("utf-8", "replace"), wall,
+                     ru.ru_maxrss / 1024.0, problems)
+    return res
+
+
+def dataset_learning_cases(w: Work) -> list[Case]:
+    """Dataset sizes and forged datasets, signals during make_dataset, learning settings and divergence."""
+    ds = _Datasets(w)
+    mk = ["run", "+experiment=make_dataset"]
+    cases: list[Case] = []
+
+    def gen(name: str, *settings: str, message: str, quick: bool = False) -> None:
+        d = w.new(name)
+        cases.append(Case(f"dataset bounds: {name}", [*mk, *settings, f"dataset.path={d / 'ds'}",
+                                                      f"hydra.run.dir={d / 'run'}"],
+                          message=message, max_wall=30, quick=quick,
+                          check=lambda r, d=d: ["the dataset folder was made (a claim left)"]
+                          if (d / "ds").exists() else []))
+
+    gen("size=10**15", f"dataset.size={10 ** 15}", message="dataset.size", quick=True)
+    gen("size=1e15", "dataset.size=1e15", message="dataset.size")
+    gen("10**7 scenes in shards of 1", "dataset.size=10000000", "dataset.shard_size=1", message="dataset.shard_size")
+    gen("shard_size=10**9", "dataset.shard_size=1000000000", message="dataset.shard_size")
+    gen("workers=100000", "dataset.workers=100000", message="dataset.workers")
+    gen("seed=2**70", f"dataset.seed={2 ** 70}", message="dataset.seed")
+
+    def verify(name: str, build: Callable[[], Path], message: str, quick: bool = False, max_mb: float | None = None,
+               command: str = "verify") -> None:
+        def check(r: Result) -> list[str]:
+            return [f"peak memory {r.peak_mb:.0f} MB > {max_mb:.0f} MB"] if max_mb and r.peak_mb > max_mb else []
+        cases.append(Case(f"dataset forged: {name}", None, message=message, max_wall=30, quick=quick,
+                          run=_lazy(lambda: ["dataset", command, str(build())]), check=check))
+
+    verify("a shard of another seed (checksum updated)", lambda: _foreign_shard(ds, "foreign-sha", True),
+           "another dataset", quick=True)
+    verify("a shard of another seed", lambda: _foreign_shard(ds, "foreign", False), "checksum")
+    for key, value in (("config.robot.base_position", lambda v: [v[0] + 0.01, *v[1:]]), ("seed", 8),
+                       ("config.sampler.window", 0.6), ("config.robot.urdf", "iiwa"),
+                       ("config.motion.planning_checks", lambda v: v + 1)):
+        verify(f"edited {key}", lambda key=key, value=value: _edited(ds, key, value), "settings_sha256",
+               quick=key == "seed")
+
+    def bomb(name: str, rows: int, bodies: int = 6) -> Path:
+        d = ds.copy(name)
+        _bomb_shard(d, rows, bodies)
+        return d
+
+    verify("a 1.6 MB shard declaring 1.6 GB", lambda: bomb("bomb-1.6GB", 10_000_000), "shard-00000.npz",
+           quick=True, max_mb=600)
+    verify("a small shard declaring 100,000 scenes", lambda: bomb("bomb-100k", 100_000), "declares", max_mb=600)
+    verify("a shard declaring 600 bodies", lambda: bomb("bomb-bodies", 4, 600), "declares", max_mb=600)
+
+    def devzero() -> Path:
+        d = ds.copy("devzero")
+        (d / "shards/shard-00000.npz").unlink()
+        (d / "shards/shard-00000.npz").symlink_to("/dev/zero")
+        return d
+
+    verify("a shard linked to /dev/zero", devzero, "shard-00000.npz")
+    for key, value, command in (("size", "8", "verify"), ("shards.0.size", True, "verify"),
+                                ("feasible_rate.+x", "a", "info"), ("generation.seconds", "x", "info"),
+                                ("format_version", "2", "info"), ("shards", "x", "verify"),
+                                ("shards.1.file", 17, "verify"), ("shard_size", -4, "verify"),
+                                ("shapes.boxes", ["float32", [10 ** 9, 7]], "verify"), ("config.robot", [], "verify")):
+        head = key.split(".")[0] if key != "config.robot" else "settings_sha256"
+        verify(f"{command}: manifest {key}={value!r}", lambda key=key, value=value: _edited(ds, key, value), head,
+               command=command)
+
+    # a resume keeps no shard of another dataset: the result is byte-identical to a clean dataset
+    def resume_same(r: Result) -> list[str]:
+        import hashlib
+        got = w.root / "resume-foreign-out"
+        if not (got / "manifest.json").is_file():
+            return ["no manifest after the resume"]
+        want = json.loads((ds.get(7) / "manifest.json").read_text())["shards"]
+        have = json.loads((got / "manifest.json").read_text())["shards"]
+        if [s["sha256"] for s in want] != [s["sha256"] for s in have]:
+            return ["the resumed dataset differs from a clean one (a foreign shard was kept)"]
+        if hashlib.sha256((got / "shards/shard-00001.npz").read_bytes()).hexdigest() != want[1]["sha256"]:
+            return ["shard 1 is not the dataset's own"]
+        return []
+
+    def resume_argv() -> list[str]:
+        d = _foreign_shard(ds, "resume-foreign", False, drop_manifest=True)
+        shutil.move(str(d), str(w.root / "resume-foreign-out"))
+        return [*mk, "dataset.size=8", "dataset.shard_size=4", "dataset.seed=7", "dataset.workers=1",
+                f"dataset.path={w.root / 'resume-foreign-out'}", f"hydra.run.dir={w.root / 'resume-foreign-run'}"]
+
+    cases.append(Case("dataset forged: a resume with a shard of another seed", None, expect=frozenset({0}),
+                      max_wall=120, run=_lazy(resume_argv, after=resume_same)))
+
+    # outputs that would change a dataset or a pack
+    def own_manifest() -> list[str]:
+        d = ds.get(7)
+        return ["run", "+experiment=train_nfc", f"dataset.path={d}", f"train.output={d / 'manifest.json'}",
+                "train.epochs=1", f"hydra.run.dir={w.new('train-into-dataset')}"]
+
+    cases.append(Case("dataset outputs: train.output naming the dataset's manifest.json", None, message="train.output",
+                      max_wall=60, quick=True,
+                      run=_lazy(own_manifest, keep=lambda: [ds.get(7) / "manifest.json"])))
+    cases.append(Case("dataset outputs: train.output inside the dataset's shards/", None, message="train.output",
+                      max_wall=60,
+                      run=_lazy(lambda: ["run", "+experiment=train_nfc", f"dataset.path={ds.get(7)}",
+                                         f"train.output={ds.get(7) / 'shards' / 'nfc.safetensors'}",
+                                         f"hydra.run.dir={w.new('train-into-shards')}"],
+                                after=lambda r: ["a file was written into the dataset"]
+                                if list((ds.get(7) / "shards").glob("nfc*")) else [])))
+    pack = w.root / "shown-pack"
+
+    def show_again() -> list[str]:
+        if not pack.exists():
+            subprocess.run([PY, "-m", "tampkit", "dataset", "show", str(ds.get(7)), "0", "--pack", str(pack)],
+                           capture_output=True)
+        return ["dataset", "show", str(ds.get(7)), "1", "--pack", str(pack)]
+
+    cases.append(Case("dataset outputs: show --pack over an existing pack", None, message="--overwrite", max_wall=30,
+                      run=_lazy(show_again, keep=lambda: [pack / "scene.yaml", pack / "problem.pddl"]), quick=True))
+    cases.append(Case("dataset outputs: show --pack --overwrite replaces it", None, expect=frozenset({0}),
+                      max_wall=30, run=_lazy(lambda: [*show_again(), "--overwrite"])))
+    cases.append(Case("dataset outputs: show --pack into the dataset folder", None, message="--pack", max_wall=30,
+                      run=_lazy(lambda: ["dataset", "show", str(ds.get(7)), "0", "--pack", str(ds.get(7) / "shards")])))
+
+    # signals during make_dataset with 2 workers; a resume afterwards finishes the same dataset
+    for sig, group, label in ((signal.SIGTERM, False, "SIGTERM"), (signal.SIGINT, True, "SIGINT (group)")):
+        d = w.new(f"make-dataset-{label}")
+
+        def run_sig(case: Case, d=d, sig=sig, group=group) -> Result:
+            argv = [*mk, "dataset.size=120", "dataset.shard_size=2", "dataset.workers=2", f"dataset.path={d / 'ds'}"]
+            case.argv = [*argv, f"hydra.run.dir={d / 'run'}"]
+            res = _until_shard(case.argv, d / "ds" / "shards", sig, group)
+            kept = len(list((d / "ds" / "shards").glob("shard-*.npz")))
+            if not 0 < kept < 60:
+                res.problems.append(f"{kept} of 60 shards on disk after the signal")
+            r = subprocess.run([PY, "-m", "tampkit", *argv, f"hydra.run.dir={d / 'run2'}"],
+                               capture_output=True, text=True, timeout=600)
+            v = subprocess.run([PY, "-m", "tampkit", "dataset", "verify", str(d / "ds")], capture_output=True, text=True)
+            if r.returncode != 0 or v.returncode != 0:
+                res.problems.append(f"the resume exited {r.returncode}, verify {v.returncode}: {v.stderr[-200:]}")
+            return res
+
+        cases.append(Case(f"dataset signals: {label} to make_dataset with 2 workers", None, expect=frozenset({130}),
+                          run=run_sig, check=_interrupt_check, quick=label == "SIGTERM"))
+    dk = w.new("make-dataset-SIGKILL")
+    cases.append(Case("dataset signals: SIGKILL to make_dataset with 2 workers leaves no process", None,
+                      expect=frozenset({137}), quick=True,
+                      run=lambda case: _until_shard(
+                          [*mk, "dataset.size=120", "dataset.shard_size=2", "dataset.workers=2",
+                           f"dataset.path={dk / 'ds'}", f"hydra.run.dir={dk / 'run'}"],
+                          dk / "ds" / "shards", signal.SIGKILL, False, after_kill_s=3.0)))
+    # a SIGTERM while Python runs its exit handlers (as a training ends): no traceback, the command's status
+    code = ("import atexit, os, signal, sys, time; "
+            "atexit.register(lambda: (os.kill(os.getpid(), signal.SIGTERM), time.sleep(0.3))); "
+            "from tampkit.cli import main; sys.argv = ['tampkit', *sys.argv[1:]]; raise SystemExit(main())")
+    cases.append(Case("dataset signals: SIGTERM during the exit handlers", None, expect=frozenset({0}), max_wall=60,
+                      run=lambda case: spawn(None, shell=f"{_quote(PY)} -c {_quote(code)} dataset verify "
+                                                         f"{_quote(str(ds.get(7)))}", timeout=60),
+                      check=lambda r: ["'Exception ignored' on stderr"] if "Exception ignored" in r.stderr else []))
+
+    # learning settings: refused before any work (dataset.size=8 bounds the work if one is not)
+    for setting, key in (("train.pos_weight=-1", "train.pos_weight"), ("train.pos_weight=[1,2]", "train.pos_weight"),
+                         ("train.pos_weight=nan", "train.pos_weight"), ("train.threads=100000", "train.threads"),
+                         ("train.lr=nan", "train.lr"), ("train.lr=-1", "train.lr"), ("train.split=1.5", "train.split"),
+                         ("train.epochs=abc", "train.epochs"), ("train.batch_size=0", "train.batch_size"),
+                         ("train.lr_decay=2", "train.lr_decay"), ("train.augment=flip", "train.augment"),
+                         ("train.model.name=resnet", "train.model.name"),
+                         ("train.model.hidden=[100000,100000]", "train.model"), (f"train.seed={2 ** 64}", "train.seed")):
+        d = w.new(f"learn-{setting}")
+        cases.append(Case(f"learning settings: {setting}", ["run", "+experiment=train_nfc", setting, "dataset.size=8",
+                                                             f"dataset.path={d / 'ds'}", f"hydra.run.dir={d / 'run'}"],
+                          message=key, max_wall=60, quick=key == "train.pos_weight",
+                          check=lambda r, d=d: ["a dataset was made before the settings were checked"]
+                          if (d / "ds").exists() else []))
+
+    def no_nan(run_dir: Path) -> Callable[[Result], list[str]]:
+        def check(r: Result) -> list[str]:
+            m = run_dir / "metrics.json"
+            if not m.is_file():
+                return ["no metrics.json"]
+            text = m.read_text()
+            probs = ["NaN or Infinity in metrics.json"] if "NaN" in text or "Infinity" in text else []
+            if json.loads(text).get("diverged") is not True:
+                probs.append("metrics.json does not say diverged")
+            if "diverged" not in r.stderr:
+                probs.append("no 'diverged' on stderr")
+            return probs
+        return check
+
+    run_dir = w.root / "diverged-run"
+    cases.append(Case("learning settings: train.lr=1e30 diverges", None, expect=frozenset({1}), max_wall=120,
+                      run=_lazy(lambda: ["run", "+experiment=train_nfc", f"dataset.path={ds.get(7)}", "train.lr=1e30",
+                                         "train.batch_size=2", "train.split=0.5", "train.epochs=2",
+                                         f"hydra.run.dir={run_dir}"]), check=no_nan(run_dir)))
+    return cases
+
+
+def _edited(ds: _Datasets, key: str, value) -> Path:
+    d = ds.copy(f"edited-{key}")
+    _manifest_edit(d, _set(key, value))
+    return d
+
+
+FAMILIES.append(dataset_learning_cases)
+
+
+# --------------------------------------------------------------------------------------------
 # the table
 
 
