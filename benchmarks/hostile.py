@@ -1060,7 +1060,7 @@ def dataset_learning_cases(w: Work) -> list[Case]:
                                 ("format_version", "2", "info"), ("shards", "x", "verify"),
                                 ("shards.1.file", 17, "verify"), ("shard_size", -4, "verify"),
                                 ("shapes.boxes", ["float32", [10 ** 9, 7]], "verify"), ("config.robot", [], "verify")):
-        head = key.split(".")[0] if key != "config.robot" else "settings_sha256"
+        head = key.split(".")[0] if key != "config.robot" else key
         verify(f"{command}: manifest {key}={value!r}", lambda key=key, value=value: _edited(ds, key, value), head,
                command=command)
 

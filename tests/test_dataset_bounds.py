@@ -136,6 +136,27 @@ def test_a_resume_remakes_a_shard_of_another_dataset(two, tmp_path):
     assert ds.verify(part) == []
 
 
+def test_a_resume_keeps_the_shards_of_an_older_tampkit(two, tmp_path):
+    """Shards written before shards recorded their settings are checked by their seeds, kept and upgraded."""
+    a, plan_a = two[7]
+    old = _copy(a, tmp_path / "old")
+    (old / "manifest.json").unlink()
+    seconds = []
+    for i in range(2):
+        npz, js = old / f"shards/shard-0000{i}.npz", old / f"shards/shard-0000{i}.json"
+        blob = ds.shard_bytes(ds.read_shard(npz, SHARD))           # no settings record
+        npz.write_bytes(blob)
+        summary = json.loads(js.read_text())
+        summary.pop("settings_sha256")
+        summary["sha256"] = ds.sha256(blob)
+        js.write_text(json.dumps(summary))
+        seconds.append(summary["seconds"])
+    m = generate(plan_a, old, workers=1)
+    assert [s["sha256"] for s in m["shards"]] == [s["sha256"] for s in _manifest(a)["shards"]]
+    assert [json.loads((old / f"shards/shard-0000{i}.json").read_text())["seconds"] for i in range(2)] == seconds
+    assert ds.verify(old) == []
+
+
 @pytest.mark.parametrize("edit", ["config.robot.base_position", "seed", "config.sampler.window",
                                   "config.motion.planning_checks"])
 def test_an_edited_manifest_fails_verify(two, tmp_path, edit):

@@ -242,8 +242,9 @@ def existing_summary(folder: Path, index: int, plan: GenerationPlan | None = Non
     first, count = plan.shard_range(index)
     try:
         made = ds.shard_settings(data)
-        if made != plan.settings_sha256 or summary.get("settings_sha256") != made:
-            raise InputError("made from other settings (or by an older tampkit)", source=str(dpath))
+        legacy = made is None and summary.get("settings_sha256") is None     # made before shards recorded it
+        if not legacy and (made != plan.settings_sha256 or summary.get("settings_sha256") != made):
+            raise InputError("made from other settings", source=str(dpath))
         arrays = ds.read_shard(dpath, count)
         ds.check_shard(arrays, first, str(dpath), plan.seed)
         if summary != {**summary, **ds.shard_summary(arrays), "first": first, "file": ds.shard_name(index)}:
@@ -252,6 +253,9 @@ def existing_summary(folder: Path, index: int, plan: GenerationPlan | None = Non
         if note is not None:
             note(f"{exc}: not kept, made again")
         return None
+    if legacy:     # its scenes are this plan's (the folder's generation.json and the seeds say so): keep them
+        extra = {k: summary[k] for k in ("rejected", "wall_clock_limited", "seconds") if k in summary}
+        summary = ds.write_shard(folder, index, arrays, extra, plan.settings_sha256)
     return summary
 
 
