@@ -492,8 +492,14 @@ def _pack_folder(value: str, dataset: str, overwrite: bool) -> Path:
     ancestor = p.absolute()
     while not ancestor.exists():
         ancestor = ancestor.parent
-    if not ancestor.is_dir() or not os.access(ancestor, os.W_OK | os.X_OK):
-        raise InputError("cannot be written (permission denied)", source=where)
+    import tempfile
+
+    try:        # a real probe: permissions say nothing for root, or in /proc
+        fd, probe = tempfile.mkstemp(prefix=".tampkit-probe-", dir=str(ancestor))
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise InputError(f"cannot be written ({exc.strerror or exc})", source=where) from None
     return p
 
 

@@ -19,6 +19,7 @@ import datetime
 import io
 import math
 import os
+import tempfile
 import time
 from pathlib import Path
 
@@ -90,9 +91,14 @@ def checkpoint_path(ctx: RunContext, settings: dict, arch, data_path: Path) -> P
     ancestor = out.absolute().parent
     while not ancestor.exists():
         ancestor = ancestor.parent
-    if not ancestor.is_dir() or not os.access(ancestor, os.W_OK | os.X_OK) or (
-            out.exists() and not os.access(out, os.W_OK)):
-        raise InputError("cannot be written", source=key)
+    try:        # a real probe: permissions say nothing for root, or in /proc
+        fd, probe = tempfile.mkstemp(prefix=".tampkit-probe-", dir=str(ancestor))
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise InputError(f"cannot be written ({exc.strerror or exc})", source=key) from None
+    if out.exists() and not os.access(out, os.W_OK):
+        raise InputError("cannot be written (permission denied)", source=key)
     return out
 
 
