@@ -1161,7 +1161,8 @@ def dataset_learning_cases(w: Work) -> list[Case]:
                          ("train.epochs=abc", "train.epochs"), ("train.batch_size=0", "train.batch_size"),
                          ("train.lr_decay=2", "train.lr_decay"), ("train.augment=flip", "train.augment"),
                          ("train.model.name=resnet", "train.model.name"),
-                         ("train.model.hidden=[100000,100000]", "train.model"), (f"train.seed={2 ** 64}", "train.seed")):
+                         ("train.model.hidden=[100000,100000]", "train.model"), (f"train.seed={2 ** 64}", "train.seed"),
+                         ("train.batch_size=1000000", "train.batch_size"), ("train.split=0.99999", "train.split")):
         d = w.new(f"learn-{setting}")
         cases.append(Case(f"learning settings: {setting}", ["run", "+experiment=train_nfc", setting, "dataset.size=8",
                                                              f"dataset.path={d / 'ds'}", f"hydra.run.dir={d / 'run'}"],

@@ -147,6 +147,7 @@ def run_train(ctx: RunContext) -> int:
     if cfg.quick:
         tsettings["epochs"] = min(int(tsettings["epochs"]), QUICK_EPOCHS)
     out = checkpoint_path(ctx, settings, arch, dataset_path(ctx))     # before any work
+    _check_split(ctx, tsettings, dataset_path(ctx))
     data = _dataset(ctx)
     console = Console(stderr=True)
     console.print(f"training {arch.name} ({arch.image.name} image {arch.image.pixels[0]} x {arch.image.pixels[1]}) "
@@ -214,6 +215,23 @@ def run_train(ctx: RunContext) -> int:
     write_atomic(ctx.out_dir / "summary.md", summary)
     console.print(summary.replace("![training](training.png)\n", f"curves: {ctx.out_dir / 'training.png'}"), soft_wrap=True)
     return 0
+
+
+def _check_split(ctx: RunContext, settings: dict, path: Path) -> None:
+    """Enough scenes for one batch and a validation split, known before a dataset is made or loaded."""
+    from tampkit.experiments.datasets import QUICK_SIZE
+    from tampkit.feasibility.dataset import read_manifest
+
+    if (path / "manifest.json").is_file():
+        n = read_manifest(path)["size"]
+    else:
+        n = int(ctx.cfg.dataset.size)
+        n = min(n, QUICK_SIZE) if ctx.cfg.quick else n
+    train_n = int(round(float(settings["split"]) * n))
+    if train_n < int(settings["batch_size"]) or train_n == n:
+        raise InputError(f"{n} scenes split at {settings['split']} give {train_n} to train on and {n - train_n} to "
+                         f"validate: at least one batch ({settings['batch_size']}) and one validation scene are "
+                         "needed", source="train.batch_size" if train_n < int(settings["batch_size"]) else "train.split")
 
 
 def _diverged(ctx: RunContext, exc: TrainingDiverged, rows: list[dict], settings: dict, out: Path,
