@@ -5,7 +5,10 @@
             horizon's proof runs over its budget, from a classical planner's bound: see
             planning/smt.py and docs/task-planner.md)
         screens (e.g. NFC) check every step of it in one batch; the first rejected step fails the
-            plan, and what is learned from it is a soft constraint
+            plan, and what is learned from it is a soft constraint, together with the sibling
+            steps the screen rejects from the same state (the body in its other directions, at
+            its other locations); once audits have found a screen wrong, the refiner checks
+            each plan it rejects as well
         the refiner (motion planner) checks its steps in order from the state each starts in,
             reusing prefixes refined before
         at the first infeasible step: a constraint goes back to the planner
@@ -19,6 +22,10 @@
                       that intersects it, at once
         a plan whose every step is feasible is verified (unified-planning's validator and a dense
             geometric replay) and returned
+    before the search deepens past a horizon that the soft constraints made unsatisfiable, the
+    refiner audits the likeliest screen rejections of that horizon: one found feasible re-admits
+    them all and the horizon is searched again; a screen found wrong as often as right (and at
+    least screen_distrust times) is switched off
     when the last horizon is exhausted, the soft constraints (the screens' verdicts) are lifted
     first: the actions the screens rejected are re-admitted, the refiner alone decides them from
     then on, and the search restarts from the shortest horizon with the refiner's constraints
@@ -198,8 +205,8 @@ class Idtmp:
                     self._readmitted.update(self._soft)
                     self._soft_keys = set()
                     if self._soft:
-                        notes.append(f"horizon {planner.k} exhausted: {len(self._soft)} screen rejection(s) "
-                                     "re-admitted, the refiner decides them")
+                        notes.append(f"horizon {planner.max_horizon} exhausted: {len(self._soft)} screen "
+                                     "rejection(s) re-admitted, the refiner decides them")
                     self._soft = []
                 if planner.stats.cleared != cleared_seen:
                     # Constraints were cleared at the last horizon: plans excluded by an over-general
