@@ -61,6 +61,7 @@ from tampkit.motion.planner import first_invalid, interpolate, plan_path, planne
 from tampkit.world.geometry import Box, aabb_arrays, clearance_height, footprints_meet, footprints_meeting, rests_on
 from tampkit.world.pose import Pose
 from tampkit.world.replay import MAX_WAYPOINT_STEP
+from tampkit.world.tolerances import REPLAY_TOLERANCE
 from tampkit.world.world import SELF, World
 
 DEFAULTS: dict[str, Any] = {
@@ -108,6 +109,10 @@ def _validate(settings: Mapping[str, Any]) -> dict[str, Any]:
         raise InputError(f"expected at most {MAX_WAYPOINT_STEP} radians (no plan's waypoints may be further apart: "
                          f"the replay refuses bigger steps), got {s['interpolation']!r}",
                          source="checkers.motion.interpolation")
+    if s["collision_tolerance"] >= REPLAY_TOLERANCE:
+        # the final check of a plan would refuse contacts this checker accepts (world/tolerances.py)
+        raise InputError(f"expected less than {REPLAY_TOLERANCE:g} m, the final check's tolerance, got "
+                         f"{s['collision_tolerance']!r}", source="checkers.motion.collision_tolerance")
     if not isinstance(s["planner"], str):
         raise InputError(f"expected a planner name, got {s['planner']!r}", source="checkers.motion.planner")
     planner_class(s["planner"], key="checkers.motion.planner")   # an unknown name fails before any query
