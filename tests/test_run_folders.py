@@ -56,17 +56,19 @@ def test_a_second_run_in_a_held_folder_is_refused_naming_the_holder(tmp_path):
 
     folder = tmp_path / "run"
     folder.mkdir()
-    fd = hold_folder(folder)                 # as a sweep that has started and not yet written anything
+    held = hold_folder(folder)               # as a sweep that has started and not yet written anything
     try:
         assert f"pid {os.getpid()} on " in (folder / LOCK_NAME).read_text()
         r = run_tampkit("run", "domain=gripper", "seed=3", f"hydra.run.dir={folder}", cwd=tmp_path)
         bad(r, f"{folder}: another run is using this folder: pid {os.getpid()}", "hydra.run.dir=DIR")
         assert not (folder / "results.csv").exists() and not (folder / "settings.json").exists()
     finally:
-        release_folder(fd)
+        release_folder(held)
+    assert not (folder / LOCK_NAME).exists()
+    (folder / LOCK_NAME).write_text("pid 1 on a machine long gone")   # left by a run that was killed
     r = run_tampkit("run", "domain=gripper", f"hydra.run.dir={folder}", cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
-    assert (folder / LOCK_NAME).read_text() == ""       # given back at the end
+    assert not (folder / LOCK_NAME).exists()          # given back at the end
 
 
 def test_two_sweeps_started_together_in_one_folder(tmp_path):

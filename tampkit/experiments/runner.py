@@ -145,12 +145,12 @@ def run_job(cfg: DictConfig) -> int:
 LOCK_NAME = ".tampkit-run.lock"
 
 
-def hold_folder(out: Path) -> int | None:
+def hold_folder(out: Path) -> tuple[int, Path] | None:
     """Take the run folder for this process (fcntl.flock on its lock file), or refuse, naming the run
     that holds it: two runs in one folder would mix their settings and results.
 
-    The lock goes with the process: a run that is killed, however, leaves the folder free (the
-    file, which stays, only says who had it last). Returns the lock's file descriptor (None where
+    The lock goes with the process: a run that is killed leaves the folder free (its lock file,
+    which then stays, only says who had it last). Returns what release_folder needs (None where
     there is no flock).
     """
     try:
@@ -158,19 +158,28 @@ def hold_folder(out: Path) -> int | None:
     except ImportError:               # not POSIX: no lock
         return None
     path = out / LOCK_NAME
-    try:
-        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
-    except OSError as exc:
-        raise InputError(f"cannot make the run folder's lock file ({exc.strerror or exc})", source=str(path)) from None
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
+    while True:
         try:
-            holder = os.pread(fd, 400, 0).decode("utf-8", "replace").strip() or "another process"
-        finally:
-            os.close(fd)
-        raise InputError(f"another run is using this folder: {holder}; wait for it to end, or use a new folder "
-                         "(hydra.run.dir=DIR)", source=str(out)) from None
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+        except OSError as exc:
+            raise InputError(f"cannot make the run folder's lock file ({exc.strerror or exc})",
+                             source=str(path)) from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            try:
+                holder = os.pread(fd, 400, 0).decode("utf-8", "replace").strip() or "another process"
+            finally:
+                os.close(fd)
+            raise InputError(f"another run is using this folder: {holder}; wait for it to end, or use a new "
+                             "folder (hydra.run.dir=DIR)", source=str(out)) from None
+        try:
+            same = os.stat(path).st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)                  # its holder removed it as it ended: take the new one
     import shlex
     import socket
     import time
@@ -183,15 +192,16 @@ def hold_folder(out: Path) -> int | None:
         os.pwrite(fd, (line[:380] + "\n").encode(), 0)
     except OSError:                   # a full disk: the lock holds all the same, without its note
         pass
-    return fd
+    return fd, path
 
 
-def release_folder(fd: int | None) -> None:
-    """Give the run folder back (hold_folder's descriptor)."""
-    if fd is None:
+def release_folder(held: tuple[int, Path] | None) -> None:
+    """Give the run folder back (what hold_folder returned): the lock file goes, then the lock."""
+    if held is None:
         return
+    fd, path = held
     try:
-        os.ftruncate(fd, 0)
+        path.unlink()                 # while still locked: a run waiting to open it finds it gone
     except OSError:
         pass
     os.close(fd)
