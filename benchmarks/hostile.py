@@ -1006,6 +1006,10 @@ def bounds_signals_resumes_cases(w: Work) -> list[Case]:
             Case(f"bounds: {cmd} --max-waypoints 0", [cmd, str(solved), *extra, "--max-waypoints", "0"],
                  message="--max-waypoints", max_wall=15),
         ]
+    cases.append(Case("bounds: replay --time-limit 1e300", ["replay", str(solved), "--time-limit", "1e300"],
+                      expect=frozenset({0}), max_wall=30))
+    cases.append(Case("bounds: solve time_limit=1e300", ["solve", "gripper", "time_limit=1e300"],
+                      expect=frozenset({0}), max_wall=30))
     cases.append(Case("bounds: replay 15,000 waypoints --time-limit 5", ["replay", str(long), "--time-limit", "5"],
                       expect=frozenset({0, 1}), time_limit=5, quick=True))
     cases.append(Case("bounds: replay 100,000 waypoints --max-waypoints 200000 --time-limit 5",

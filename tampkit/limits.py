@@ -121,8 +121,12 @@ def solving(deadline: Deadline, size_limits: "SizeLimits | None" = None) -> Iter
             _CURRENT.reset(token)
 
 
+# seconds: a deadline further away needs no alarm (and setitimer cannot take 1e300 s)
+_LONGEST_ALARM = 1e8
+
+
 def _can_alarm(deadline: Deadline) -> bool:
-    return (math.isfinite(float(deadline)) and hasattr(signal, "setitimer")
+    return (math.isfinite(float(deadline)) and deadline.remaining() < _LONGEST_ALARM and hasattr(signal, "setitimer")
             and threading.current_thread() is threading.main_thread()
             and signal.getsignal(signal.SIGALRM) in (signal.SIG_DFL, signal.SIG_IGN, None))
 

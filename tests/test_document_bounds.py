@@ -200,3 +200,11 @@ def test_a_20000_link_robot_is_bad_input_for_solve_and_replay(tmp_path, solved):
     doc["scene"]["robot"]["urdf"] = str(urdf)
     with pytest.raises(InputError, match="scene.robot.urdf: .*huge.urdf.*more than 256 links"):
         replay.load_plan_document(write(tmp_path, doc))
+
+
+def test_a_time_limit_too_long_for_an_alarm_needs_none():
+    from tampkit import limits
+
+    with limits.solving(limits.Deadline(1e300)) as d:       # setitimer cannot take 1e300 s
+        assert d.remaining() > 1e299
+        limits.check("waiting")
