@@ -860,7 +860,7 @@ FAMILIES = [time_limit_cases, interrupt_cases, bad_setting_cases, scene_cases, p
 # One block, appended to FAMILIES below it: `--only bounds:`, `--only signals:`, `--only resumes:`.
 
 
-def _long_plan(doc: dict, waypoints: int) -> dict:
+def _bsr_long_plan(doc: dict, waypoints: int) -> dict:
     """doc with its first step prefixed by waypoints that rock joint 1 by 0.04 rad (inside every limit)."""
     step = doc["plan"][0]
     q0 = step["trajectory"][0]
@@ -869,7 +869,7 @@ def _long_plan(doc: dict, waypoints: int) -> dict:
     return doc
 
 
-def _chain_urdf(path: Path, links: int, joint: str = "fixed") -> Path:
+def _bsr_chain_urdf(path: Path, links: int, joint: str = "fixed") -> Path:
     parts = ['<?xml version="1.0"?>', '<robot name="chain">']
     parts += [f'<link name="l{i}"><collision><geometry><box size="0.01 0.01 0.01"/></geometry></collision></link>'
               for i in range(links)]
@@ -880,7 +880,7 @@ def _chain_urdf(path: Path, links: int, joint: str = "fixed") -> Path:
     return path
 
 
-def _robot_with_extra_links(path: Path, links: int) -> Path:
+def _bsr_robot_with_extra_links(path: Path, links: int) -> Path:
     """The shipped iiwa_gripper URDF with links more small boxes fixed to its base."""
     import tampkit.world.robots as robots
 
@@ -893,7 +893,7 @@ def _robot_with_extra_links(path: Path, links: int) -> Path:
     return path
 
 
-def _unprivileged() -> list[str] | None:
+def _bsr_unprivileged() -> list[str] | None:
     """A prefix that runs a command without the right to bind ports below 1024 (None: not possible here)."""
     if os.geteuid() != 0:
         return []
@@ -905,7 +905,7 @@ def _unprivileged() -> list[str] | None:
     return prefix if r.returncode != 0 else None
 
 
-def _proc_group(pgid: int) -> list[int]:
+def _bsr_proc_group(pgid: int) -> list[int]:
     """Live (not zombie) processes of a process group."""
     out = []
     for st in Path("/proc").glob("[0-9]*/stat"):
@@ -918,7 +918,7 @@ def _proc_group(pgid: int) -> list[int]:
     return out
 
 
-def _children(pid: int) -> list[int]:
+def _bsr_children(pid: int) -> list[int]:
     out = []
     for st in Path("/proc").glob("[0-9]*/stat"):
         try:
@@ -930,7 +930,7 @@ def _children(pid: int) -> list[int]:
     return out
 
 
-def _tmpfs(where: Path, size: str) -> Path | None:
+def _bsr_tmpfs(where: Path, size: str) -> Path | None:
     """A tmpfs of size mounted at where (root only; None where it cannot be mounted)."""
     if os.geteuid() != 0 or shutil.which("mount") is None:
         return None
@@ -939,7 +939,7 @@ def _tmpfs(where: Path, size: str) -> Path | None:
     return where if r.returncode == 0 else None
 
 
-def _fill(mount: Path) -> None:
+def _bsr_fill(mount: Path) -> None:
     """Fill a (tmpfs) file system: every later write there fails with ENOSPC."""
     fd = os.open(mount / ".filler", os.O_WRONLY | os.O_CREAT)
     try:
@@ -951,11 +951,11 @@ def _fill(mount: Path) -> None:
         os.close(fd)
 
 
-def _unmount(mount: Path) -> None:
+def _bsr_unmount(mount: Path) -> None:
     subprocess.run(["umount", "-l", str(mount)], capture_output=True)
 
 
-def _every_row_has_its_plan(folder: Path) -> list[str]:
+def _bsr_every_row_has_its_plan(folder: Path) -> list[str]:
     import csv
 
     if not (folder / "results.csv").is_file():
@@ -977,8 +977,8 @@ def bounds_signals_resumes_cases(w: Work) -> list[Case]:
         f.write_text(json.dumps(doc, separators=(",", ":")))
         return f
 
-    huge = doc_file("100000-waypoints", _long_plan(w.plan(), 100_000))
-    long = doc_file("15000-waypoints", _long_plan(w.plan(), 15_000))
+    huge = doc_file("100000-waypoints", _bsr_long_plan(w.plan(), 100_000))
+    long = doc_file("15000-waypoints", _bsr_long_plan(w.plan(), 15_000))
     base = w.plan()
     step = next(i for i, s in enumerate(base["plan"]) if len(s["trajectory"]) >= 3)
     d = w.plan()
@@ -1020,7 +1020,7 @@ def bounds_signals_resumes_cases(w: Work) -> list[Case]:
                       expect=frozenset({1}), message="time limit", time_limit=2))
 
     # -- bounds: view's address -------------------------------------------------------------------
-    prefix = _unprivileged()
+    prefix = _bsr_unprivileged()
     if prefix is not None:
         cases.append(Case("bounds: view --port 80 without the privilege",
                           shell=" ".join(_quote(a) for a in [*prefix, PY, "-m", "tampkit", "view", str(solved),
@@ -1050,15 +1050,15 @@ def bounds_signals_resumes_cases(w: Work) -> list[Case]:
                              "  end_effector_link: tool\n  initial_configuration: [0.0, 0.03, 0.0, -1.78, 0.0, 1.33, 0.0]")
         return w.pack_copy(name, scene=text)
 
-    d2000 = robot_pack("robot-2000-links", _robot_with_extra_links(w.new("urdf-2000") / "robot.urdf", 2000))
+    d2000 = robot_pack("robot-2000-links", _bsr_robot_with_extra_links(w.new("urdf-2000") / "robot.urdf", 2000))
     # refused while the scene loads; on a loaded machine the time limit may come first (exit 1)
     cases.append(Case("bounds: a 2,000-link robot time_limit=5", ["solve", str(d2000), "time_limit=5"],
                       expect=frozenset({1, 2}), message="robot.urdf", time_limit=5, quick=True))
-    chain = _chain_urdf(w.new("urdf-20000") / "chain.urdf", 20_000)
+    chain = _bsr_chain_urdf(w.new("urdf-20000") / "chain.urdf", 20_000)
     d20000 = robot_pack("robot-20000-links", chain)
     cases.append(Case("bounds: a 20,000-link robot", ["solve", str(d20000), "time_limit=60"], message="links",
                       max_wall=20))
-    dof = _chain_urdf(w.new("urdf-130-dof") / "chain.urdf", 130, "revolute")
+    dof = _bsr_chain_urdf(w.new("urdf-130-dof") / "chain.urdf", 130, "revolute")
     cases.append(Case("bounds: a robot of 130 moving joints",
                       ["solve", str(robot_pack("robot-130-dof", dof)), "time_limit=60"],
                       message="degrees of freedom", max_wall=20))
@@ -1076,16 +1076,16 @@ def bounds_signals_resumes_cases(w: Work) -> list[Case]:
         p = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL,
                              start_new_session=True)
         probs = []
-        while time.monotonic() - t0 < 90 and p.poll() is None and not _children(p.pid):
+        while time.monotonic() - t0 < 90 and p.poll() is None and not _bsr_children(p.pid):
             time.sleep(0.05)
-        if p.poll() is not None or not _children(p.pid):
+        if p.poll() is not None or not _bsr_children(p.pid):
             probs.append("no forked run appeared")
         os.kill(p.pid, signal.SIGKILL)
         p.wait()
         killed_at = time.monotonic()
-        while _proc_group(p.pid) and time.monotonic() - killed_at < 3:
+        while _bsr_proc_group(p.pid) and time.monotonic() - killed_at < 3:
             time.sleep(0.05)
-        left = _proc_group(p.pid)
+        left = _bsr_proc_group(p.pid)
         if left:
             probs.append(f"{len(left)} process(es) of the sweep still running 3 s after it was killed")
             try:
@@ -1120,20 +1120,20 @@ def bounds_signals_resumes_cases(w: Work) -> list[Case]:
 
     if os.geteuid() == 0:
         def run_full_hydra(case):
-            mount = _tmpfs(w.new("full-hydra") / "disk", "256k")
+            mount = _bsr_tmpfs(w.new("full-hydra") / "disk", "256k")
             if mount is None:
                 return Result(2, "", "tampkit: error: (skipped: no tmpfs)", 0.0, 0.0)
             try:
-                _fill(mount)
+                _bsr_fill(mount)
                 return spawn(["run", "domain=gripper", f"hydra.run.dir={mount / 'run'}"], timeout=60)
             finally:
-                _unmount(mount)
+                _bsr_unmount(mount)
 
         cases.append(Case("signals: a full disk under Hydra's config.yaml", run=run_full_hydra,
                           message="No space left on device", max_wall=20, quick=True))
 
         def run_full_sweep(case):
-            mount = _tmpfs(w.new("full-sweep") / "disk", "8m")
+            mount = _bsr_tmpfs(w.new("full-sweep") / "disk", "8m")
             if mount is None:
                 return Result(2, "", "tampkit: error: (skipped: no tmpfs)", 0.0, 0.0)
             out = mount / "run"
@@ -1145,15 +1145,15 @@ def bounds_signals_resumes_cases(w: Work) -> list[Case]:
                 # full once the first run's row is in: the next run's document cannot be written
                 while p.poll() is None and time.monotonic() - t0 < 200:
                     if (out / "results.csv").is_file() and (out / "results.csv").read_text().count("\n") >= 2:
-                        _fill(mount)
+                        _bsr_fill(mount)
                         break
                     time.sleep(0.02)
                 so, se = p.communicate(timeout=300)
                 res = Result(p.returncode, so, se, time.monotonic() - t0, 0.0)
-                res.problems.extend(_every_row_has_its_plan(out))
+                res.problems.extend(_bsr_every_row_has_its_plan(out))
                 return res
             finally:
-                _unmount(mount)
+                _bsr_unmount(mount)
 
         cases.append(Case("signals: the disk fills during a sweep", run=run_full_sweep,
                           message="No space left on device", timeout=300))
@@ -1213,9 +1213,9 @@ def bounds_signals_resumes_cases(w: Work) -> list[Case]:
         probs = []
         if not exported.is_dir():
             return ["no pack folder"]
-        if stat_mode(exported) != 0o777 & ~mask:
-            probs.append(f"folder mode {stat_mode(exported):o}")
-        bad = [f"{f.name} {stat_mode(f):o}" for f in exported.iterdir() if stat_mode(f) != 0o666 & ~mask]
+        if _bsr_stat_mode(exported) != 0o777 & ~mask:
+            probs.append(f"folder mode {_bsr_stat_mode(exported):o}")
+        bad = [f"{f.name} {_bsr_stat_mode(f):o}" for f in exported.iterdir() if _bsr_stat_mode(f) != 0o666 & ~mask]
         return probs + ([f"file modes {bad}"] if bad else [])
 
     cases.append(Case("resumes: exported pack modes", ["export", "unpack", str(exported)], expect=frozenset({0}),
@@ -1235,7 +1235,7 @@ def bounds_signals_resumes_cases(w: Work) -> list[Case]:
     return cases
 
 
-def stat_mode(p: Path) -> int:
+def _bsr_stat_mode(p: Path) -> int:
     import stat
 
     return stat.S_IMODE(p.stat().st_mode)
