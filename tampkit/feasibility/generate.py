@@ -198,9 +198,16 @@ def _die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
+_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
+
 def _init_worker(plan: GenerationPlan, queue, parent: int) -> None:
-    # Ctrl-C reaches the whole process group: the parent alone decides, and stops the workers
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # Ctrl-C (and a scheduler's SIGTERM) reach the whole process group: the parent alone decides, and
+    # stops the workers. They were started with these signals blocked, so one that came while this
+    # process was starting is dropped here, not raised as a traceback
+    for sig in _STOP_SIGNALS:
+        signal.signal(sig, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOP_SIGNALS)
     _die_with_parent(parent)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     _WORKER["maker"] = ShardMaker(plan)
@@ -368,43 +375,73 @@ def _generate(plan: GenerationPlan, folder: Path, workers: int, part: int, parts
         finally:
             maker.close()
     elif todo:
-        ctx = mp.get_context("spawn")
-        queue = ctx.Queue()
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
-                                   initargs=(plan, queue, os.getpid()))
+        done = _run_pool(plan, folder, todo, workers, summaries, done, total, progress)
+    return finish(plan, folder)
+
+
+def _run_pool(plan: GenerationPlan, folder: Path, todo: list[int], workers: int, summaries: dict[int, dict],
+              done: int, total: int, progress: Callable[[int, int], None] | None) -> int:
+    """Make shards todo in a pool of worker processes (into summaries); returns the scenes done."""
+    from tampkit import interrupts
+
+    ctx = mp.get_context("spawn")
+    queue = ctx.Queue()
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
+                               initargs=(plan, queue, os.getpid()))
+    interrupted = False
+    manager = None
+    try:
+        # the workers inherit the blocked mask, so no signal can reach them before they ignore it
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
         try:
             futures = {pool.submit(_worker_shard, str(folder), i): i for i in todo}
-            pending = set(futures)
-            while pending:
-                if interrupts.requested():      # one swallowed where Python ignores exceptions
-                    raise KeyboardInterrupt
-                while not queue.empty():
-                    done += queue.get()
-                if progress is not None:
-                    progress(done, total)
-                finished = {f for f in pending if f.done()}
-                for f in finished:
-                    summaries[futures[f]] = f.result()      # a worker's error surfaces here
-                pending -= finished
-                if pending:
-                    time.sleep(0.1)
+            manager = getattr(pool, "_executor_manager_thread", None)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+        pending = set(futures)
+        while pending:
+            if interrupts.requested():      # one swallowed where Python ignores exceptions
+                raise KeyboardInterrupt
             while not queue.empty():
                 done += queue.get()
-            pool.shutdown(wait=True)
-        except BaseException:
-            _stop_pool(pool)
-            for i in todo:
-                if i not in summaries and not (folder / ds.shard_name(i)).is_file():
-                    _remove_temporaries(folder, i)
-            raise
-        finally:
-            queue.close()
-            queue.join_thread()
-            del pool, queue
-            _stop_resource_tracker()
-        if progress is not None:
-            progress(done, total)
-    return finish(plan, folder)
+            if progress is not None:
+                progress(done, total)
+            finished = {f for f in pending if f.done()}
+            for f in finished:
+                summaries[futures[f]] = f.result()      # a worker's error surfaces here
+            pending -= finished
+            if pending:
+                time.sleep(0.1)
+        while not queue.empty():
+            done += queue.get()
+        pool.shutdown(wait=True)
+    except KeyboardInterrupt:
+        # re-raised below, after the cleanup: its traceback (whose frames hold the queues) goes now
+        interrupted = True
+    except BaseException:
+        _stop_pool(pool)
+        _remove_unfinished(folder, todo, summaries)
+        raise
+    if interrupted:
+        _stop_pool(pool)
+        _remove_unfinished(folder, todo, summaries)
+    queue.close()
+    queue.join_thread()
+    del pool, queue
+    if manager is not None and not manager.is_alive():     # else its queues outlive the tracker: leave it be
+        del manager
+        _stop_resource_tracker()
+    if interrupted:
+        raise KeyboardInterrupt
+    if progress is not None:
+        progress(done, total)
+    return done
+
+
+def _remove_unfinished(folder: Path, todo: list[int], summaries: dict[int, dict]) -> None:
+    for i in todo:
+        if i not in summaries and not (folder / ds.shard_name(i)).is_file():
+            _remove_temporaries(folder, i)
 
 
 def _remove_temporaries(folder: Path, index: int) -> None:
@@ -415,17 +452,13 @@ def _remove_temporaries(folder: Path, index: int) -> None:
 def _stop_pool(pool: ProcessPoolExecutor) -> None:
     """Stop a pool now: queued shards are cancelled, running ones killed (their shards are not written)."""
     procs = list((getattr(pool, "_processes", None) or {}).values())
+    manager = getattr(pool, "_executor_manager_thread", None)       # shutdown forgets it
     pool.shutdown(wait=False, cancel_futures=True)
     for p in procs:
         if p.is_alive():
-            p.terminate()
-    deadline = time.monotonic() + 2.0
+            p.kill()                  # they ignore SIGTERM (see _init_worker); a shard is written whole or not
     for p in procs:
-        p.join(max(0.0, deadline - time.monotonic()))
-        if p.is_alive():
-            p.kill()
-            p.join(1.0)
-    manager = getattr(pool, "_executor_manager_thread", None)
+        p.join(2.0)
     if manager is not None:
         manager.join(2.0)             # it lets go of the pool's queues once it sees the workers gone
 
