@@ -10,7 +10,13 @@ Work is split two ways, which combine:
 * `workers` local processes (a process pool) share the shards of one job;
 * `parts` jobs (Hydra multirun, e.g. on SLURM with hydra-submitit-launcher) each make the shards
   whose index % parts == part; whichever job finds every shard present writes manifest.json.
-A killed run resumes where it stopped: shards whose file matches its summary's checksum are kept.
+A killed run resumes where it stopped: shards whose file matches its summary's checksum, that were
+made from the same settings (each records their checksum) and hold the scenes of this dataset's
+seed, are kept; any other is made again.
+
+Ctrl-C or SIGTERM stops a job at once: the parent kills its workers (which ignore both signals, so
+that the parent alone decides) and keeps the shards already written. Workers die with the parent even
+when it is SIGKILLed (PR_SET_PDEATHSIG). The sizes are bounded before anything is written.
 """
 
 from __future__ import annotations
@@ -219,6 +225,10 @@ def _worker_shard(folder: str, index: int) -> dict:
     queue = _WORKER["queue"]
     arrays, extra = maker.make(index, (lambda n: queue.put(n)) if queue is not None else None)
     return ds.write_shard(Path(folder), index, arrays, extra, maker.plan.settings_sha256)
+
+
+# ---------------------------------------------------------------------------------------------
+# A job: some or all shards, then the manifest when every shard is there
 
 
 def available_cores() -> int:
