@@ -230,8 +230,8 @@ def _check_split(ctx: RunContext, settings: dict, path: Path) -> None:
     train_n = int(round(float(settings["split"]) * n))
     if train_n < int(settings["batch_size"]) or train_n == n:
         raise InputError(f"{n} scenes split at {settings['split']} give {train_n} to train on and {n - train_n} to "
-                         f"validate: at least one batch ({settings['batch_size']}) and one validation scene are "
-                         "needed", source="train.batch_size" if train_n < int(settings["batch_size"]) else "train.split")
+                         f"validate: at least one batch (train.batch_size={settings['batch_size']}) and one "
+                         "validation scene are needed", source="train.split" if train_n == n else "train.batch_size")
 
 
 def _diverged(ctx: RunContext, exc: TrainingDiverged, rows: list[dict], settings: dict, out: Path,
