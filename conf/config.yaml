@@ -43,12 +43,22 @@ dataset:
     support_size: [0.5, 1.2]        # each side of the table top
     target_size: [0.03, 0.055]      # each side of the target's footprint (the fingers open 6 cm)
     target_height: [0.05, 0.2]
-    neighbour_weights: [0.25, 0.25, 0.25, 0.25]   # relative frequency of 0, 1, 2, 3 neighbours
-    neighbour_size: [0.03, 0.1]
+    neighbour_weights: [0.12, 0.12, 0.12, 0.11, 0.11, 0.1, 0.1, 0.1, 0.12]   # relative frequency of 0 ... 8 neighbours
+    neighbour_size: [0.01, 0.15]    # each side of a neighbour's footprint (1 cm: walls)
     neighbour_height: [0.03, 0.3]
     close_fraction: 0.6             # share of neighbours placed close to the target ...
     close_gap: [0.002, 0.03]        # ... with this gap between the footprints; the others with far_gap
     far_gap: [0.03, 0.2]
+    block_fraction: 0.3             # share of scenes whose neighbours fill cells of a 3 x 3 block around the target
+    overlap_fraction: 0.03          # share of (scattered) neighbours that overlap the target's footprint
+    shelf_fraction: 0.15            # share of scenes whose support is a board (a shelf) ...
+    shelf_size: [0.2, 0.6]          # ... this wide, each side (also the overhead boards')
+    shelf_thickness: [0.01, 0.04]
+    shelf_drop: [0.1, 0.4]          # ... over a table this far below the board's bottom
+    stack_fraction: 0.12            # share of scenes whose target stands on a box ...
+    stack_height: [0.03, 0.15]      # ... this tall
+    overhead_fraction: 0.12         # share of scenes with a board above the target ...
+    overhead_gap: [0.01, 0.2]       # ... this far above the target's top
     window: 0.5                     # neighbours lie inside this target-centred square (the NFC image)
     desk_window: [0.8, 0.6]         # the target lies inside this table-centred window (the small DVH image)
     mount_clearance: 0.02           # the table keeps this far from the robot's mount

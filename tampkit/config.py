@@ -73,12 +73,22 @@ class SamplerConfig:
     support_size: List[float] = field(default_factory=lambda: [0.5, 1.2])
     target_size: List[float] = field(default_factory=lambda: [0.03, 0.055])
     target_height: List[float] = field(default_factory=lambda: [0.05, 0.2])
-    neighbour_weights: List[float] = field(default_factory=lambda: [0.25, 0.25, 0.25, 0.25])
-    neighbour_size: List[float] = field(default_factory=lambda: [0.03, 0.1])
+    neighbour_weights: List[float] = field(default_factory=lambda: [0.12, 0.12, 0.12, 0.11, 0.11, 0.1, 0.1, 0.1, 0.12])
+    neighbour_size: List[float] = field(default_factory=lambda: [0.01, 0.15])
     neighbour_height: List[float] = field(default_factory=lambda: [0.03, 0.3])
     close_fraction: float = 0.6
     close_gap: List[float] = field(default_factory=lambda: [0.002, 0.03])
     far_gap: List[float] = field(default_factory=lambda: [0.03, 0.2])
+    block_fraction: float = 0.3
+    overlap_fraction: float = 0.03
+    shelf_fraction: float = 0.15
+    shelf_size: List[float] = field(default_factory=lambda: [0.2, 0.6])
+    shelf_thickness: List[float] = field(default_factory=lambda: [0.01, 0.04])
+    shelf_drop: List[float] = field(default_factory=lambda: [0.1, 0.4])
+    stack_fraction: float = 0.12
+    stack_height: List[float] = field(default_factory=lambda: [0.03, 0.15])
+    overhead_fraction: float = 0.12
+    overhead_gap: List[float] = field(default_factory=lambda: [0.01, 0.2])
     window: float = 0.5
     desk_window: List[float] = field(default_factory=lambda: [0.8, 0.6])
     mount_clearance: float = 0.02

@@ -11,11 +11,12 @@ A shard holds, per scene i (arrays of its `size` rows):
     index    int64 (n,)           the scene's index in the dataset
     seed     int64 (n,)           the motion checker's run seed for this scene (`tampkit check ... seed=S`
                                   reproduces its labels)
-    boxes    float32 (n, 6, 7)    one row per body: x y z hx hy hz yaw (metres, radians; world frame)
-    roles    int8 (n, 6)          0 empty, 1 static (the robot's mount), 2 support, 3 target, 4 neighbour
+    boxes    float32 (n, 14, 7)   one row per body: x y z hx hy hz yaw (metres, radians; world frame)
+    roles    int8 (n, 14)         0 empty, 1 static (the robot's mount, a table under a shelf, a board
+                                  overhead), 2 support, 3 target, 4 neighbour (format version 1: 6 rows)
     feasible uint8 (n, 5)         the labels, directions +x -x +y -y +z
     failure  uint8 (n, 5)         why not (labels.FAILURES: 0 feasible, 1 reach, 2 ik, 3 collision,
-                                  4 approach, 5 path, 6 other)
+                                  4 approach, 5 path, 6 other, 7 occupied)
     hits     uint8 (n, 5)         what IK answers collided with (labels.HIT_BITS: 1 support, 2 neighbour,
                                   4 target, 8 robot, 16 static)
 Images are not stored: they are rendered from the rows when needed (tampkit.feasibility.images), so
@@ -45,7 +46,10 @@ from tampkit.io import read_json, write_atomic
 from tampkit.world.scene import DIRECTIONS
 
 FORMAT = "tampkit-feasibility-dataset"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+# bodies per scene row in each format version (version 1: at most three neighbours); older shards are
+# read and padded with empty rows, so datasets of every version train and evaluate alike
+BODIES = {1: 6, 2: MAX_BODIES}
 # name: (dtype, shape after the scene axis)
 ARRAYS: dict[str, tuple[str, tuple[int, ...]]] = {
     "index": ("int64", ()), "seed": ("int64", ()), "boxes": ("float32", (MAX_BODIES, 7)),
@@ -93,8 +97,11 @@ def sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def read_shard(path: Path, expected: int | None = None) -> dict[str, np.ndarray]:
-    """A shard's arrays, each checked for its dtype and shape; InputError naming the file otherwise."""
+def read_shard(path: Path, expected: int | None = None, version: int = FORMAT_VERSION) -> dict[str, np.ndarray]:
+    """A shard's arrays, each checked for its dtype and shape; InputError naming the file otherwise.
+
+    A shard of an older format version (fewer body rows) comes back padded to MAX_BODIES rows.
+    """
     src = str(path)
     try:
         with np.load(path, allow_pickle=False) as z:
@@ -110,12 +117,19 @@ def read_shard(path: Path, expected: int | None = None) -> dict[str, np.ndarray]
     except Exception as exc:    # a damaged zip or npy header: numpy and zipfile raise many kinds
         raise InputError(f"unreadable shard ({type(exc).__name__}: {exc})", source=src) from None
     n = len(arrays["index"])
+    bodies = BODIES[version]
     for name, (dtype, shape) in ARRAYS.items():
         a = arrays[name]
+        if name in ("boxes", "roles"):
+            shape = (bodies, *shape[1:])
         if str(a.dtype) != dtype or a.shape != (n, *shape):
             raise InputError(f"array {name!r} is {a.dtype} {a.shape}, expected {dtype} {(n, *shape)}", source=src)
     if expected is not None and n != expected:
         raise InputError(f"shard holds {n} scenes, the manifest says {expected}", source=src)
+    if bodies < MAX_BODIES:
+        pad = MAX_BODIES - bodies
+        arrays["boxes"] = np.concatenate([arrays["boxes"], np.zeros((n, pad, 7), np.float32)], axis=1)
+        arrays["roles"] = np.concatenate([arrays["roles"], np.zeros((n, pad), np.int8)], axis=1)
     return arrays
 
 
@@ -199,8 +213,9 @@ def read_manifest(path: str | Path) -> dict[str, Any]:
     src = str(mpath)
     if not isinstance(m, dict) or m.get("format") != FORMAT:
         raise InputError(f"format: expected {FORMAT!r}", source=src)
-    if m.get("format_version") != FORMAT_VERSION:
-        raise InputError(f"format_version: expected {FORMAT_VERSION}, got {m.get('format_version')!r}", source=src)
+    if m.get("format_version") not in BODIES or isinstance(m.get("format_version"), bool):
+        raise InputError(f"format_version: expected one of {', '.join(map(str, BODIES))} (this tampkit reads "
+                         f"those), got {m.get('format_version')!r}", source=src)
     for key, kind in (("size", int), ("seed", int), ("config", dict), ("feasible_rate", dict),
                       ("shards", list), ("tampkit_version", str)):
         if not isinstance(m.get(key), kind) or isinstance(m.get(key), bool):
@@ -233,7 +248,8 @@ def robot_setup_of(manifest: dict[str, Any], source: str = "manifest.json") -> R
     return robot_setup(robot, key=f"{source}: config.robot")
 
 
-def load_shard(folder: Path, entry: dict[str, Any], check: bool = True) -> dict[str, np.ndarray]:
+def load_shard(folder: Path, entry: dict[str, Any], check: bool = True, version: int = FORMAT_VERSION
+               ) -> dict[str, np.ndarray]:
     """The arrays of the manifest's shard entry; with check, its checksum and contents are verified first."""
     p = folder / entry["file"]
     if check:
@@ -244,7 +260,7 @@ def load_shard(folder: Path, entry: dict[str, Any], check: bool = True) -> dict[
         if sha256(data) != entry["sha256"]:
             raise InputError(f"checksum mismatch (the manifest's sha256 {entry['sha256'][:12]}..., the file's "
                              f"{sha256(data)[:12]}...): the shard is damaged or was replaced", source=str(p))
-    arrays = read_shard(p, entry["size"])
+    arrays = read_shard(p, entry["size"], version)
     if check:
         check_shard(arrays, entry["first"], str(p))
     return arrays
@@ -261,7 +277,7 @@ def verify(path: str | Path) -> list[str]:
     summaries = []
     for sh in m["shards"]:
         try:
-            summaries.append(shard_summary(load_shard(folder, sh)))
+            summaries.append(shard_summary(load_shard(folder, sh, version=m["format_version"])))
         except InputError as exc:
             problems.append(str(exc))
     if not problems:
@@ -326,7 +342,7 @@ class FeasibilityDataset:
         """Load a dataset folder; with check, every shard's checksum and contents are verified first."""
         folder = Path(path)
         m = read_manifest(folder)
-        parts = [load_shard(folder, sh, check) for sh in m["shards"]]
+        parts = [load_shard(folder, sh, check, m["format_version"]) for sh in m["shards"]]
         if not parts:
             raise InputError("the dataset holds no scenes", source=str(folder))
         joined = {n: np.concatenate([a[n] for a in parts]) for n in ARRAYS}

@@ -22,11 +22,12 @@ from tampkit.world.scene import DIRECTIONS, Scene
 from tampkit.world.world import SELF
 
 # failure codes stored per label; 0 is feasible
-FAILURES = ("feasible", "reach", "ik", "collision", "approach", "path", "other")
+FAILURES = ("feasible", "reach", "ik", "collision", "approach", "path", "other", "occupied")
 FAILURE_TEXT = {"feasible": "feasible", "reach": "beyond the arm's reach (no IK tried)",
                 "ik": "no IK solution within the joint limits", "collision": "every IK solution collides",
                 "approach": "straight approach blocked", "path": "no path from the initial configuration",
-                "other": "other (start configuration, ...)"}
+                "other": "other (start configuration, ...)",
+                "occupied": "the target's pose meets another body (a placing pose IDTMP may ask about)"}
 # what the IK answers of a failed label collided with
 HIT_BITS = {"support": 1, "neighbour": 2, "target": 4, "robot": 8, "static": 16}
 
@@ -71,6 +72,16 @@ class Labeller:
         roles = {b.name: ("target" if b.name == "target" else "neighbour" if b.movable
                           else "support" if b.name == "table" else "static") for b in scene.bodies}
         roles[SELF] = "robot"
+        checker.world.set_state(state)
+        blocked = checker.world.body_collisions("target", target.pose)
+        if blocked:
+            # the pick of a body inside another is no question a planner asks; its place there is, and
+            # the motion checker refuses that place outright, whatever the direction
+            mask = 0
+            for name in blocked:
+                mask |= HIT_BITS[roles.get(name, "static")]
+            n = len(DIRECTIONS)
+            return SceneLabels((False,) * n, (FAILURES.index("occupied"),) * n, (mask,) * n, False)
         for d in DIRECTIONS:
             res = checker.check(FeasibilityQuery("pick", "target", d, target.pose, state,
                                                  f"(pick-up target spot_0_0 {_object(d)})"))

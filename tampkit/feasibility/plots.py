@@ -13,7 +13,7 @@ from tampkit.feasibility.sampler import ROLES, SUPPORT, TARGET
 from tampkit.io import write_atomic
 from tampkit.world.scene import DIRECTIONS
 
-_FAILURE_COLORS = ["#2ca02c", "#bbbbbb", "#7f7f7f", "#d62728", "#ff7f0e", "#9467bd", "#8c564b"]
+_FAILURE_COLORS = ["#2ca02c", "#bbbbbb", "#7f7f7f", "#d62728", "#ff7f0e", "#9467bd", "#8c564b", "#1f77b4"]
 
 
 def _pyplot():

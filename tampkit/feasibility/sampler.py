@@ -30,8 +30,9 @@ from tampkit.world.pose import Pose, quat_from_euler
 from tampkit.world.scene import (PLACE_CLEARANCE, ActionBinding, Bindings, BodySpec, RegionSpec, RobotSpec,
                                  Scene)
 
-MAX_NEIGHBOURS = 3
-MAX_BODIES = 3 + MAX_NEIGHBOURS            # mount, table, target, neighbours
+MAX_NEIGHBOURS = 8                         # beside the target: the 8 cells of a 3 x 3 block at most
+# mount, support, target, the neighbours, a box under the target, the table under a shelf, a board overhead
+MAX_BODIES = 3 + MAX_NEIGHBOURS + 3
 # role codes of the rows of a shard's `boxes` array
 EMPTY, STATIC, SUPPORT, TARGET, NEIGHBOUR = 0, 1, 2, 3, 4
 ROLES = ("empty", "static", "support", "target", "neighbour")
@@ -40,7 +41,10 @@ DIRECTION_OBJECTS = {"px": "+x", "nx": "-x", "py": "+y", "ny": "-y", "pz": "+z"}
 _COLORS = {STATIC: (0.35, 0.35, 0.38, 1.0), SUPPORT: (0.76, 0.6, 0.42, 1.0), TARGET: (0.1, 0.75, 0.2, 1.0),
            NEIGHBOUR: (0.15, 0.35, 0.9, 1.0)}
 _RANGES = ("target_xy", "support_height", "support_size", "target_size", "target_height", "neighbour_size",
-           "neighbour_height", "close_gap", "far_gap")
+           "neighbour_height", "close_gap", "far_gap", "shelf_size", "shelf_thickness", "shelf_drop", "stack_height",
+           "overhead_gap")
+_SHARES = ("close_fraction", "block_fraction", "overlap_fraction", "shelf_fraction", "stack_fraction",
+           "overhead_fraction")
 
 
 @dataclass(frozen=True)
@@ -97,8 +101,11 @@ def check_sampler(settings: Mapping[str, Any], key: str = "dataset.sampler") -> 
         raise InputError(f"expected {MAX_NEIGHBOURS + 1} non-negative weights, not all zero, got {list(w)}",
                          source=f"{key}.neighbour_weights")
     s["neighbour_weights"] = tuple(v / sum(w) for v in w)
-    if not 0 <= float(s["close_fraction"]) <= 1:
-        raise InputError(f"expected a share from 0 to 1, got {s['close_fraction']}", source=f"{key}.close_fraction")
+    for name in _SHARES:
+        v = s[name]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 <= float(v) <= 1:
+            raise InputError(f"expected a share from 0 to 1, got {v!r}", source=f"{key}.{name}")
+        s[name] = float(v)
     for name in ("window", "mount_clearance"):
         if float(s[name]) < 0 or (name == "window" and float(s[name]) <= 0):
             raise InputError(f"expected a positive length, got {s[name]}", source=f"{key}.{name}")
@@ -133,10 +140,12 @@ def sample_scene(rng: np.random.Generator, settings: Mapping[str, Any], setup: R
     s = settings
     base = setup.robot.base_pose.position
     desk_half = (s["desk_window"][0] / 2, s["desk_window"][1] / 2)
+    shelf = rng.uniform() < s["shelf_fraction"]
     for _ in range(int(s["max_tries"])):
         tx, ty = (base[0] + rng.uniform(*s["target_xy"]), base[1] + rng.uniform(*s["target_xy"]))
         top = base[2] + rng.uniform(*s["support_height"])
-        table_half = (rng.uniform(*s["support_size"]) / 2, rng.uniform(*s["support_size"]) / 2)
+        size = s["shelf_size"] if shelf else s["support_size"]
+        table_half = (rng.uniform(*size) / 2, rng.uniform(*size) / 2)
         target_he = (rng.uniform(*s["target_size"]) / 2, rng.uniform(*s["target_size"]) / 2,
                      rng.uniform(*s["target_height"]) / 2)
         # the target somewhere on the table top, inside the desk window around the table's centre
@@ -148,22 +157,57 @@ def sample_scene(rng: np.random.Generator, settings: Mapping[str, Any], setup: R
     else:
         raise InputError(f"no table placement found in {s['max_tries']} tries: the ranges leave no room beside "
                          "the robot's mount", source="dataset.sampler")
-    table = (_f32(cx), _f32(cy), _f32(top / 2), _f32(table_half[0]), _f32(table_half[1]), _f32(top / 2), 0.0)
-    top = table[2] + table[5]
-    he = tuple(_f32(v) for v in target_he)
-    target = (_f32(tx), _f32(ty), _f32(top + he[2] + PLACE_CLEARANCE), *he, 0.0)
     rows: list[tuple[int, tuple[float, ...]]] = []
     if setup.mount_half_extents is not None:
         m = setup.mount_half_extents
         rows.append((STATIC, (_f32(base[0]), _f32(base[1]), _f32(m[2]), *(_f32(v) for v in m), 0.0)))
-    rows += [(SUPPORT, table), (TARGET, target)]
+    if shelf:
+        # a board (a shelf) at the sampled height; the table it stands over, lower down, is a static
+        # body of its own where the drop leaves room for one
+        thick = rng.uniform(*s["shelf_thickness"])
+        table = (_f32(cx), _f32(cy), _f32(top - thick / 2), _f32(table_half[0]), _f32(table_half[1]),
+                 _f32(thick / 2), 0.0)
+        below = top - thick - rng.uniform(*s["shelf_drop"])
+        if below > 0.01:
+            half = (rng.uniform(*s["support_size"]) / 2, rng.uniform(*s["support_size"]) / 2)
+            lx, ly = cx + rng.uniform(-0.5, 0.5) * half[0], cy + rng.uniform(-0.5, 0.5) * half[1]
+            if not _overlaps_mount((lx, ly), half, setup, base, s["mount_clearance"]):
+                rows.append((STATIC, (_f32(lx), _f32(ly), _f32(below / 2), _f32(half[0]), _f32(half[1]),
+                                      _f32(below / 2), 0.0)))
+    else:
+        table = (_f32(cx), _f32(cy), _f32(top / 2), _f32(table_half[0]), _f32(table_half[1]), _f32(top / 2), 0.0)
+    top = table[2] + table[5]
+    he = tuple(_f32(v) for v in target_he)
+    rows.append((SUPPORT, table))
+    bottom = top
+    under = None
+    if rng.uniform() < s["stack_fraction"]:
+        # the target stands on a movable box (a tower, as in blocksworld)
+        uhe = (rng.uniform(he[0], he[0] + 0.02), rng.uniform(he[1], he[1] + 0.02), rng.uniform(*s["stack_height"]) / 2)
+        ux, uy = tx + rng.uniform(-1, 1) * (uhe[0] - he[0]), ty + rng.uniform(-1, 1) * (uhe[1] - he[1])
+        if abs(ux - table[0]) + uhe[0] <= table[3] and abs(uy - table[1]) + uhe[1] <= table[4]:
+            under = (_f32(ux), _f32(uy), _f32(top + uhe[2] + PLACE_CLEARANCE), *(_f32(v) for v in uhe), 0.0)
+            bottom = under[2] + under[5]
+    target = (_f32(tx), _f32(ty), _f32(bottom + he[2] + PLACE_CLEARANCE), *he, 0.0)
+    rows.append((TARGET, target))
+    placed: list[tuple[float, ...]] = [target] if under is None else [target, under]
+    if under is not None:
+        rows.append((NEIGHBOUR, under))
     count = int(rng.choice(MAX_NEIGHBOURS + 1, p=s["neighbour_weights"]))
-    placed: list[tuple[float, ...]] = [target]
-    for _ in range(count):
-        box = _neighbour(rng, s, target, table, placed)
-        if box is not None:
-            placed.append(box)
-            rows.append((NEIGHBOUR, box))
+    if count and rng.uniform() < s["block_fraction"]:
+        boxes = _block(rng, s, target, table, placed, count)
+    else:
+        boxes = []
+        for _ in range(count):
+            box = _neighbour(rng, s, target, table, placed)
+            if box is not None:
+                placed.append(box)
+                boxes.append(box)
+    rows += [(NEIGHBOUR, b) for b in boxes]
+    if rng.uniform() < s["overhead_fraction"]:
+        board = _overhead(rng, s, target, rows)
+        if board is not None:
+            rows.append((STATIC, board))
     return scene_from_rows(rows, setup)
 
 
@@ -175,13 +219,32 @@ def _overlaps_mount(centre, half, setup: RobotSetup, base, clearance: float) -> 
             and abs(centre[1] - base[1]) < half[1] + m[1] + clearance)
 
 
-def _neighbour(rng: np.random.Generator, s: Mapping[str, Any], target, table, placed) -> tuple[float, ...] | None:
-    """A neighbour box beside the target, on the table, inside the window, touching nothing; None if none fits."""
+def _gap(rng: np.random.Generator, s: Mapping[str, Any]) -> float:
+    """A footprint gap: close (the critical cases) with probability close_fraction, else far."""
+    return float(rng.uniform(*(s["close_gap"] if rng.uniform() < s["close_fraction"] else s["far_gap"])))
+
+
+def _neighbour_box(rng, s, target, table, he, x, y) -> tuple[float, ...] | None:
+    """The row of a neighbour of half extents he at (x, y) on the table, or None if it leaves the window or table."""
     window = s["window"] / 2
+    if abs(x - target[0]) + he[0] > window or abs(y - target[1]) + he[1] > window:
+        return None
+    if abs(x - table[0]) + he[0] > table[3] or abs(y - table[1]) + he[1] > table[4]:
+        return None                       # it must stand on the table
+    return (_f32(x), _f32(y), _f32(table[2] + table[5] + he[2] + PLACE_CLEARANCE), *(_f32(v) for v in he), 0.0)
+
+
+def _neighbour(rng: np.random.Generator, s: Mapping[str, Any], target, table, placed) -> tuple[float, ...] | None:
+    """A neighbour box beside the target, on the table, inside the window, touching nothing; None if none fits.
+
+    With probability overlap_fraction it overlaps the target's footprint instead (a placing pose that
+    meets another body, which IDTMP asks about at fine resolutions; its label is infeasible).
+    """
+    overlap = rng.uniform() < s["overlap_fraction"]
     for _ in range(int(s["max_tries"])):
         he = (rng.uniform(*s["neighbour_size"]) / 2, rng.uniform(*s["neighbour_size"]) / 2,
               rng.uniform(*s["neighbour_height"]) / 2)
-        gap = rng.uniform(*(s["close_gap"] if rng.uniform() < s["close_fraction"] else s["far_gap"]))
+        gap = -rng.uniform(0.002, 2 * min(he[0], he[1], target[3], target[4])) if overlap else _gap(rng, s)
         axis = int(rng.integers(2))           # the side: along x or y, towards + or -
         sign = 1.0 if rng.uniform() < 0.5 else -1.0
         # facing the target across the gap, shifted sideways (past its corner at most by its own size)
@@ -189,16 +252,54 @@ def _neighbour(rng: np.random.Generator, s: Mapping[str, Any], target, table, pl
         side = rng.uniform(-1.0, 1.0) * (target[4 - axis] + he[1 - axis] + 0.02)
         offset = [0.0, 0.0]
         offset[axis], offset[1 - axis] = sign * along, side
-        x, y = target[0] + offset[0], target[1] + offset[1]
-        if abs(x - target[0]) + he[0] > window or abs(y - target[1]) + he[1] > window:
+        box = _neighbour_box(rng, s, target, table, he, target[0] + offset[0], target[1] + offset[1])
+        if box is None:
             continue
-        if abs(x - table[0]) + he[0] > table[3] or abs(y - table[1]) + he[1] > table[4]:
-            continue                          # it must stand on the table
-        box = (_f32(x), _f32(y), _f32(table[2] + table[5] + he[2] + PLACE_CLEARANCE), *(_f32(v) for v in he), 0.0)
-        if any(_footprint_gap(box, other) < MIN_GAP for other in placed):
+        if any(_footprint_gap(box, other) < MIN_GAP for other in (placed[1:] if overlap else placed)):
+            continue
+        if overlap and _footprint_gap(box, target) >= 0:
             continue
         return box
     return None
+
+
+_SLOTS = [(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1) if (i, j) != (0, 0)]
+
+
+def _block(rng: np.random.Generator, s: Mapping[str, Any], target, table, placed, count: int) -> list:
+    """count neighbours in the 8 cells of a 3 x 3 block around the target, one gap for the block (clutter)."""
+    gap = _gap(rng, s)
+    # the block's boxes are alike: one footprint and height range per block
+    size = rng.uniform(*s["neighbour_size"]) / 2
+    heights = sorted(rng.uniform(*s["neighbour_height"], size=2) / 2)
+    out = []
+    for k in rng.choice(len(_SLOTS), size=count, replace=False):
+        i, j = _SLOTS[int(k)]
+        he = (size + rng.uniform(-0.003, 0.003), size + rng.uniform(-0.003, 0.003),
+              rng.uniform(heights[0], heights[1]))
+        jitter = rng.uniform(-0.002, 0.002, size=2)
+        x = target[0] + i * (target[3] + gap + he[0] + jitter[0]) + (jitter[0] if i == 0 else 0.0)
+        y = target[1] + j * (target[4] + gap + he[1] + jitter[1]) + (jitter[1] if j == 0 else 0.0)
+        box = _neighbour_box(rng, s, target, table, he, x, y)
+        if box is None or any(_footprint_gap(box, other) < MIN_GAP for other in placed + out):
+            continue
+        out.append(box)
+    return out
+
+
+def _overhead(rng: np.random.Generator, s: Mapping[str, Any], target, rows) -> tuple[float, ...] | None:
+    """A static board above the target (a shelf over it), clear of every body, or None."""
+    thick = rng.uniform(*s["shelf_thickness"])
+    half = (rng.uniform(*s["shelf_size"]) / 2, rng.uniform(*s["shelf_size"]) / 2)
+    # it covers the target, or part of it, seen from above
+    x = target[0] + rng.uniform(-1, 1) * half[0]
+    y = target[1] + rng.uniform(-1, 1) * half[1]
+    board = (x, y, 0.0, half[0], half[1], 0.0, 0.0)
+    bottom = target[2] + target[5] + rng.uniform(*s["overhead_gap"])
+    under = [r[2] + r[5] for role, r in rows if role == NEIGHBOUR and _footprint_gap(r, board) < 0]
+    if under and bottom < max(under) + 0.005:
+        return None                   # it would cut through a neighbour
+    return (_f32(x), _f32(y), _f32(bottom + thick / 2), _f32(half[0]), _f32(half[1]), _f32(thick / 2), 0.0)
 
 
 def _footprint_gap(a, b) -> float:
