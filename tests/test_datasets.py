@@ -51,8 +51,9 @@ def small(tmp_path_factory):
 def test_sampler_respects_its_ranges(defaults):
     s, setup = defaults
     base = setup.robot.base_pose.position
-    counts, close = [0] * 4, 0
-    for i in range(300):
+    counts, close = [0] * 10, 0
+    kinds = {"shelf": 0, "tower": 0, "overhead": 0, "overlap": 0, "corners": 0}
+    for i in range(400):
         scene = sample_scene(np.random.default_rng(i), s, setup)
         boxes, roles = scene_arrays(scene)
         t = boxes[roles == TARGET][0]
@@ -64,21 +65,38 @@ def test_sampler_respects_its_ranges(defaults):
         for v in 2 * t[3:5]:
             assert s["target_size"][0] - 1e-6 <= v <= s["target_size"][1] + 1e-6
         assert s["target_height"][0] - 1e-6 <= 2 * t[5] <= s["target_height"][1] + 1e-6
-        assert abs(t[2] - t[5] - top - PLACE_CLEARANCE) < 1e-6              # standing on the table
-        # the target stands on the table, inside the desk window around its centre
+        # the target stands on the support, inside the desk window around its centre, or on a box on it
         assert abs(t[0] - table[0]) + t[3] <= min(table[3], s["desk_window"][0] / 2) + 1e-6
         assert abs(t[1] - table[1]) + t[4] <= min(table[4], s["desk_window"][1] / 2) + 1e-6
         ns = boxes[roles == NEIGHBOUR]
-        counts[len(ns)] += 1
-        for n in ns:
+        under = [n for n in ns if abs(n[2] + n[5] + PLACE_CLEARANCE - (t[2] - t[5])) < 1e-6
+                 and abs(n[0] - t[0]) <= n[3] - t[3] + 1e-6 and abs(n[1] - t[1]) <= n[4] - t[4] + 1e-6]
+        if under:
+            kinds["tower"] += 1
+            assert abs(under[0][2] - under[0][5] - top - PLACE_CLEARANCE) < 1e-6
+        else:
+            assert abs(t[2] - t[5] - top - PLACE_CLEARANCE) < 1e-6
+        kinds["shelf"] += table[5] * 2 <= s["shelf_thickness"][1] + 1e-6
+        statics = boxes[roles == 1]
+        kinds["overhead"] += any(b[2] - b[5] > t[2] + t[5] for b in statics)
+        beside = [n for n in ns if not any(n is u for u in under)]
+        counts[len(beside)] += 1
+        for n in beside:
             assert abs(n[0] - t[0]) + n[3] <= s["window"] / 2 + 1e-6 and abs(n[1] - t[1]) + n[4] <= s["window"] / 2 + 1e-6
             assert abs(n[0] - table[0]) + n[3] <= table[3] + 1e-6 and abs(n[1] - table[1]) + n[4] <= table[4] + 1e-6
+            assert abs(n[2] - n[5] - top - PLACE_CLEARANCE) < 1e-6         # standing on the support
             assert s["neighbour_height"][0] - 1e-6 <= 2 * n[5] <= s["neighbour_height"][1] + 1e-6
-            gap = max(abs(n[0] - t[0]) - n[3] - t[3], abs(n[1] - t[1]) - n[4] - t[4])
-            assert gap >= 0.001 - 1e-6                                        # never touching
+            gx, gy = abs(n[0] - t[0]) - n[3] - t[3], abs(n[1] - t[1]) - n[4] - t[4]
+            gap = max(gx, gy)
+            if gap < 0:
+                kinds["overlap"] += 1                                   # a placing pose on another box
+                continue
+            assert gap >= 0.001 - 1e-6                                    # else never touching
             close += gap < 0.01
-    assert all(c > 30 for c in counts)           # one-body and multi-body scenes all occur
-    assert close > 50                            # the critical cases: gaps of a few millimetres
+            kinds["corners"] += gx > 0 and gy > 0 and min(gx, gy) < 0.01
+    assert all(c > 15 for c in counts[:9])       # 0 to 8 neighbours all occur
+    assert close > 100                           # the critical cases: gaps of a few millimetres
+    assert all(v > 10 for v in kinds.values()), kinds
 
 
 def test_sampled_scenes_are_ordinary_scenes(defaults, tmp_path):

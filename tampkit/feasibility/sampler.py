@@ -1,9 +1,12 @@
 """Random training scenes for learned feasibility checkers (the paper's "Collecting Data").
 
-A scene is the shared robot set-up (the robot on its mount) and, somewhere in or out of its
-reach, a table (the support) at a random position and height with a target box on it and up to
-three neighbouring boxes inside the target's window, placed preferentially a few millimetres from
-it (the critical cases). Every scene is an ordinary tampkit `Scene`: it can be written as
+A scene is the shared robot set-up (the robot on its mount) and, somewhere in or out of its reach, a
+support at a random position and height (a table, or a shelf board over a table) with a target box on
+it (or on a box on it: a tower) and up to eight neighbouring boxes inside the target's window: either
+scattered, placed preferentially a few millimetres from it (the critical cases; now and then one
+overlapping the target's footprint, as a placing pose on another box), or filling cells of a 3 x 3
+block around it; and perhaps a board overhead. These are the situations the shipped packs ask about
+(docs/datasets.md has the table). Every scene is an ordinary tampkit `Scene`: it can be written as
 scene.yaml (with a one-location region under the target and pick bindings for the five grasp
 directions), opened with `tampkit check`, solved and replayed.
 
@@ -11,10 +14,11 @@ Ranges come from the `dataset.sampler` settings (conf/config.yaml, docs/datasets
 number is rounded to float32 so that a scene stored in a shard's float32 arrays is exactly the
 scene that was labelled. A scene is a function of its random generator alone.
 
-Body names and roles are fixed: `mount` (static, under the robot), `table` (the support), `target`
-(movable), `neighbour1` ... `neighbour3` (movable). `scene_arrays` / `scene_from_arrays` convert
-between a Scene and the compact rows a shard stores: one row per body, [x, y, z, hx, hy, hz, yaw]
-with a role code.
+Body names and roles are fixed: `mount` (static, under the robot), `table` (the support, a shelf
+board too), `target` (movable), `neighbour1` ... (movable; a box under the target too), `staticN`
+(the table under a shelf, a board overhead). `scene_arrays` / `scene_from_arrays` convert between a
+Scene and the compact rows a shard stores: one row per body, [x, y, z, hx, hy, hz, yaw] with a role
+code.
 """
 
 from __future__ import annotations
