@@ -40,6 +40,7 @@ class PackQueries:
     queries: list = field(default_factory=list)
     labels: list[bool] = field(default_factory=list)
     after_failure: list[bool] = field(default_factory=list)   # asked after an infeasible step of its plan
+    reasons: list[str] = field(default_factory=list)          # the motion checker's failure kind ("" if feasible)
     unlabelled: int = 0         # places whose pick had failed: no grasp to hold the body with
     plans: int = 0
     solved: bool = False
@@ -69,11 +70,16 @@ def recording(plans: list) -> Iterator[None]:
 def label_plans(problem, plans: list, refiner, out: PackQueries) -> None:
     """Ask every step of every plan, from the state it is asked in, and label it with the refiner.
 
-    The state after a feasible step follows the refiner's trajectory (and grasp); after an infeasible
-    one it follows the plan symbolically, as a screen sees it. A place whose pick failed has no grasp
-    to hold the body with and stays unlabelled. A prefix shared by plans is asked once.
+    Up to a plan's first infeasible step the state follows the refiner's trajectories and grasps (what
+    IDTMP's refiner is asked). After it the plan goes on as a screen sees it: symbolically, the robot
+    at its initial configuration; a step the refiner then refuses only because that start collides,
+    and a place whose pick failed (no grasp to hold the body with), are states no refiner is ever in
+    and stay unlabelled. A prefix shared by plans is asked once.
     """
+    from tampkit.feasibility.protocol import WorldState
+
     iface = problem.interface
+    home = tuple(problem.scene.robot.initial_configuration)
     seen: dict[tuple, object] = {}
     for plan in plans:
         state = iface.initial_state()
@@ -87,15 +93,22 @@ def label_plans(problem, plans: list, refiner, out: PackQueries) -> None:
             res = None
             if q is not None and (q.kind == "pick" or state.grasp is not None):
                 res = refiner.check(q)
-                out.queries.append(q)
-                out.labels.append(bool(res.feasible))
-                out.after_failure.append(failed)
+                if failed and not res.feasible and res.details.get("failure") == "start":
+                    out.unlabelled += 1
+                else:
+                    out.queries.append(q)
+                    out.labels.append(bool(res.feasible))
+                    out.after_failure.append(failed)
+                    out.reasons.append("" if res.feasible else str(res.details.get("failure", "")))
             elif q is not None:
                 out.unlabelled += 1
             if q is not None:
                 ok = res is not None and res.feasible
                 state = iface.advance(q, state, res if ok else None)
-                failed = failed or not ok
+                if not ok:
+                    # the refiner never reaches this state: the screen's view of it, the robot at home
+                    failed = True
+                    state = WorldState(state.poses, home, state.held, state.grasp, state.held_pose)
             seen[key] = (state, failed)
 
 
@@ -167,13 +180,18 @@ class Scores:
 
 def verdicts(data: PackQueries, checkpoint: str, beta: float = 0.5) -> list[bool]:
     """The checkpoint's verdicts (p(feasible) > beta) on the pack's queries, in one batch."""
+    return [p > beta for p in probabilities(data, checkpoint)]
+
+
+def probabilities(data: PackQueries, checkpoint: str) -> list[float]:
+    """The checkpoint's p(feasible) for each of the pack's queries, in one batch."""
     from tampkit.feasibility.protocol import CheckerContext
     from tampkit.plugins.manager import registry
 
     spec = registry().get("checkers", "nfc", key="checkers")
-    checker = spec.factory(CheckerContext(data.scene, {"checkpoint": checkpoint, "beta": beta}, 0))
+    checker = spec.factory(CheckerContext(data.scene, {"checkpoint": checkpoint}, 0))
     try:
-        return [bool(r.feasible) for r in checker.check_batch(data.queries)] if data.queries else []
+        return [float(r.probability) for r in checker.check_batch(data.queries)] if data.queries else []
     finally:
         checker.close()
 
@@ -203,7 +221,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="an NFC checkpoint (repeatable; default: the shipped one)")
     ap.add_argument("--beta", type=float, default=0.5, help="a step is feasible when p(feasible) > beta")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--time-limit", type=float, default=120.0, help="seconds per solve")
+    ap.add_argument("--errors", action="store_true", help="list the queries each checkpoint misjudges")
+    ap.add_argument("--time-limit", type=float, default=300.0, help="seconds per solve")
     ap.add_argument("--cache", help="a file for the labelled queries: read if it exists (same packs, resolution "
                                     "and seed), else written, so that other checkpoints skip the solves")
     args = ap.parse_args(argv)
@@ -225,15 +244,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     for ckpt in checkpoints:
         rows = []
         total = Scores()
+        wrong = []
         for d in data:
-            s = score(d, verdicts(d, ckpt, args.beta))
+            probs = probabilities(d, ckpt)
+            s = score(d, [p > args.beta for p in probs])
+            wrong += [f"- {d.pack}: {_describe(q)}: motion {'feasible' if ok else 'infeasible'}, p = {p:.3f}"
+                      + (f" ({why})" if why else "") + (" (after a failed step)" if late else "")
+                      for q, ok, p, late, why in zip(d.queries, d.labels, probs, d.after_failure, d.reasons)
+                      if (p > args.beta) != ok]
             rows.append((f"{d.pack} ({d.resolution:g} m)", s))
             for k in ("n", "feasible", "correct", "false_feasible", "false_infeasible"):
                 setattr(total, k, getattr(total, k) + getattr(s, k))
         rows.append(("all", total))
         print()
         print(table(rows, f"checkpoint: {ckpt or 'shipped'} (threshold {args.beta:g})"))
+        if args.errors and wrong:
+            print()
+            print("\n".join(wrong))
     return 0
+
+
+def _describe(q) -> str:
+    """A query in a few words: kind, body, direction, where, and what the hand holds."""
+    x, y, z = q.target_pose.position
+    held = f", holding {q.state.held}" if q.state.held and q.kind == "pick" else ""
+    return f"{q.kind} {q.body} {q.direction} at ({x:.3f}, {y:.3f}, {z:.3f}){held}"
 
 
 def _key(args) -> dict:

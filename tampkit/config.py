@@ -141,6 +141,7 @@ class TrainConfig:
     lr_patience: int = 2                      # epochs without progress before the learning rate decays
     augment: str = "symmetry"                 # symmetry: the set-up's 8 turns and mirrors; none
     output: Optional[str] = None              # the checkpoint file (default: NAME.safetensors in the run directory)
+    init: Optional[str] = None                # start from this checkpoint's weights (same architecture): fine-tuning
     model: ModelConfig = field(default_factory=ModelConfig)
 
 

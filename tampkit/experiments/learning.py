@@ -101,6 +101,8 @@ def run_train(ctx: RunContext) -> int:
             "training": {**{k: tsettings[k] for k in ("batch_size", "lr", "split", "seed", "patience", "epochs",
                                                       "lr_decay", "lr_patience", "augment", "threads")},
                          "pos_weight": [round(w, 4) for w in result.pos_weight],
+                         **({"init": str(tsettings["init"]), "init_sha256": _sha256_file(tsettings["init"])}
+                            if tsettings.get("init") else {}),
                          "epochs_run": len(result.history), "best_epoch": result.best_epoch,
                          "seconds": round(result.seconds, 2),
                          "seconds_per_10k_per_epoch": round(result.seconds_per_10k_per_epoch, 3),
@@ -128,6 +130,12 @@ def run_train(ctx: RunContext) -> int:
     write_atomic(ctx.out_dir / "summary.md", summary)
     console.print(summary.replace("![training](training.png)\n", f"curves: {ctx.out_dir / 'training.png'}"), soft_wrap=True)
     return 0
+
+
+def _sha256_file(path: str) -> str:
+    import hashlib
+
+    return hashlib.sha256(Path(path).expanduser().read_bytes()).hexdigest()
 
 
 def _command() -> str:

@@ -11,7 +11,9 @@ Beyond the paper:
 * `augment: symmetry` trains on the robot set-up's symmetries (tampkit/feasibility/symmetry.py): each
   training sample is turned by a multiple of 90 degrees about the robot's base axis and perhaps
   mirrored, one of the eight transformations at random (seeded), its labels renamed accordingly;
-  validation data is never transformed. A network with `canonical` inputs needs none of this.
+  validation data is never transformed. A network with `canonical` inputs needs none of this;
+* `init` starts from another checkpoint's weights (same architecture): fine-tuning a trained network
+  on a wider or shifted scene distribution.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import copy
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Callable, Mapping
 
 import numpy as np
@@ -41,6 +44,7 @@ DEFAULTS: dict[str, Any] = {
     "lr_decay": 0.5,          # the learning rate is multiplied by this ...
     "lr_patience": 2,         # ... after this many epochs without a better validation loss
     "augment": "symmetry",    # "symmetry" (see the module docstring) or "none"
+    "init": None,             # a checkpoint whose weights training starts from (fine-tuning), or None
 }
 
 
@@ -111,7 +115,25 @@ def check_settings(settings: Mapping[str, Any]) -> dict[str, Any]:
         raise InputError(f"expected a positive whole number, got {s['lr_patience']!r}", source="train.lr_patience")
     if s["augment"] not in ("symmetry", "none"):
         raise InputError(f"expected symmetry or none, got {s['augment']!r}", source="train.augment")
+    if s["init"] is not None and not isinstance(s["init"], str):
+        raise InputError(f"expected a checkpoint file, got {s['init']!r}", source="train.init")
+    if s["init"] and not Path(s["init"]).expanduser().is_file():
+        raise InputError("checkpoint file not found", source="train.init")
     return s
+
+
+def initial_weights(path: str | Path, model) -> None:
+    """Load a checkpoint's tensors into model (fine-tuning); InputError naming train.init unless they fit it."""
+    from safetensors.torch import load_file
+
+    try:
+        tensors = load_file(str(Path(path).expanduser()))
+    except Exception as exc:      # a damaged or foreign file: safetensors raises several kinds
+        raise InputError(f"unreadable checkpoint ({type(exc).__name__}: {exc})", source="train.init") from None
+    want = model.state_dict()
+    if set(tensors) != set(want) or any(tuple(tensors[k].shape) != tuple(want[k].shape) for k in want):
+        raise InputError(f"{path}: its tensors do not fit this architecture (train.model.*)", source="train.init")
+    model.load_state_dict(tensors)
 
 
 @dataclass
@@ -145,7 +167,10 @@ def train(data: FeasibilityDataset, arch: Architecture, settings: Mapping[str, A
                          f"{s['split']})", source=str(data.path))
     labels = data.arrays["feasible"]
     weights = positive_weights(labels[train_idx], s["pos_weight"])
-    model = FeasibilityNet(arch).to(memory_format=torch.channels_last)   # images come channels-last
+    model = FeasibilityNet(arch)
+    if s["init"]:
+        initial_weights(s["init"], model)
+    model = model.to(memory_format=torch.channels_last)   # images come channels-last
     opt = torch.optim.Adam(model.parameters(), lr=float(s["lr"]))
     schedule = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=float(s["lr_decay"]),
                                                           patience=int(s["lr_patience"]) - 1)
