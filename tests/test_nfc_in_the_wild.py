@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import sys
 from pathlib import Path
 
 import pytest
@@ -14,15 +15,19 @@ ROOT = Path(__file__).resolve().parents[1]
 def wild():
     spec = importlib.util.spec_from_file_location("nfc_in_the_wild", ROOT / "benchmarks" / "nfc_in_the_wild.py")
     mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    sys.modules[spec.name] = mod          # its dataclasses look their module up while being made
+    try:
+        spec.loader.exec_module(mod)
+        yield mod
+    finally:
+        sys.modules.pop(spec.name, None)
 
 
 def test_regrasp_queries_are_labelled_and_scored(wild):
     from tampkit.strategies.idtmp import Idtmp
 
     original = Idtmp._check
-    d = wild.collect("regrasp", None, seed=0, time_limit=120.0)
+    d = wild.collect("regrasp", 0.1, seed=0, time_limit=120.0)
     assert Idtmp._check is original                     # the wrapper is gone after the solve
     assert d.solved and d.plan_length == 4 and d.plans >= 1
     assert len(d.queries) == len(d.labels) == len(d.after_failure) > 0
@@ -38,4 +43,4 @@ def test_regrasp_queries_are_labelled_and_scored(wild):
     assert wrong.correct == 0 and wrong.false_infeasible == sum(d.labels)
     assert wrong.false_feasible == len(d.labels) - sum(d.labels)
     text = wild.table([("regrasp", right), ("all", wrong)], "t")
-    assert "| regrasp | " in text and "100.0 %" in text and text.count("\n|") == 3
+    assert "| regrasp | " in text and "100.0 %" in text and text.count("\n|") == 4
