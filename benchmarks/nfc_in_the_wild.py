@@ -13,9 +13,11 @@ one the plan goes on symbolically, as a screen sees it (those steps are counted 
 there costs a screen less, since the plan fails anyway). A place whose pick failed has no grasp to
 hold the body with and is left unlabelled (counted). A prefix shared by plans is asked once.
 
-Each checkpoint then answers the same queries in one batch (threshold checkers.nfc.beta, 0.5), and the
-benchmark prints a Markdown table per checkpoint: queries, feasible share, accuracy, false feasible and
-false infeasible (fractions of all of the pack's queries), per pack and overall. A pack whose grid is
+Each checkpoint's network then answers the same queries in one batch (threshold --beta, 0.5; every
+query answered, none abstained), and the benchmark prints a Markdown table per checkpoint: queries,
+feasible share, accuracy, false feasible and false infeasible (fractions of all of the pack's queries),
+and the share the `nfc` checker would abstain on (outside the card's trained ranges: passed to the
+refiner unscreened), per pack and overall. A pack whose grid is
 too large at --resolution (a size limit) is solved at its default resolution instead, and says so.
 """
 
@@ -161,6 +163,7 @@ class Scores:
     correct: int = 0
     false_feasible: int = 0
     false_infeasible: int = 0
+    abstained: int = 0
 
     def add(self, label: bool, verdict: bool) -> None:
         """Count one (label, verdict) pair."""
@@ -173,8 +176,9 @@ class Scores:
     def cells(self) -> list[str]:
         """The table cells: queries, feasible share, accuracy, false feasible, false infeasible."""
         if not self.n:
-            return ["0", "-", "-", "-", "-"]
-        pct = [100.0 * v / self.n for v in (self.feasible, self.correct, self.false_feasible, self.false_infeasible)]
+            return ["0", "-", "-", "-", "-", "-"]
+        pct = [100.0 * v / self.n for v in (self.feasible, self.correct, self.false_feasible, self.false_infeasible,
+                                            self.abstained)]
         return [str(self.n)] + [f"{v:.1f} %" for v in pct]
 
 
@@ -184,14 +188,25 @@ def verdicts(data: PackQueries, checkpoint: str, beta: float = 0.5) -> list[bool
 
 
 def probabilities(data: PackQueries, checkpoint: str) -> list[float]:
-    """The checkpoint's p(feasible) for each of the pack's queries, in one batch."""
+    """The network's p(feasible) for each of the pack's queries, in one batch (none abstained)."""
+    return [float(r.probability) for r in _answers(data, checkpoint, abstain=False)]
+
+
+def abstentions(data: PackQueries, checkpoint: str) -> list[bool]:
+    """Which of the pack's queries the checker abstains on (outside the card's trained ranges)."""
+    return [bool(r.details.get("abstained")) for r in _answers(data, checkpoint, abstain=True)]
+
+
+def _answers(data: PackQueries, checkpoint: str, abstain: bool) -> list:
     from tampkit.feasibility.protocol import CheckerContext
     from tampkit.plugins.manager import registry
 
+    if not data.queries:
+        return []
     spec = registry().get("checkers", "nfc", key="checkers")
-    checker = spec.factory(CheckerContext(data.scene, {"checkpoint": checkpoint}, 0))
+    checker = spec.factory(CheckerContext(data.scene, {"checkpoint": checkpoint, "abstain": abstain}, 0))
     try:
-        return [float(r.probability) for r in checker.check_batch(data.queries)] if data.queries else []
+        return checker.check_batch(data.queries)
     finally:
         checker.close()
 
@@ -206,8 +221,8 @@ def score(data: PackQueries, verdict: Sequence[bool]) -> Scores:
 
 def table(rows: list[tuple[str, Scores]], title: str) -> str:
     """A Markdown table of per-pack scores (and the overall row)."""
-    head = "| pack | queries | feasible | accuracy | false feasible | false infeasible |"
-    lines = [f"**{title}**", "", head, "|---|---:|---:|---:|---:|---:|"]
+    head = "| pack | queries | feasible | accuracy | false feasible | false infeasible | would abstain |"
+    lines = [f"**{title}**", "", head, "|---|---:|---:|---:|---:|---:|---:|"]
     lines += ["| " + " | ".join([name, *s.cells()]) + " |" for name, s in rows]
     return "\n".join(lines)
 
@@ -248,12 +263,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         for d in data:
             probs = probabilities(d, ckpt)
             s = score(d, [p > args.beta for p in probs])
+            s.abstained = sum(abstentions(d, ckpt))
             wrong += [f"- {d.pack}: {_describe(q)}: motion {'feasible' if ok else 'infeasible'}, p = {p:.3f}"
                       + (f" ({why})" if why else "") + (" (after a failed step)" if late else "")
                       for q, ok, p, late, why in zip(d.queries, d.labels, probs, d.after_failure, d.reasons)
                       if (p > args.beta) != ok]
             rows.append((f"{d.pack} ({d.resolution:g} m)", s))
-            for k in ("n", "feasible", "correct", "false_feasible", "false_infeasible"):
+            for k in ("n", "feasible", "correct", "false_feasible", "false_infeasible", "abstained"):
                 setattr(total, k, getattr(total, k) + getattr(s, k))
         rows.append(("all", total))
         print()

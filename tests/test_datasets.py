@@ -259,7 +259,7 @@ def test_manifest_and_checksums(small):
     for k, d in enumerate(m["directions"]):
         assert m["feasible_rate"][d] == data.arrays["feasible"][:, k].mean()
     assert ds.verify(folder) == []
-    assert data.nbytes / len(data) < 300          # bytes per scene in memory: images are rendered, not stored
+    assert data.nbytes / len(data) < 500          # bytes per scene in memory: images are rendered, not stored
     # each scene's seed is a function of (dataset seed, index)
     assert list(data.arrays["seed"][:3]) == [scene_seed(7, i) for i in range(3)]
 

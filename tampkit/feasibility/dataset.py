@@ -20,7 +20,7 @@ A shard holds, per scene i (arrays of its `size` rows):
     hits     uint8 (n, 5)         what IK answers collided with (labels.HIT_BITS: 1 support, 2 neighbour,
                                   4 target, 8 robot, 16 static)
 Images are not stored: they are rendered from the rows when needed (tampkit.feasibility.images), so
-a sample costs about 230 bytes on disk and in memory.
+a scene costs 437 bytes in memory (format version 1: 205) and less on disk (compressed).
 
 manifest.json keys: format, format_version, size, seed, shard_size, config (robot, sampler, motion:
 the settings that produced it), directions, feasible_rate (one value per direction), feasible_any,
@@ -331,7 +331,7 @@ def write_shard(folder: Path, index: int, arrays: dict[str, np.ndarray], extra: 
 
 @dataclass
 class FeasibilityDataset:
-    """A dataset in memory: its manifest and the concatenated shard arrays (about 230 bytes a scene)."""
+    """A dataset in memory: its manifest and the concatenated shard arrays (437 bytes a scene)."""
 
     path: Path
     manifest: dict[str, Any]
