@@ -228,7 +228,7 @@ def _gap(rng: np.random.Generator, s: Mapping[str, Any]) -> float:
     return float(rng.uniform(*(s["close_gap"] if rng.uniform() < s["close_fraction"] else s["far_gap"])))
 
 
-def _neighbour_box(rng, s, target, table, he, x, y) -> tuple[float, ...] | None:
+def _neighbour_box(s: Mapping[str, Any], target, table, he, x, y) -> tuple[float, ...] | None:
     """The row of a neighbour of half extents he at (x, y) on the table, or None if it leaves the window or table."""
     window = s["window"] / 2
     if abs(x - target[0]) + he[0] > window or abs(y - target[1]) + he[1] > window:
@@ -256,7 +256,7 @@ def _neighbour(rng: np.random.Generator, s: Mapping[str, Any], target, table, pl
         side = rng.uniform(-1.0, 1.0) * (target[4 - axis] + he[1 - axis] + 0.02)
         offset = [0.0, 0.0]
         offset[axis], offset[1 - axis] = sign * along, side
-        box = _neighbour_box(rng, s, target, table, he, target[0] + offset[0], target[1] + offset[1])
+        box = _neighbour_box(s, target, table, he, target[0] + offset[0], target[1] + offset[1])
         if box is None:
             continue
         if any(_footprint_gap(box, other) < MIN_GAP for other in (placed[1:] if overlap else placed)):
@@ -284,7 +284,7 @@ def _block(rng: np.random.Generator, s: Mapping[str, Any], target, table, placed
         jitter = rng.uniform(-0.002, 0.002, size=2)
         x = target[0] + i * (target[3] + gap + he[0] + jitter[0]) + (jitter[0] if i == 0 else 0.0)
         y = target[1] + j * (target[4] + gap + he[1] + jitter[1]) + (jitter[1] if j == 0 else 0.0)
-        box = _neighbour_box(rng, s, target, table, he, x, y)
+        box = _neighbour_box(s, target, table, he, x, y)
         if box is None or any(_footprint_gap(box, other) < MIN_GAP for other in placed + out):
             continue
         out.append(box)
