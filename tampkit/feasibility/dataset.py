@@ -11,15 +11,17 @@ A shard holds, per scene i (arrays of its `size` rows):
     index    int64 (n,)           the scene's index in the dataset
     seed     int64 (n,)           the motion checker's run seed for this scene (`tampkit check ... seed=S`
                                   reproduces its labels)
-    boxes    float32 (n, 6, 7)    one row per body: x y z hx hy hz yaw (metres, radians; world frame)
-    roles    int8 (n, 6)          0 empty, 1 static (the robot's mount), 2 support, 3 target, 4 neighbour
+    boxes    float32 (n, 14, 7)   one row per body: x y z hx hy hz yaw (metres, radians; world frame)
+    roles    int8 (n, 14)         0 empty, 1 static (the robot's mount, a table under a shelf, a board
+                                  overhead), 2 support, 3 target, 4 neighbour (datasets of earlier
+                                  samplers: 6 rows, read and padded with empty rows)
     feasible uint8 (n, 5)         the labels, directions +x -x +y -y +z
     failure  uint8 (n, 5)         why not (labels.FAILURES: 0 feasible, 1 reach, 2 ik, 3 collision,
-                                  4 approach, 5 path, 6 other)
+                                  4 approach, 5 path, 6 other, 7 occupied)
     hits     uint8 (n, 5)         what IK answers collided with (labels.HIT_BITS: 1 support, 2 neighbour,
                                   4 target, 8 robot, 16 static)
 Images are not stored: they are rendered from the rows when needed (tampkit.feasibility.images), so
-a sample costs about 230 bytes on disk and in memory.
+a scene costs 437 bytes in memory (205 with 6 body rows) and less on disk (compressed).
 
 manifest.json keys: format, format_version, size, seed, shard_size, config (robot, sampler, motion:
 the settings that produced it), settings_sha256 (of seed and config), shapes (each array's dtype and
@@ -56,7 +58,8 @@ from tampkit.world.scene import DIRECTIONS
 FORMAT = "tampkit-feasibility-dataset"
 FORMAT_VERSION = 2          # 2: settings_sha256 and shapes (version 1 datasets are still read)
 READ_VERSIONS = (1, 2)
-# Bounds a dataset's numbers must respect. Training holds every scene in memory (about 230 bytes
+V1_BODIES = 6               # body rows of version 1 (at most three neighbours)
+# Bounds a dataset's numbers must respect. Training holds every scene in memory (about 440 bytes
 # a scene with images rendered on demand) and a shard is made in one worker's memory.
 MAX_SCENES = 100_000_000
 MAX_SHARD_SIZE = 1_000_000
@@ -297,7 +300,7 @@ def manifest_shapes(m: dict[str, Any], src: str = "manifest.json") -> Shapes:
     """The per-scene shapes of a manifest's arrays (version 1: this version's), checked."""
     declared = m.get("shapes")
     if declared is None and m.get("format_version") == 1:
-        return dict(ARRAYS)
+        return {**ARRAYS, "boxes": ("float32", (V1_BODIES, 7)), "roles": ("int8", (V1_BODIES,))}
     if not isinstance(declared, dict) or set(declared) != set(ARRAYS):
         raise InputError(f"shapes: expected the arrays {', '.join(ARRAYS)}, got {_brief(declared)}", source=src)
     out: Shapes = {}
@@ -446,9 +449,19 @@ def load_shard(folder: Path, entry: dict[str, Any], check: bool = True,
                                  f"{want[:12]}...): the shard belongs to another dataset", source=str(p))
             if made is None and manifest["format_version"] >= 2:
                 raise InputError("the shard records no settings: not made for this dataset", source=str(p))
-    arrays = read_shard(p, entry["size"], shapes)
+    arrays = pad_bodies(read_shard(p, entry["size"], shapes))
     if check:
         check_shard(arrays, entry["first"], str(p), None if manifest is None else manifest["seed"])
+    return arrays
+
+
+def pad_bodies(arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """A shard of an earlier sampler (fewer body rows) padded with empty rows, so every dataset trains alike."""
+    n, bodies = arrays["roles"].shape
+    if bodies < MAX_BODIES:
+        pad = MAX_BODIES - bodies
+        arrays["boxes"] = np.concatenate([arrays["boxes"], np.zeros((n, pad, 7), np.float32)], axis=1)
+        arrays["roles"] = np.concatenate([arrays["roles"], np.zeros((n, pad), np.int8)], axis=1)
     return arrays
 
 
@@ -522,7 +535,7 @@ def write_shard(folder: Path, index: int, arrays: dict[str, np.ndarray], extra: 
 
 @dataclass
 class FeasibilityDataset:
-    """A dataset in memory: its manifest and the concatenated shard arrays (about 230 bytes a scene)."""
+    """A dataset in memory: its manifest and the concatenated shard arrays (437 bytes a scene)."""
 
     path: Path
     manifest: dict[str, Any]
