@@ -247,7 +247,8 @@ def card_markdown(card: dict[str, Any], name: str) -> str:
                   f"{2 * d['neighbour_half_extent_max']:.2f} m wide; up to {d['statics_max']} static bodies "
                   "besides the support",
                   f"- turned boxes: {'yes' if d['turned'] else 'no'}; bodies above the target: "
-                  f"{'yes' if d['overhead'] else 'no'}; {d['scenes']} training scenes", ""]
+                  f"{'yes' if d['overhead'] else 'no'}; targets standing on nothing: "
+                  f"{'yes' if d.get('unsupported') else 'no'}; {d['scenes']} training scenes", ""]
     lines += [f"tampkit {card.get('tampkit_version')}, {card.get('created', '')}", ""]
     return "\n".join(lines)
 

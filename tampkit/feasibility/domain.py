@@ -40,6 +40,7 @@ class TrainedDomain:
     statics_max: int = 0                                                   # static bodies in the window, support aside
     turned: bool = False                                                   # any body off the axes (yaw)
     overhead: bool = False                                                 # any body above the target
+    unsupported: bool = False                                              # any target standing on nothing
     window: float = 0.5                                                    # the side of the window counted in
     scenes: int = 0
 
@@ -79,8 +80,8 @@ class TrainedDomain:
             return "a body turned off the axes (trained on axis-aligned boxes only)"
         if v["overhead"] and not self.overhead:
             return "a body above the target (never in training)"
-        if not v["supported"]:
-            return "the target stands on no static support (trained only on supported targets)"
+        if not v["supported"] and not self.unsupported:
+            return "the target stands on nothing (trained only on targets on a support or a box)"
         return ""
 
 
@@ -100,6 +101,7 @@ def trained_domain(boxes: np.ndarray, roles: np.ndarray, base_position, window: 
         statics_max=max(v["statics"] for v in views),
         turned=any(v["turned"] for v in views),
         overhead=any(v["overhead"] for v in views),
+        unsupported=any(not v["supported"] for v in views),
         window=float(window), scenes=len(views))
 
 
@@ -127,7 +129,20 @@ def _describe(boxes: np.ndarray, roles: np.ndarray, base_position, window: float
             "neighbour_top": float((nb[:, 2] + nb[:, 5] - bottom).max()) if len(nb) else 0.0,
             "neighbour_half_extent": float(nb[:, 3:5].max()) if len(nb) else 0.0,
             "statics": int(statics.sum()), "turned": bool(turned), "overhead": bool(over.any()),
-            "supported": bool(np.any(roles == SUPPORT))}
+            "supported": bool(np.any(roles == SUPPORT)) or _on_a_box(boxes, roles, t)}
+
+
+def _on_a_box(boxes: np.ndarray, roles: np.ndarray, t: np.ndarray) -> bool:
+    """Whether a movable body's top is under the target's bottom centre (a stack): the image is the
+    same as on a static support's, which the view marks as the support only when it is static."""
+    bottom = t[2] - t[5]
+    for b, r in zip(boxes, roles):
+        if r == NEIGHBOUR and abs(b[2] + b[5] - bottom) <= 0.005:
+            c, s = math.cos(b[6]), math.sin(b[6])
+            dx, dy = t[0] - b[0], t[1] - b[1]
+            if abs(c * dx + s * dy) <= b[3] and abs(-s * dx + c * dy) <= b[4]:
+                return True
+    return False
 
 
 def _cm(v) -> str:
