@@ -231,6 +231,8 @@ def test_same_seed_same_plan_while_another_core_is_busy():
 
 
 def test_a_result_decided_by_wall_time_says_so():
-    cfg = config.compose(["domain=unpack", "resolution=0.1", "checkers.motion.planning_time=1e-9"], registry())
+    # `state` tries plans whose transfers need a planned path (the default may need none at 0.1 m)
+    cfg = config.compose(["domain=unpack", "resolution=0.1", "generalisation=state",
+                          "checkers.motion.planning_time=1e-9"], registry())
     r = _solve.solve(cfg, registry())
     assert any("wall-clock limit" in n for n in r.notes), r.notes

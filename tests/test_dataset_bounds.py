@@ -115,8 +115,7 @@ def test_a_shard_of_another_dataset_is_refused(two, tmp_path):
     m["shards"][1]["sha256"] = ds.sha256(blob)
     _write_manifest(bad, m)
     assert "records no settings" in ds.verify(bad)[0]
-    for k in ("settings_sha256", "shapes"):
-        del m[k]
+    del m["settings_sha256"]        # as version 1 wrote it (its shapes kept: this sampler's body rows)
     m["format_version"] = 1
     _write_manifest(bad, m)
     problems = ds.verify(bad)
