@@ -20,7 +20,7 @@ run: $(STAMP)
 	$(BIN)/tampkit run +experiment=unpack_sweep
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -n 2 -q -rs   # -rs: say why a test was skipped (e.g. no browser)
+	$(BIN)/python -m pytest -n 2 -q -rs --durations=10   # -rs: why a test was skipped (e.g. no browser); the 10 slowest
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/task_planner.py

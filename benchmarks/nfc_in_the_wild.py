@@ -257,13 +257,20 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"labelled queries ({sum(d.after_failure)} after a failed step, {sum(d.labels)} feasible), "
               f"{d.unlabelled} unlabelled" + (f" [{d.note.rstrip('; ')}]" if d.note else ""), flush=True)
     for ckpt in checkpoints:
-        rows = []
-        total = Scores()
+        rows, used = [], []
+        total, total_used = Scores(), Scores()
         wrong = []
         for d in data:
             probs = probabilities(d, ckpt)
             s = score(d, [p > args.beta for p in probs])
-            s.abstained = sum(abstentions(d, ckpt))
+            passed = abstentions(d, ckpt)
+            s.abstained = sum(passed)
+            # what the checker tells the planner in a solve: an abstained query is passed on, "feasible"
+            u = score(d, [a or p > args.beta for p, a in zip(probs, passed)])
+            u.abstained = s.abstained
+            used.append((f"{d.pack} ({d.resolution:g} m)", u))
+            for k in ("n", "feasible", "correct", "false_feasible", "false_infeasible", "abstained"):
+                setattr(total_used, k, getattr(total_used, k) + getattr(u, k))
             wrong += [f"- {d.pack}: {_describe(q)}: motion {'feasible' if ok else 'infeasible'}, p = {p:.3f}"
                       + (f" ({why})" if why else "") + (" (after a failed step)" if late else "")
                       for q, ok, p, late, why in zip(d.queries, d.labels, probs, d.after_failure, d.reasons)
@@ -272,8 +279,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             for k in ("n", "feasible", "correct", "false_feasible", "false_infeasible", "abstained"):
                 setattr(total, k, getattr(total, k) + getattr(s, k))
         rows.append(("all", total))
+        used.append(("all", total_used))
         print()
-        print(table(rows, f"checkpoint: {ckpt or 'shipped'} (threshold {args.beta:g})"))
+        print(table(rows, f"checkpoint: {ckpt or 'shipped'} (threshold {args.beta:g}), the network alone"))
+        print()
+        print(table(used, f"checkpoint: {ckpt or 'shipped'}, as the `nfc` checker answers in a solve (abstained "
+                          "queries passed on as feasible)"))
         if args.errors and wrong:
             print()
             print("\n".join(wrong))

@@ -164,6 +164,9 @@ class Idtmp:
         self._soft_keys: set[tuple] = set()
         self._siblings: dict[tuple, list] = {}
         self._place_rejections: dict[tuple, int] = {}
+        self._spotty = False                   # the screen rejects places spot by spot: no more place batches
+        self._uncertain: dict[int, int] = {}   # uncertain screen rejections per ground action
+        self._refiner_decides: set[int] = set()  # ground actions the screens no longer judge
         self._task = task
         self._readmitted: set[tuple] = set()   # ... and once lifted: the refiner decides these alone
         self._screen_rejections = 0
@@ -225,9 +228,17 @@ class Idtmp:
                 else:
                     limits.mark("checking a plan's steps")
                     outcome = self._check(problem, pipeline, plan, cache, stats, self._screens_on, deadline)
-                    if isinstance(outcome, _Failure) and outcome.screened and self._in_doubt():
-                        # the screen has been wrong lately: the refiner checks this plan too
-                        outcome = self._audit_plan(problem, pipeline, plan, outcome, cache, stats, deadline, notes)
+                    if isinstance(outcome, _Failure) and outcome.screened:
+                        again = self._rejected_again(plan, outcome, pipeline)
+                        if again or self._in_doubt():
+                            # the screen keeps doubting the same step, or has been wrong lately: the
+                            # refiner checks this plan too; a step doubted again and again is the
+                            # refiner's to decide from then on (its lessons reach further)
+                            step = plan[outcome.index].index
+                            outcome = self._audit_plan(problem, pipeline, plan, outcome, cache, stats, deadline,
+                                                       notes)
+                            if again:
+                                self._refiner_decides.add(step)
                     if outcome is None:
                         reason = f"time limit reached while refining a plan at horizon {planner.k}"
                         break
@@ -320,6 +331,24 @@ class Idtmp:
         if geo:
             notes.append(f"dense replay rejected a plan: {geo[0]}")
         return not geo
+
+    def _rejected_again(self, plan: list[GroundAction], failure: _Failure, pipeline: FeasibilityPipeline) -> bool:
+        """Whether this uncertain rejection of a step is its 3rd, 9th, 27th, ... (then it is audited).
+
+        A screen unsure of a step (p(feasible) at least half its threshold) that rejects it plan
+        after plan, each time beside bodies moved elsewhere, is learned around one premise at a
+        time while the horizon still has plans; a confident rejection is never audited this way.
+        """
+        p = failure.result.probability
+        screen = next((c for c in pipeline.screens if c.name == failure.result.checker), None)
+        beta = float(getattr(screen, "beta", 0.5))
+        if p is None or p < beta / 2:
+            return False
+        index = plan[failure.index].index
+        n = self._uncertain[index] = self._uncertain.get(index, 0) + 1
+        while n % 3 == 0:
+            n //= 3
+        return n == 1 and self._uncertain[index] >= 3
 
     def _in_doubt(self) -> bool:
         """The audits have found the screens wrong too often to trust their rejections unchecked."""
@@ -424,7 +453,8 @@ class Idtmp:
                 state = iface.advance(q, state)
             for i, rejected in pipeline.screen_all(queries):
                 failure = _Failure(i, queries[i], rejected, atoms[i], screened=True, trace=atoms)
-                if self._key(plan, failure, iface) not in self._readmitted:
+                if (self._key(plan, failure, iface) not in self._readmitted
+                        and plan[i].index not in self._refiner_decides):
                     return failure
         stats.plans_refined += 1
         state = iface.initial_state()
@@ -505,7 +535,7 @@ class Idtmp:
         sibling query it answers in the same batch (the directions are outputs of one forward pass).
         Every sibling the screens reject is learned at once, as the failed step is, so the planner
         does not propose them one plan at a time. Places' siblings are scored from the second
-        rejection of the body's places in that direction on.
+        rejection of the body's places in that direction on, until a batch finds most accepted.
         """
         if (self.settings["generalisation"] == "plan" or iface is None or not pipeline.screens
                 or not self.settings["screen_siblings"]):
@@ -516,9 +546,10 @@ class Idtmp:
         kind, body, direction = iface.describe(action)
         if kind == "place":
             # a place has a sibling at every location: score them once the screen has rejected this
-            # body's places in this direction again (a single rejection is often all there is)
+            # body's places in this direction again (a single rejection is often all there is), and
+            # stop for good once a batch found most of them accepted (its rejections are spot by spot)
             seen = self._place_rejections[(body, direction)] = self._place_rejections.get((body, direction), 0) + 1
-            if seen < 2:
+            if seen < 2 or self._spotty:
                 return
         here = iface.location_of(action)
         q = failure.query
@@ -529,7 +560,10 @@ class Idtmp:
             sq = iface.query(a, q.state)
             if sq is not None:
                 siblings.append((a, sq))
-        for i, res in (pipeline.screen_all([sq for _, sq in siblings]) if siblings else []):
+        rejected = pipeline.screen_all([sq for _, sq in siblings]) if siblings else []
+        if kind == "place" and len(rejected) < len(siblings) / 2:
+            self._spotty = True
+        for i, res in rejected:
             a, sq = siblings[i]
             sib = _Failure(failure.index, sq, res, failure.atoms, screened=True, trace=failure.trace)
             key = self._key([*plan[:failure.index], a], sib, iface)
