@@ -167,6 +167,7 @@ class Idtmp:
         self._spotty = False                   # the screen rejects places spot by spot: no more place batches
         self._uncertain: dict[int, int] = {}   # uncertain screen rejections per ground action
         self._refiner_decides: set[int] = set()  # ground actions the screens no longer judge
+        self._uncertain_confirmed: set[int] = set()  # ... and those an audit found the screens right about
         self._task = task
         self._readmitted: set[tuple] = set()   # ... and once lifted: the refiner decides these alone
         self._screen_rejections = 0
@@ -232,13 +233,16 @@ class Idtmp:
                         again = self._rejected_again(plan, outcome, pipeline)
                         if again or self._in_doubt():
                             # the screen keeps doubting the same step, or has been wrong lately: the
-                            # refiner checks this plan too; a step doubted again and again is the
-                            # refiner's to decide from then on (its lessons reach further)
-                            step = plan[outcome.index].index
+                            # refiner checks this plan too; a doubted step it finds feasible is the
+                            # refiner's to decide from then on
+                            step, at = plan[outcome.index].index, outcome.index
                             outcome = self._audit_plan(problem, pipeline, plan, outcome, cache, stats, deadline,
                                                        notes)
-                            if again:
-                                self._refiner_decides.add(step)
+                            if again and outcome is not None:
+                                if isinstance(outcome, _Failure) and outcome.index == at:
+                                    self._uncertain_confirmed.add(step)    # the screen was right about it
+                                elif not isinstance(outcome, _Failure) or outcome.index > at:
+                                    self._refiner_decides.add(step)        # it was wrong: the refiner's now
                     if outcome is None:
                         reason = f"time limit reached while refining a plan at horizon {planner.k}"
                         break
@@ -337,14 +341,15 @@ class Idtmp:
 
         A screen unsure of a step (p(feasible) at least half its threshold) that rejects it plan
         after plan, each time beside bodies moved elsewhere, is learned around one premise at a
-        time while the horizon still has plans; a confident rejection is never audited this way.
+        time while the horizon still has plans; a confident rejection is never audited this way,
+        nor a step an audit has already found the screen right about.
         """
         p = failure.result.probability
         screen = next((c for c in pipeline.screens if c.name == failure.result.checker), None)
         beta = float(getattr(screen, "beta", 0.5))
-        if p is None or p < beta / 2:
-            return False
         index = plan[failure.index].index
+        if p is None or p < beta / 2 or index in self._uncertain_confirmed:
+            return False
         n = self._uncertain[index] = self._uncertain.get(index, 0) + 1
         while n % 3 == 0:
             n //= 3
