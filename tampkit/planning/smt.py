@@ -283,6 +283,15 @@ class SmtPlanner:
         spent (over_budget is then set and None returned). With a hint (a plan), only that plan
         is asked for: a quick check that it satisfies the constraints.
         """
+        t0, encode0 = time.perf_counter(), self.stats.encode_time
+        try:
+            return self._solve_at(k, deadline, at_most=at_most, budget=budget, hint=hint)
+        finally:
+            # the whole call (guards, the check, reading the model), less what it spent encoding steps
+            self.stats.solve_time += time.perf_counter() - t0 - (self.stats.encode_time - encode0)
+
+    def _solve_at(self, k: int, deadline: float | None, *, at_most: bool, budget: int | None,
+                  hint: Sequence[GroundAction] | None) -> list[GroundAction] | None:
         from pysmt.exceptions import SolverReturnedUnknownResultError
 
         self.timed_out = False
@@ -295,7 +304,7 @@ class SmtPlanner:
         ms = 0 if deadline is None else max(1, int((deadline - time.perf_counter()) * 1000))
         self.solver.z3.set("timeout", ms)         # 0: no limit
         self.solver.z3.set("rlimit", int(budget or 0))
-        t0 = time.perf_counter()
+
         try:
             with interrupts.cancellable(self.solver.z3.ctx.interrupt):   # SIGTERM ends the check at once
                 sat = self.solver.solve(assumptions)
@@ -315,7 +324,6 @@ class SmtPlanner:
                 self.stats.unknown_reason = str(reason)
             return None
         finally:
-            self.stats.solve_time += time.perf_counter() - t0
             self.stats.solver_calls += 1
         if not sat:
             return None

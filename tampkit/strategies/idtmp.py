@@ -261,9 +261,13 @@ class Idtmp:
                 if failure.screened:
                     self._screened_here.append((plan, failure))
                     self._learn_siblings(planner, plan, failure, iface, pipeline)
-                elif (why := stop_if_scene_forbids(planner, problem, plan, failure, notes)) is not None:
-                    reason = why          # a step that only static bodies block, and the goal needs it
-                    break
+                else:
+                    t_facts = time.perf_counter()
+                    why = stop_if_scene_forbids(planner, problem, plan, failure, notes)
+                    self._learn_time += time.perf_counter() - t_facts
+                    if why is not None:
+                        reason = why      # a step that only static bodies block, and the goal needs it
+                        break
                 if progress is not None:
                     progress({"plans_tried": stats.plans_tried, "horizon": planner.k,
                               "solver_calls": planner.stats.solver_calls,

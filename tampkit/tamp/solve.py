@@ -103,7 +103,11 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
         result, notes = _cut_short(exc, problem)
     finally:
         if pipeline is not None:      # after the alarm is off: closing is never cut short
+            t_close = time.perf_counter()
             pipeline.close()
+            closing = time.perf_counter() - t_close
+    if pipeline is not None:
+        result.stats.setup_time += closing     # set-up and closing of the checkers
     if pipeline is not None:
         result.checkers = {n: {"calls": c.calls, "rejected": c.rejected, "abstained": c.abstained,
                                "time": round(c.time, 6)} for n, c in pipeline.stats.items()}
