@@ -542,17 +542,9 @@ def _pack_folder(value: str, dataset: str, overwrite: bool) -> Path:
                              source=where)
         if not overwrite:
             raise InputError("holds a pack already; give a new folder, or --overwrite to replace it", source=where)
-    ancestor = p.absolute()
-    while not ancestor.exists():
-        ancestor = ancestor.parent
-    import tempfile
+    from tampkit.io import check_can_create
 
-    try:        # a real probe: permissions say nothing for root, or in /proc
-        fd, probe = tempfile.mkstemp(prefix=".tampkit-probe-", dir=str(ancestor))
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        raise InputError(f"cannot be written ({exc.strerror or exc})", source=where) from None
+    check_can_create(p / "probe", where)      # the pack folder itself, or the nearest folder above it
     return p
 
 

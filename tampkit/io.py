@@ -35,6 +35,23 @@ def write_atomic(path: str | Path, data: str | bytes) -> Path:
     return path
 
 
+def check_can_create(path: str | Path, source: str) -> None:
+    """InputError (naming source) unless a file or folder can be created at path.
+
+    The nearest existing folder above it decides, by a real probe: permission bits say nothing for
+    root, or in /proc.
+    """
+    ancestor = Path(path).absolute().parent
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".tampkit-probe-", dir=str(ancestor))
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise InputError(f"cannot be written ({exc.strerror or exc})", source=source) from None
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)

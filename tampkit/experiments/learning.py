@@ -19,7 +19,6 @@ import datetime
 import io
 import math
 import os
-import tempfile
 import time
 from pathlib import Path
 
@@ -28,7 +27,7 @@ import numpy as np
 from tampkit.config import plain
 from tampkit.errors import InputError
 from tampkit.experiments import ExperimentSpec, RunContext
-from tampkit.io import write_atomic, write_json
+from tampkit.io import check_can_create, write_atomic, write_json
 
 QUICK_EPOCHS = 2
 MAX_PARAMETERS = 50_000_000      # Adam keeps three copies of each weight beside it, all in memory
@@ -88,15 +87,7 @@ def checkpoint_path(ctx: RunContext, settings: dict, arch, data_path: Path) -> P
         raise InputError("is a folder; give a file name", source=key)
     if out.exists() and out.suffix != ".safetensors":
         raise InputError("exists and is not a checkpoint (.safetensors): it would be overwritten", source=key)
-    ancestor = out.absolute().parent
-    while not ancestor.exists():
-        ancestor = ancestor.parent
-    try:        # a real probe: permissions say nothing for root, or in /proc
-        fd, probe = tempfile.mkstemp(prefix=".tampkit-probe-", dir=str(ancestor))
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        raise InputError(f"cannot be written ({exc.strerror or exc})", source=key) from None
+    check_can_create(out, key)
     if out.exists() and not os.access(out, os.W_OK):
         raise InputError("cannot be written (permission denied)", source=key)
     return out
