@@ -373,16 +373,16 @@ def test_learning_settings_from_the_command_line(two, tmp_path, tampkit_cli):
     # too few scenes for a batch, or none to validate: known before any dataset is made or read
     from types import SimpleNamespace
 
-    from tampkit.experiments.learning import _check_split
+    from tampkit.experiments.learning import check_split
 
     ctx = SimpleNamespace(cfg=SimpleNamespace(dataset=SimpleNamespace(size=1000), quick=False))
     for settings, key in (({"batch_size": 10 ** 6, "split": 0.9}, "train.batch_size"),
                           ({"batch_size": 2, "split": 0.9999}, "train.split")):
         with pytest.raises(InputError, match=key):
-            _check_split(ctx, settings, two[7][0])            # 8 scenes (its manifest), not dataset.size
-    _check_split(ctx, {"batch_size": 2, "split": 0.5}, two[7][0])
+            check_split(ctx, settings, two[7][0])            # 8 scenes (its manifest), not dataset.size
+    check_split(ctx, {"batch_size": 2, "split": 0.5}, two[7][0])
     with pytest.raises(InputError, match="train.batch_size"):
-        _check_split(ctx, {"batch_size": 1000, "split": 0.9}, tmp_path / "absent")   # 900 of dataset.size 1000
+        check_split(ctx, {"batch_size": 1000, "split": 0.9}, tmp_path / "absent")   # 900 of dataset.size 1000
 
 
 def test_a_diverged_training_writes_no_nan(two, tmp_path, tampkit_cli):

@@ -93,8 +93,8 @@ def checkpoint_path(ctx: RunContext, settings: dict, arch, data_path: Path) -> P
     return out
 
 
-def _dataset(ctx: RunContext):
-    """The dataset the settings name, generated first when absent; verified."""
+def open_dataset(ctx: RunContext):
+    """The dataset the settings name (dataset.*), generated first when absent; verified."""
     from tampkit.experiments.datasets import dataset_path, make_dataset
     from tampkit.feasibility.dataset import FeasibilityDataset
 
@@ -121,14 +121,11 @@ def _card_data(data) -> dict:
 def run_train(ctx: RunContext) -> int:
     """Train a network on the dataset; write the checkpoint, its card, curves and metrics."""
     from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from tampkit import __version__
     from tampkit.feasibility.checkpoint import write_checkpoint
-    from tampkit.feasibility.domain import trained_domain
     from tampkit.feasibility.evaluation import degenerate, metrics, predict, training_figure
     from tampkit.feasibility.models import parameter_count
-    from tampkit.feasibility.training import check_settings, train
+    from tampkit.feasibility.training import check_settings
 
     from tampkit.experiments.datasets import dataset_path
 
@@ -139,67 +136,22 @@ def run_train(ctx: RunContext) -> int:
     if cfg.quick:
         tsettings["epochs"] = min(int(tsettings["epochs"]), QUICK_EPOCHS)
     out = checkpoint_path(ctx, settings, arch, dataset_path(ctx))     # before any work
-    _check_split(ctx, tsettings, dataset_path(ctx))
-    data = _dataset(ctx)
+    check_split(ctx, tsettings, dataset_path(ctx))
+    data = open_dataset(ctx)
     console = Console(stderr=True)
-    console.print(f"training {arch.name} ({arch.image.name} image {arch.image.pixels[0]} x {arch.image.pixels[1]}) "
-                  f"on {data.path}: {len(data)} scenes")
-    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                  TextColumn("{task.fields[info]}"), TimeElapsedColumn(), console=console) as bar:
-        task = bar.add_task("epoch 1", total=None, info="")
-
-        rows: list[dict] = []
-
-        def progress(ev: dict) -> None:
-            # a diverged training is stopped at once: nothing it makes could be used
-            for what, k in (("training loss", "loss"), ("training loss", "train_loss"), ("validation loss", "val_loss")):
-                if k in ev and not math.isfinite(ev[k]):
-                    raise TrainingDiverged(ev["epoch"], what, ev[k], None if ev.get("done") else ev.get("batch"))
-            if ev.get("done"):
-                rows.append({k: v for k, v in ev.items() if k not in ("done", "best_epoch")})
-                line = (f"epoch {ev['epoch']:3d}: train loss {ev['train_loss']:.4f}, validation loss "
-                        f"{ev['val_loss']:.4f}, accuracy {100 * ev['val_accuracy']:.2f} %, false feasible "
-                        f"{100 * ev['val_false_feasible_rate']:.2f} %, false infeasible "
-                        f"{100 * ev['val_false_infeasible_rate']:.2f} % ({ev['seconds']:.1f} s)")
-                bar.console.print(line, soft_wrap=True)
-                return
-            bar.update(task, description=f"epoch {ev['epoch']}", completed=ev["batch"], total=ev["batches"],
-                       info=f"loss {ev['loss']:.4f}")
-
-        try:
-            result = train(data, arch, tsettings, progress)
-        except TrainingDiverged as exc:
-            return _diverged(ctx, exc, rows, tsettings, out, console)
+    rows: list[dict] = []
+    try:
+        result = train_with_progress(data, arch, tsettings, console, rows)
+    except TrainingDiverged as exc:
+        return _diverged(ctx, exc, rows, tsettings, out, console)
     model = result.model
     probs = predict(model, data, result.val_index, arch)
     val = metrics(probs, data.arrays["feasible"][result.val_index], 0.5)
     bad = degenerate(probs, data.arrays["feasible"][result.val_index], 0.5)
-    domain = trained_domain(data.arrays["boxes"][result.train_index], data.arrays["roles"][result.train_index],
-                            data.setup.robot.base_pose.position, max(arch.image.size))
-    card = {**_card_data(data),
-            "command": _command(),
-            "training": {**{k: tsettings[k] for k in ("batch_size", "lr", "split", "seed", "patience", "epochs",
-                                                      "lr_decay", "lr_patience", "augment", "threads")},
-                         "pos_weight": [round(w, 4) for w in result.pos_weight],
-                         **({"init": str(tsettings["init"]), "init_sha256": _sha256_file(tsettings["init"])}
-                            if tsettings.get("init") else {}),
-                         "epochs_run": len(result.history), "best_epoch": result.best_epoch,
-                         "seconds": round(result.seconds, 2),
-                         "seconds_per_10k_per_epoch": round(result.seconds_per_10k_per_epoch, 3),
-                         "train_scenes": int(len(result.train_index)), "validation_scenes": int(len(result.val_index))},
-            "metrics": {"validation": {**val, "dataset": str(data.path)}},
-            "trained_domain": domain.to_json(),
-            **({"degenerate": bad} if bad else {}),
-            "tampkit_version": __version__,
-            "created": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
-    card = finite(card)
+    card = model_card(data, arch, tsettings, result, val, bad)
     write_checkpoint(out, model, card)
     training_figure(result.history, f"{arch.name} on {data.path}", ctx.out_dir / "training.png")
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(result.history[0]))
-    w.writeheader()
-    w.writerows(result.history)
-    write_atomic(ctx.out_dir / "history.csv", buf.getvalue())
+    write_history(ctx.out_dir / "history.csv", result.history)
     write_json(ctx.out_dir / "metrics.json", finite({**_flat(val), "diverged": False, "split": "validation",
                                                      "checkpoint": str(out), "degenerate": bad}))
     o = val["overall"]
@@ -219,7 +171,76 @@ def run_train(ctx: RunContext) -> int:
     return 0
 
 
-def _check_split(ctx: RunContext, settings: dict, path: Path) -> None:
+def train_with_progress(data, arch, tsettings: dict, console, rows: list[dict] | None = None):
+    """train() with a progress bar and a line per epoch on console; rows gets each finished epoch's record.
+
+    Raises TrainingDiverged as soon as a loss stops being a finite number."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from tampkit.feasibility.training import train
+
+    rows = rows if rows is not None else []
+    console.print(f"training {arch.name} ({arch.image.name} image {arch.image.pixels[0]} x {arch.image.pixels[1]}) "
+                  f"on {data.path}: {len(data)} scenes")
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TextColumn("{task.fields[info]}"), TimeElapsedColumn(), console=console) as bar:
+        task = bar.add_task("epoch 1", total=None, info="")
+
+        def progress(ev: dict) -> None:
+            # a diverged training is stopped at once: nothing it makes could be used
+            for what, k in (("training loss", "loss"), ("training loss", "train_loss"), ("validation loss", "val_loss")):
+                if k in ev and not math.isfinite(ev[k]):
+                    raise TrainingDiverged(ev["epoch"], what, ev[k], None if ev.get("done") else ev.get("batch"))
+            if ev.get("done"):
+                rows.append({k: v for k, v in ev.items() if k not in ("done", "best_epoch")})
+                line = (f"{arch.name} epoch {ev['epoch']:3d}: train loss {ev['train_loss']:.4f}, validation loss "
+                        f"{ev['val_loss']:.4f}, accuracy {100 * ev['val_accuracy']:.2f} %, false feasible "
+                        f"{100 * ev['val_false_feasible_rate']:.2f} %, false infeasible "
+                        f"{100 * ev['val_false_infeasible_rate']:.2f} % ({ev['seconds']:.1f} s)")
+                bar.console.print(line, soft_wrap=True)
+                return
+            bar.update(task, description=f"{arch.name} epoch {ev['epoch']}", completed=ev["batch"],
+                       total=ev["batches"], info=f"loss {ev['loss']:.4f}")
+
+        return train(data, arch, tsettings, progress)
+
+
+def model_card(data, arch, tsettings: dict, result, val: dict, bad: str) -> dict:
+    """The model card of a network trained on data (what write_checkpoint stores beside its tensors)."""
+    from tampkit import __version__
+    from tampkit.feasibility.domain import trained_domain
+
+    domain = trained_domain(data.arrays["boxes"][result.train_index], data.arrays["roles"][result.train_index],
+                            data.setup.robot.base_pose.position, max(arch.image.size))
+    card = {**_card_data(data),
+            "command": _command(),
+            "training": {**{k: tsettings[k] for k in ("batch_size", "lr", "split", "seed", "patience", "epochs",
+                                                      "lr_decay", "lr_patience", "augment", "threads")},
+                         "pos_weight": [round(w, 4) for w in result.pos_weight],
+                         **({"init": str(tsettings["init"]), "init_sha256": _sha256_file(tsettings["init"])}
+                            if tsettings.get("init") else {}),
+                         "epochs_run": len(result.history), "best_epoch": result.best_epoch,
+                         "seconds": round(result.seconds, 2),
+                         "seconds_per_10k_per_epoch": round(result.seconds_per_10k_per_epoch, 3),
+                         "train_scenes": int(len(result.train_index)), "validation_scenes": int(len(result.val_index))},
+            "metrics": {"validation": {**val, "dataset": str(data.path)}},
+            "trained_domain": domain.to_json(),
+            **({"degenerate": bad} if bad else {}),
+            "tampkit_version": __version__,
+            "created": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
+    return finite(card)
+
+
+def write_history(path: Path, history: list[dict]) -> None:
+    """The per-epoch records of a training as CSV (atomically)."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(history[0]))
+    w.writeheader()
+    w.writerows(finite(history))
+    write_atomic(path, buf.getvalue())
+
+
+def check_split(ctx: RunContext, settings: dict, path: Path) -> None:
     """Enough scenes for one batch and a validation split, known before a dataset is made or loaded."""
     from tampkit.experiments.datasets import QUICK_SIZE
     from tampkit.feasibility.dataset import read_manifest
@@ -294,7 +315,7 @@ def run_evaluate(ctx: RunContext) -> int:
     settings = checker_settings(name, (plain(cfg.checkers) or {}).get(name, {}))
     key = f"checkers.{name}.checkpoint"
     ckpt = load_checkpoint(resolve_checkpoint(name, settings["checkpoint"]), key=key)
-    data = _dataset(ctx)
+    data = open_dataset(ctx)
     want = (ckpt.card.get("robot") or {}).get("urdf_sha256")
     if want and urdf_sha256(data.setup.robot.urdf) != want:
         raise InputError(f"the dataset's robot is not the one checkpoint {ckpt.path} was trained for", source=key)

@@ -228,7 +228,7 @@ def card_markdown(card: dict[str, Any], name: str) -> str:
             lines += [f"## Metrics ({title}, threshold {block.get('threshold', 0.5)})", "",
                       f"- accuracy {100 * o['accuracy']:.2f} %, false feasible {100 * o['false_feasible_rate']:.2f} %, "
                       f"false infeasible {100 * o['false_infeasible_rate']:.2f} % (fractions of all samples), "
-                      f"ROC AUC {o.get('roc_auc', float('nan')):.4f}",
+                      f"ROC AUC {_auc(o.get('roc_auc'))}",
                       f"- samples: {o.get('samples')} (scene, direction) pairs" +
                       (f", dataset {block.get('dataset')}" if block.get("dataset") else "") +
                       (f", seed {block.get('dataset_seed')}" if block.get("dataset_seed") is not None else ""),
@@ -251,6 +251,11 @@ def card_markdown(card: dict[str, Any], name: str) -> str:
                   f"{'yes' if d.get('unsupported') else 'no'}; {d['scenes']} training scenes", ""]
     lines += [f"tampkit {card.get('tampkit_version')}, {card.get('created', '')}", ""]
     return "\n".join(lines)
+
+
+def _auc(v) -> str:
+    """A ROC AUC for people: none where the samples hold one class only (JSON's null, or nan)."""
+    return f"{v:.4f}" if isinstance(v, (int, float)) and math.isfinite(v) else "undefined (one class only)"
 
 
 def _fmt(v) -> str:

@@ -158,6 +158,7 @@ class TrainResult:
     val_index: np.ndarray | None = None
     seconds: float = 0.0
     seconds_per_10k_per_epoch: float = 0.0
+    cpu_seconds_per_10k_per_epoch: float = 0.0    # CPU time of this process over the training passes
 
 
 def train(data: FeasibilityDataset, arch: Architecture, settings: Mapping[str, Any],
@@ -192,12 +193,12 @@ def train(data: FeasibilityDataset, arch: Architecture, settings: Mapping[str, A
     best, best_state, best_epoch, wait = math.inf, None, 0, 0
     history: list[dict] = []
     t_start = time.perf_counter()
-    train_seconds = 0.0
+    train_seconds = train_cpu = 0.0
     for epoch in range(1, int(s["epochs"]) + 1):
         model.train()
         order = rng.permutation(train_idx)
         sym = rng.integers(0, 8, len(order)) if augment else None
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         total = 0.0
         for b in range(batches):
             idx = order[b * bs:(b + 1) * bs]
@@ -211,6 +212,7 @@ def train(data: FeasibilityDataset, arch: Architecture, settings: Mapping[str, A
                 progress({"epoch": epoch, "batch": b + 1, "batches": batches, "loss": total / (b * bs + len(idx))})
         epoch_seconds = time.perf_counter() - t0
         train_seconds += epoch_seconds
+        train_cpu += time.process_time() - c0
         model.eval()
         logits = predict(model, data, val_idx, arch, base, logits=True)
         val_labels = labels[val_idx].astype(np.float32)
@@ -236,5 +238,6 @@ def train(data: FeasibilityDataset, arch: Architecture, settings: Mapping[str, A
     assert best_state is not None
     model.load_state_dict(best_state)
     model.eval()
-    per10k = train_seconds / len(history) / (len(train_idx) / 1e4)
-    return TrainResult(model, history, best_epoch, weights, train_idx, val_idx, time.perf_counter() - t_start, per10k)
+    per10k = 1e4 / len(history) / len(train_idx)
+    return TrainResult(model, history, best_epoch, weights, train_idx, val_idx, time.perf_counter() - t_start,
+                       train_seconds * per10k, train_cpu * per10k)
