@@ -478,13 +478,17 @@ def cmd_run(argv: list[str]) -> int:
 
 
 def cmd_report(argv: list[str]) -> int:
-    """tampkit report RUN_DIR."""
-    from tampkit.experiments.report import rebuild
+    """tampkit report RUN_DIR: the report of the experiment that made the folder (the sweep's by default)."""
+    from tampkit.experiments.report import rebuild, runner_of
+    from tampkit.plugins.manager import registry
 
     pos, _, _ = _split(argv, COMMANDS["report"])
     if len(pos) != 1:
         raise InputError(f"usage: tampkit {COMMANDS['report'].synopsis}", source="command line")
-    for p in rebuild(pos[0]):
+    runner = runner_of(pos[0])
+    known = registry().experiments.get(runner) if runner else None
+    build = getattr(known.spec, "report", None) if known is not None else None
+    for p in (build or rebuild)(pos[0]):
         print(p)
     return 0
 

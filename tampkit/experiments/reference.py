@@ -19,3 +19,14 @@ def authors_here(resolution: float):
         if abs(step - resolution) < 1e-9:
             return row
     return None
+
+
+# The paper's Table I (NFC on a 0.5 x 0.5 m window; DVH on 0.8 x 0.6 m and 1.6 x 1.2 m desktops) and, for
+# the NFC, the held-out rates its text gives (threshold 0.5). None: the paper gives no figure.
+# model -> (pixels, RAM GB per 10k samples, query ms, parameters, training s per 10k samples,
+#           accuracy, false feasible, false infeasible)
+PAPER_TABLE_I = {
+    "nfc": ((100, 100), 0.19, 0.038, 28_601, 3.0, 0.936, 0.0365, 0.0274),
+    "dvh": ((160, 120), 0.36, 0.045, 42_201, 5.2, None, None, None),
+    "dvh_wide": ((320, 240), 1.43, 0.092, 134_201, 22.5, None, None, None),
+}

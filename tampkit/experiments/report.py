@@ -129,6 +129,33 @@ def plot_sweep(rows: list[dict], path: Path, title: str) -> Path:
     return write_atomic(path, buf.getvalue())
 
 
+def runner_of(run_dir: str | Path) -> str | None:
+    """The experiment runner whose results a run folder holds (settings.json, else config.yaml), or None.
+
+    `tampkit report` hands the folder to that runner's own report when it has one (ExperimentSpec.report).
+    """
+    import json
+
+    from omegaconf import OmegaConf
+
+    run_dir = Path(run_dir)
+    try:
+        doc = json.loads((run_dir / "settings.json").read_text(encoding="utf-8"))
+        values = doc.get("settings") if isinstance(doc, dict) else None
+        if isinstance(values, dict):
+            runner = values.get("experiment.runner") or values.get("experiment.name")
+            return str(runner) if runner else None
+    except (OSError, ValueError):
+        pass
+    try:
+        cfg = OmegaConf.load(run_dir / "config.yaml")
+        exp = cfg.get("experiment") if hasattr(cfg, "get") else None
+        runner = (exp.get("runner") or exp.get("name")) if exp is not None else None
+        return str(runner) if runner else None
+    except Exception:            # no config.yaml, or not one: the plain report decides what the folder is
+        return None
+
+
 def rebuild(run_dir: str | Path) -> list[Path]:
     """Write summary.md (and sweep.png when several resolutions were run) from results.csv."""
     from tampkit.experiments.results import read_rows

@@ -40,6 +40,6 @@ def tampkit_register_domains() -> list:
 @hookimpl
 def tampkit_register_experiments() -> list:
     """The experiment runners (conf/experiment/*.yaml select them with experiment.runner)."""
-    from tampkit.experiments import datasets, learning, sweep
+    from tampkit.experiments import datasets, learning, nfc_vs_dvh, sweep
 
-    return [*sweep.SPECS, *datasets.SPECS, *learning.SPECS]
+    return [*sweep.SPECS, *datasets.SPECS, *learning.SPECS, *nfc_vs_dvh.SPECS]

@@ -1,0 +1,35 @@
+# @package _global_
+# The paper's Table I: the NFC and both DVH sizes (0.8 x 0.6 m at 160 x 120, 1.6 x 1.2 m at 320 x 240)
+# trained with the same settings on the same dataset and evaluated on the same held-out set; writes
+# results.csv (a row per model), summary.md (tampkit's figures beside the paper's), nfc_vs_dvh.png and
+# models/NAME.safetensors with their cards. docs/learned.md explains it.
+#   tampkit run +experiment=nfc_vs_dvh                       (datasets made in the run folder first)
+#   tampkit run +experiment=nfc_vs_dvh dataset.path=data/train experiment.held_out.path=data/test
+#   tampkit run +experiment=nfc_vs_dvh quick=true            (40 + 20 scenes, 1 epoch: a smoke test)
+dataset:
+  size: 6000                # the training set (dataset.path: where; generated there when absent)
+  seed: 21
+train:                      # every model gets these: the shipped NFC's settings (conf/experiment/train_nfc.yaml)
+  pos_weight: 1.5
+  augment: symmetry
+  epochs: 12
+  patience: 4
+  model:
+    hidden: [128, 128, 128, 128]
+experiment:
+  name: nfc_vs_dvh
+  runner: nfc_vs_dvh
+  models: [nfc, dvh, dvh_wide]
+  held_out:                 # the held-out set: the training set's sampler with its own seed
+    path: null              # default: held_out/ in the run folder (generated when absent)
+    size: 1500
+    seed: 22
+  shipped: true             # also a row for the NFC that ships with tampkit, on the same held-out set
+  query:                    # query-time measurement (numpy forward pass, one thread, CPU seconds)
+    batch: 256              # actions per forward pass for the batched figure
+    repeats: 7              # the median of this many measurements
+    singles: 32             # actions asked one at a time per single-query measurement
+  quick:                    # what quick=true keeps
+    size: 40
+    held_out_size: 20
+    epochs: 1
