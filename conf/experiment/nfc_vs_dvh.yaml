@@ -7,12 +7,12 @@
 #   tampkit run +experiment=nfc_vs_dvh dataset.path=data/train experiment.held_out.path=data/test
 #   tampkit run +experiment=nfc_vs_dvh quick=true            (40 + 20 scenes, 1 epoch: a smoke test)
 dataset:
-  size: 6000                # the training set (dataset.path: where; generated there when absent)
+  size: 2000                # the training set (dataset.path: where; generated there when absent)
   seed: 21
 train:                      # every model gets these: the shipped NFC's settings (conf/experiment/train_nfc.yaml)
   pos_weight: 1.5
   augment: symmetry
-  epochs: 12
+  epochs: 20
   patience: 4
   model:
     hidden: [128, 128, 128, 128]
@@ -22,7 +22,7 @@ experiment:
   models: [nfc, dvh, dvh_wide]
   held_out:                 # the held-out set: the training set's sampler with its own seed
     path: null              # default: held_out/ in the run folder (generated when absent)
-    size: 1500
+    size: 600
     seed: 22
   shipped: true             # also a row for the NFC that ships with tampkit, on the same held-out set
   query:                    # query-time measurement (numpy forward pass, one thread, CPU seconds)
