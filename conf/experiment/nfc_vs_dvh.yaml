@@ -9,13 +9,13 @@
 dataset:
   size: 2000                # the training set (dataset.path: where; generated there when absent)
   seed: 21
-train:                      # every model gets these: the shipped NFC's settings (conf/experiment/train_nfc.yaml)
-  pos_weight: 1.5
-  augment: symmetry
-  epochs: 20
-  patience: 4
+train:                      # every model gets these: the paper's networks and loss weights, with symmetry
+  pos_weight: balance       # augmentation (docs/learned.md); the shipped NFC's recipe (train_nfc.yaml) is
+  augment: symmetry         # pos_weight=1.5 'train.model.hidden=[128,128,128,128]'
+  epochs: 8
+  patience: 3
   model:
-    hidden: [128, 128, 128, 128]
+    hidden: [50, 50, 50, 50]
 experiment:
   name: nfc_vs_dvh
   runner: nfc_vs_dvh

@@ -212,6 +212,8 @@ def run_nfc_vs_dvh(ctx: RunContext) -> int:
         if row["status"] != "ok":
             code = 1
         rows.append(row)
+        # the models' order, whatever order a resume made them in
+        rows.sort(key=lambda r: wanted.index(r["model"]) if r["model"] in wanted else len(wanted))
         write_rows(results, rows)
     for p in rebuild(ctx.out_dir):
         console.print(f"wrote {p}", soft_wrap=True)
