@@ -1,6 +1,6 @@
 # @package _global_
-# The paper's Table I: the NFC and both DVH sizes (0.8 x 0.6 m at 160 x 120, 1.6 x 1.2 m at 320 x 240)
-# trained with the same settings on the same dataset and evaluated on the same held-out set; writes
+# The paper's Table I: the NFC and both DVH sizes trained and evaluated on the same datasets.
+# The DVH's desktop images: 0.8 x 0.6 m at 160 x 120 and 1.6 x 1.2 m at 320 x 240. Writes
 # results.csv (a row per model), summary.md (tampkit's figures beside the paper's), nfc_vs_dvh.png and
 # models/NAME.safetensors with their cards. docs/learned.md explains it.
 #   tampkit run +experiment=nfc_vs_dvh                       (datasets made in the run folder first)
@@ -12,8 +12,8 @@ dataset:
 train:                      # every model gets these: the paper's networks and loss weights, with symmetry
   pos_weight: balance       # augmentation (docs/learned.md); the shipped NFC's recipe (train_nfc.yaml) is
   augment: symmetry         # pos_weight=1.5 'train.model.hidden=[128,128,128,128]'
-  epochs: 8
-  patience: 3
+  epochs: 20
+  patience: 5
   model:
     hidden: [50, 50, 50, 50]
 experiment:
