@@ -463,6 +463,14 @@ def accuracy_difference(a, b, draws: int = 2000, seed: int = 0) -> tuple[float, 
     return float(d.mean() / per), float(lo), float(hi)
 
 
+def _training_key(nfc: dict, others: list[dict]) -> str:
+    """The training-time column to compare: CPU seconds where every model has them (the machine's load
+    inflates wall time unevenly between models trained one after the other), else wall seconds."""
+    cpu = "train_cpu_s_per_10k_epoch"
+    have = all(isinstance(r.get(cpu), (int, float)) and not isinstance(r.get(cpu), bool) for r in (nfc, *others))
+    return cpu if have else "train_s_per_10k_epoch"
+
+
 def summary_markdown(rows: list[dict], run_dir: Path) -> str:
     """Table I: tampkit's measured figures per model beside the paper's, costs relative to the NFC, the verdict."""
     from tampkit.experiments.reference import PAPER_TABLE_I
@@ -522,8 +530,11 @@ def summary_markdown(rows: list[dict], run_dir: Path) -> str:
     if nfc and others:
         lines += ["", "Costs relative to the NFC (tampkit / the paper):", "",
                   "| | " + " | ".join(_label(r) for r in others) + " |", "|---|" + "---|" * len(others)]
+        train_key = _training_key(nfc, others)
         for title, key, idx in (("RAM per sample", "ram_gib_per_10k", 1), ("query time, batched", "query_ms_batched", 2),
-                                ("parameters", "parameters", 3), ("training time per sample", "train_s_per_10k_epoch", 4)):
+                                ("parameters", "parameters", 3),
+                                (f"training time per sample ({'CPU' if train_key.startswith('train_cpu') else 'wall'})",
+                                 train_key, 4)):
             cells = []
             for r in others:
                 p, q = PAPER_TABLE_I.get(str(r["model"])), PAPER_TABLE_I["nfc"]
@@ -535,14 +546,15 @@ def summary_markdown(rows: list[dict], run_dir: Path) -> str:
         pn = _predictions(run_dir, "nfc")
         for r in others:
             diff = 100 * (nfc["accuracy"] - r["accuracy"])
-            verdict = "at least as accurate" if diff >= 0 else "less accurate"
+            verdict = "the NFC at least as accurate" if diff >= 0 else "the NFC less accurate"
             text = f"- {_label(nfc)} against {_label(r)}: {diff:+.2f} points ({verdict})"
             po = _predictions(run_dir, str(r["model"]))
             if pn is not None and po is not None and pn[1].shape == po[1].shape and (pn[1] == po[1]).all():
                 d, lo, hi = accuracy_difference(pn, po)
-                sign = ("the difference is within the noise of this held-out set" if lo <= 0 <= hi else
-                        "the interval excludes no difference")
+                sign = ("within the noise of this held-out set" if lo <= 0 <= hi else
+                        "the NFC more accurate beyond that noise" if lo > 0 else "the DVH more accurate beyond that noise")
                 text += f"; 95 % interval {100 * lo:+.2f} to {100 * hi:+.2f} points: {sign}"
+            text += f"; ROC AUC {_num(nfc['roc_auc'], '{:.4f}')} against {_num(r['roc_auc'], '{:.4f}')}"
             lines.append(text + ".")
     from tampkit.feasibility.architecture import ARCHITECTURES
     from tampkit.feasibility.costs import parameters
@@ -606,6 +618,7 @@ def figure(rows: list[dict], run_dir: Path, path: Path) -> Path:
     for k, r in enumerate(ok):
         ax[1].text(k, max(ff[k], fi[k]) * 1.02 + 0.05, f"{100 * r['accuracy']:.1f} %", ha="center", fontsize=8)
     ax[1].text(len(ok), max(ff[-1], fi[-1]) * 1.02 + 0.05, f"{100 * paper[5]:.1f} %", ha="center", fontsize=8)
+    ax[1].set_ylim(0, 1.12 * max(ff + fi))
     ax[1].set_xticks(x, names, rotation=15, fontsize=8)
     ax[1].set_ylabel("% of held-out samples (accuracy above each pair)")
     ax[1].set_title(f"errors at threshold {THRESHOLD:g}")
@@ -614,7 +627,8 @@ def figure(rows: list[dict], run_dir: Path, path: Path) -> Path:
     others = [r for r in ok if r.get("trained_here") and r["model"] != "nfc"]
     if nfc and others:
         keys = [("RAM", "ram_gib_per_10k", 1), ("query", "query_ms_batched", 2), ("parameters", "parameters", 3),
-                ("training", "train_s_per_10k_epoch", 4)]
+                ("training (CPU)" if _training_key(nfc, others).startswith("train_cpu") else "training (wall)",
+                 _training_key(nfc, others), 4)]
         bw = 0.8 / (2 * len(others))
         for j, r in enumerate(others):
             p = PAPER_TABLE_I.get(str(r["model"]))
@@ -627,13 +641,17 @@ def figure(rows: list[dict], run_dir: Path, path: Path) -> Path:
         ax[2].axhline(1.0, color="grey", lw=0.8)
         ax[2].set_xticks(np.arange(len(keys)), [k[0] for k in keys])
         ax[2].set_yscale("log")
-        from matplotlib.ticker import FuncFormatter, NullFormatter
+        from matplotlib.ticker import NullFormatter, NullLocator
 
-        ax[2].yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}x"))
+        top = max([b.get_height() for b in ax[2].patches if np.isfinite(b.get_height())] + [1.0])
+        ticks = [t for t in (0.5, 1, 2, 4, 8, 16, 32, 64) if t <= 1.5 * top]
+        ax[2].set_ylim(min(0.8, 0.8 * min(b.get_height() for b in ax[2].patches)), 3.5 * top)   # room for the legend
+        ax[2].yaxis.set_minor_locator(NullLocator())
         ax[2].yaxis.set_minor_formatter(NullFormatter())
+        ax[2].set_yticks(ticks, [f"{t:g}x" for t in ticks])
         ax[2].set_ylabel("cost relative to the NFC (x)")
         ax[2].set_title("costs relative to the NFC")
-        ax[2].legend(fontsize=7)
+        ax[2].legend(fontsize=7, loc="upper left", ncol=2)
     else:
         ax[2].set_axis_off()
     fig.suptitle("nfc_vs_dvh: Table I measured", fontsize=11)
