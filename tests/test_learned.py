@@ -144,8 +144,8 @@ def test_corrupt_and_mismatched_checkpoints(tiny, tmp_path, tampkit_cli):
     # an NFC checkpoint is not a DVH one
     with pytest.raises(InputError, match="centred on"):
         learned.LearnedChecker("dvh", CheckerContext(scene, {"checkpoint": str(tiny)}, 0))
-    with pytest.raises(InputError, match="checkers.dvh.checkpoint"):
-        learned.LearnedChecker("dvh", CheckerContext(scene, {}, 0))
+    shipped_dvh = learned.LearnedChecker("dvh", CheckerContext(scene, {}, 0))     # the shipped DVH
+    assert shipped_dvh.ckpt.arch.image.name == "desk" and shipped_dvh.ckpt.path.endswith("dvh.safetensors")
     with pytest.raises(InputError, match="checkers.nfc.beta"):
         learned.LearnedChecker("nfc", CheckerContext(scene, {"checkpoint": str(tiny), "beta": 2}, 0))
 

@@ -18,7 +18,7 @@ the floor) is refused unless `allow_degenerate` is set.
 
 Settings: `checkers.nfc.checkpoint` (default: the NFC shipped with tampkit), `checkers.nfc.beta`,
 `checkers.nfc.threads`, `checkers.nfc.abstain`, `checkers.nfc.allow_degenerate`; the same for `dvh`
-(no DVH checkpoint ships: train one with `tampkit run +experiment=train_dvh` and pass its path).
+(default: the 0.8 x 0.6 m DVH of the nfc_vs_dvh experiment; `tampkit run +experiment=train_dvh` trains others).
 """
 
 from __future__ import annotations
@@ -36,7 +36,8 @@ from tampkit.feasibility.protocol import CheckerContext, CheckerSpec, Feasibilit
 from tampkit.world.scene import DIRECTIONS
 
 CHECKPOINTS = Path(__file__).resolve().parent / "checkpoints"
-SHIPPED = {"nfc": CHECKPOINTS / "nfc.safetensors"}
+# the DVH: Table I's 0.8 x 0.6 m baseline (checkpoints/dvh.md); dvh_wide.safetensors beside it is the 1.6 x 1.2 m one
+SHIPPED = {"nfc": CHECKPOINTS / "nfc.safetensors", "dvh": CHECKPOINTS / "dvh.safetensors"}
 DEFAULTS: dict[str, Any] = {
     "checkpoint": "",          # a .safetensors file; empty: the shipped one
     "beta": 0.5,               # feasible when the predicted probability exceeds beta
@@ -263,5 +264,5 @@ NFC_SPEC = CheckerSpec(
     defaults=dict(DEFAULTS))
 DVH_SPEC = CheckerSpec(
     name="dvh", factory=dvh_factory, refines=False,
-    description="deep visual heuristic baseline on the desktop depth image (needs checkers.dvh.checkpoint)",
+    description="deep visual heuristic baseline on the desktop depth image (default: the shipped 0.8 x 0.6 m DVH)",
     defaults=dict(DEFAULTS))
