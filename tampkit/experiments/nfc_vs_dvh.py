@@ -199,7 +199,6 @@ def run_nfc_vs_dvh(ctx: RunContext) -> int:
                       soft_wrap=True)
     (ctx.out_dir / "models").mkdir(exist_ok=True)
     (ctx.out_dir / "predictions").mkdir(exist_ok=True)
-    code = 0
     for name in wanted:
         if name in done:
             continue
@@ -209,15 +208,14 @@ def run_nfc_vs_dvh(ctx: RunContext) -> int:
                 continue
         else:
             row = _train_and_measure(ctx, name, archs[name], tsettings, data, held, s, console)
-        if row["status"] != "ok":
-            code = 1
         rows.append(row)
         # the models' order, whatever order a resume made them in
         rows.sort(key=lambda r: wanted.index(r["model"]) if r["model"] in wanted else len(wanted))
         write_rows(results, rows)
     for p in rebuild(ctx.out_dir):
         console.print(f"wrote {p}", soft_wrap=True)
-    return code
+    # a model without results (a diverged training) fails the run, also when a resume finds its row
+    return 0 if all(r["status"] == "ok" for r in rows if r["model"] in wanted) else 1
 
 
 def _train_and_measure(ctx: RunContext, name: str, arch, tsettings: dict, data, held, s: ComparisonSettings,
