@@ -479,12 +479,13 @@ def cmd_run(argv: list[str]) -> int:
 
 def cmd_report(argv: list[str]) -> int:
     """tampkit report RUN_DIR."""
-    from tampkit.experiments.report import rebuild
+    from tampkit.experiments.report import rebuild_run
+    from tampkit.plugins.manager import registry
 
     pos, _, _ = _split(argv, COMMANDS["report"])
     if len(pos) != 1:
         raise InputError(f"usage: tampkit {COMMANDS['report'].synopsis}", source="command line")
-    for p in rebuild(pos[0]):
+    for p in rebuild_run(pos[0], registry()):
         print(p)
     return 0
 

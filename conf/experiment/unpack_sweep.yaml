@@ -4,6 +4,8 @@
 # default relevant generalisation and with the authors' state generalisation.
 #   tampkit run +experiment=unpack_sweep            (the full sweep)
 #   tampkit run +experiment=unpack_sweep quick=true (a reduced one, for smoke tests)
+#   tampkit run -m +experiment=unpack_sweep experiment.parts=2 experiment.part=0,1 \
+#       hydra/launcher=joblib hydra.launcher.n_jobs=2 hydra.sweep.dir=runs/sweep && tampkit report runs/sweep
 defaults:
   - override /domain: unpack
 
@@ -14,6 +16,8 @@ experiment:
   runner: sweep
   resolutions: [0.10, 0.08, 0.06, 0.04, 0.02]
   seeds: [0, 1, 2]
+  part: 0                 # a split run: this job takes the runs at positions % parts == part
+  parts: 1
   variants:
     relevant: [feasibility=motion, generalisation=relevant]
     state: [feasibility=motion, generalisation=state]

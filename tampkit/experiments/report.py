@@ -155,3 +155,33 @@ def rebuild(run_dir: str | Path) -> list[Path]:
     if len({r["resolution"] for r in rows}) > 1:
         written.append(plot_sweep(rows, run_dir / "sweep.png", title))
     return written
+
+
+def rebuild_run(run_dir: str | Path, registry) -> list[Path]:
+    """What `tampkit report DIR` does: merge a split run's parts when DIR holds them, then rebuild
+    summary.md and the figures with the report of the experiment that made the results."""
+    from tampkit.experiments.parts import merge_parts, part_folders
+
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise InputError("no such folder", source=str(run_dir))
+    written: list[Path] = []
+    # a split run's folder: its parts' results are merged into it (again, after a part has grown)
+    whole = not (run_dir / "results.csv").is_file() or "parts" in _settings_doc(run_dir)
+    if whole and part_folders(run_dir):
+        written.append(merge_parts(run_dir))
+    runner = _settings_doc(run_dir).get("settings", {}).get("experiment.runner")
+    entry = registry.experiments.get(str(runner)) if runner else None
+    report = getattr(entry.spec, "report", None) if entry is not None else None
+    return written + list((report or rebuild)(run_dir))
+
+
+def _settings_doc(run_dir: Path) -> dict:
+    from tampkit.experiments import settings as run_settings
+    from tampkit.io import read_json
+
+    path = run_dir / run_settings.SETTINGS_FILE
+    if not path.is_file():
+        return {}
+    doc = read_json(path, "settings record")
+    return doc if isinstance(doc, dict) else {}

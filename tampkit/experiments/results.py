@@ -12,7 +12,7 @@ from tampkit.io import write_atomic
 from tampkit.tamp.result import SolveResult, SolveStats
 
 STAT_FIELDS = list(SolveStats().to_json())
-FIELDS = ["experiment", "variant", "domain", "resolution", "seed", "strategy", "feasibility",
+FIELDS = ["experiment", "variant", "problem", "domain", "resolution", "seed", "strategy", "feasibility",
           "generalisation", "solved", "plan_length", "reason", *STAT_FIELDS]
 # The columns every complete row has; statistics added by later versions may be missing from old files.
 KEY_FIELDS = ("experiment", "variant", "resolution", "seed", "solved", "reason")

@@ -32,6 +32,7 @@ from tampkit import interrupts
 from tampkit.config import plain
 from tampkit.errors import InputError
 from tampkit.experiments import ExperimentSpec, RunContext
+from tampkit.experiments.parts import my_share, part_of
 from tampkit.experiments.results import load_results, result_row, write_rows
 from tampkit.io import write_json
 from tampkit.limits import Deadline, LimitReached, TimeLimitOverrun, solving
@@ -87,7 +88,8 @@ def run_sweep(ctx: RunContext) -> int:
     console = Console(stderr=True)
     rows = _resume_rows(results_path, name, console)
     done = {(r["variant"], float(r["resolution"]), int(r["seed"])) for r in rows}
-    runs = [(v, r, s) for v in variants for r in resolutions for s in seeds]
+    runs = my_share([(v, r, s) for v in variants for r in resolutions for s in seeds],
+                    *part_of(plain(cfg.experiment)))
     todo = [x for x in runs if (x[0], x[1], x[2]) not in done]
     if rows:
         console.print(f"resuming {name}: skipping {len(runs) - len(todo)} of {len(runs)} runs already in "
@@ -138,13 +140,14 @@ def run_sweep(ctx: RunContext) -> int:
     return 0 if all(r["solved"] for r in rows) else 1
 
 
-def _resume_rows(path, name: str, console) -> list[dict]:
+def _resume_rows(path, name: str, console, key: tuple[str, ...] = ("variant", "resolution", "seed")) -> list[dict]:
     """The complete results of path to keep; rows that are none (interrupted, unparsable, another
-    experiment's, a repeat) are dropped with a note and, being missing, run again."""
+    experiment's, a repeat by the columns in key) are dropped with a note and, being missing, run again."""
     loaded = load_results(path)
     rows, dropped, seen = [], list(loaded.rejected), {}
+    columns = key
     for line, r in zip(loaded.lines, loaded.rows):
-        key = (str(r["variant"]), r["resolution"], r["seed"])
+        key = tuple(str(r.get(c, "")) if c in ("variant", "problem") else r.get(c) for c in columns)
         if isinstance(r["resolution"], bool) or not isinstance(r["resolution"], (int, float)):
             dropped.append((line, f"resolution: expected a number, got {r['resolution']!r}"))
         elif str(r["experiment"]) != name:

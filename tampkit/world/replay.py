@@ -873,6 +873,25 @@ def render_gif(doc: dict, out_path: str | os.PathLike, size: tuple[int, int] = (
     return write_atomic(out, buf.getvalue())        # readers never see a half-written file
 
 
+def render_still(doc: dict, size: tuple[int, int] = (320, 240)) -> np.ndarray:
+    """The scene at the plan's start, regions drawn, seen from above the robot's back: an RGB array (h, w, 3)."""
+    world = _Rebuilt(doc)
+    try:
+        _draw_regions(doc, world)
+        for _ in _frames({**doc, "plan": []}, world, 1.0):
+            pass
+        base = doc["scene"]["robot"]["base_position"]
+        view = pb.computeViewMatrixFromYawPitchRoll(cameraTargetPosition=[base[0], base[1], base[2] - 0.1],
+                                                    distance=2.2, yaw=-90.0, pitch=-80.0, roll=0.0,
+                                                    upAxisIndex=2)
+        proj = pb.computeProjectionMatrixFOV(fov=45.0, aspect=size[0] / size[1], nearVal=0.05, farVal=8.0)
+        w, h, rgba, _, _ = pb.getCameraImage(size[0], size[1], view, proj, renderer=pb.ER_TINY_RENDERER,
+                                             physicsClientId=world.client)
+    finally:
+        world.close()
+    return np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3]
+
+
 def show_gui(doc: dict, fps: int = 30, max_step: float = 0.02, loop: bool = True) -> None:
     """Replay the plan in pybullet's GUI window (needs a display); returns when the window is closed."""
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
