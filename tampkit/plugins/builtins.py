@@ -40,6 +40,6 @@ def tampkit_register_domains() -> list:
 @hookimpl
 def tampkit_register_experiments() -> list:
     """The experiment runners (conf/experiment/*.yaml select them with experiment.runner)."""
-    from tampkit.experiments import datasets, learning, random_unpack, sweep
+    from tampkit.experiments import datasets, learning, random_unpack, sweep, threshold_sweep
 
-    return [*sweep.SPECS, *datasets.SPECS, *learning.SPECS, *random_unpack.SPECS]
+    return [*sweep.SPECS, *datasets.SPECS, *learning.SPECS, *random_unpack.SPECS, *threshold_sweep.SPECS]
