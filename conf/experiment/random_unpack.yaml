@@ -1,6 +1,7 @@
 # @package _global_
-# IDTMP and IDTMP-NFC on random Unpack scenes (the paper's Fig. 6): the start and goal regions on
-# tables at random places and heights around the robot (tampkit/experiments/random_scenes.py).
+# IDTMP and IDTMP-NFC on random Unpack scenes, the regions on tables at random places (the paper's Fig. 6).
+# The start and goal tables stand at random bearings, distances and heights around the robot
+# (tampkit/experiments/random_scenes.py; docs/experiments.md).
 #   tampkit run +experiment=random_unpack                              (100 scenes at 0.04 m)
 #   tampkit run +experiment=random_unpack experiment.dvh_checkpoint=PATH   (adds the DVH variants)
 #   tampkit run +experiment=random_unpack quick=true                   (2 scenes, for smoke tests)

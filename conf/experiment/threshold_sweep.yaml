@@ -1,7 +1,7 @@
 # @package _global_
-# The learned screen's threshold beta (checkers.nfc.beta) from 0.1 to 0.9: false feasible and false
-# infeasible on held-out data, and plans refined, motion calls and total time on Unpack and on a few
-# random Unpack scenes (random_unpack's generator), plain IDTMP beside.
+# The screen's threshold beta from 0.1 to 0.9: held-out error rates, and solves on Unpack and random scenes.
+# Per beta (checkers.nfc.beta): false feasible and false infeasible on held-out data, and plans refined,
+# motion calls and total time on Unpack and on a few random Unpack scenes, plain IDTMP beside.
 #   tampkit run +experiment=threshold_sweep
 #   tampkit run +experiment=threshold_sweep dataset.path=data/test        (an existing held-out set)
 #   tampkit run +experiment=threshold_sweep experiment.checker=dvh checkers.dvh.checkpoint=PATH
