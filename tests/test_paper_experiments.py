@@ -37,6 +37,24 @@ def test_random_scenes_are_a_function_of_seed_and_index():
         assert abs(green["position"][2] - (s.data["bodies"][1]["size"][2] + 0.05)) < 1e-9   # on the start table
 
 
+def test_random_scenes_load_with_bodies_resting_exactly(tmp_path):
+    """Every body stands on its support without overlapping it: the loader's start-state check passes."""
+    from itertools import combinations
+
+    from tampkit.experiments.random_scenes import write_pack
+    from tampkit.world.geometry import Box, penetration
+    from tampkit.world.scene import load_scene
+    from tampkit.world.tolerances import START_DEPTH
+
+    for i in range(40):
+        scene = load_scene(write_pack(generate(0, i), tmp_path / f"s{i}") / "scene.yaml")
+        boxes = {b.name: Box(b.half_extents, b.pose) for b in scene.bodies}
+        for a, b in combinations(boxes, 2):
+            assert penetration(boxes[a], boxes[b]) <= START_DEPTH, (i, a, b)
+        top = scene.body("start_table").pose.position[2] + scene.body("start_table").half_extents[2]
+        assert abs(scene.body("green").pose.position[2] - scene.body("green").half_extents[2] - top) < 1e-9
+
+
 @pytest.mark.parametrize("settings, key", [({"distance": [0.7, 0.4]}, "distance"), ({"height": "x"}, "height"),
                                            ({"goal_table": [0.2, 0.2]}, "goal_table"), ({"nope": 1}, "nope"),
                                            ({"max_tries": 0}, "max_tries")])

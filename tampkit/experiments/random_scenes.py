@@ -142,14 +142,17 @@ def _r(v: float) -> float:
 def _scene_data(seed: int, index: int, start, goal, r: SceneRanges) -> dict:
     bodies = [{"name": "pedestal", "size": list(PEDESTAL), "position": [0.0, 0.0, PEDESTAL[2] / 2],
                "color": [0.35, 0.35, 0.38]}]
+    # heights rounded first, and every z derived from the rounded ones: a table's top and the boxes'
+    # bottoms meet exactly (the scene loader refuses bodies that overlap by more than 5 um)
     for name, (x, y, h), (sx, sy), colour in (("start_table", start, r.start_table, [0.76, 0.6, 0.42]),
                                               ("goal_table", goal, r.goal_table, [0.62, 0.5, 0.4])):
-        bodies.append({"name": name, "size": [_r(sx), _r(sy), _r(h)], "position": [_r(x), _r(y), _r(h / 2)],
+        h = _r(h)
+        bodies.append({"name": name, "size": [_r(sx), _r(sy), h], "position": [_r(x), _r(y), h / 2],
                        "color": colour})
     x, y, h = start
     for name, sx, sy, sz, dx, dy, colour in ARRANGEMENT:
         bodies.append({"name": name, "size": [sx, sy, sz],
-                       "position": [_r(x + dx), _r(y + dy), _r(_r(h) + sz / 2)],
+                       "position": [_r(x + dx), _r(y + dy), round(_r(h) + sz / 2, 6)],
                        "movable": True, "color": list(colour)})
     return {
         "description": (f"Random Unpack scene {index} of seed {seed} (tampkit +experiment=random_unpack): the "
