@@ -208,10 +208,11 @@ def summary_markdown(rows: list[dict], title: str) -> str:
     pairs = [(v[4:], v) for v in variants if v.startswith(("nfc_", "dvh_")) and v[4:] in variants]
     if pairs:
         lines += ["", "Learned screen against plain IDTMP, per kept scene (motion time saved: 1 - screened / "
-                  "plain, summed over the scenes both solved; total time ratio: median of screened / plain):", "",
+                  "plain, summed over the scenes both solved; time ratios: medians of screened / plain, of wall "
+                  "time and of the solving process's CPU time, which load on the machine inflates less):", "",
                   "| generalisation | screen | plans refined: plain / screened | motion calls: plain / screened | "
-                  "motion time saved | total time ratio (median) | same plan length |",
-                  "|---|---|---|---|---|---|---|"]
+                  "motion time saved | total time ratio (median) | CPU time ratio (median) | same plan length |",
+                  "|---|---|---|---|---|---|---|---|"]
         for base, screened in pairs:
             a = {str(r["problem"]): r for r in on_kept[base]}
             b = {str(r["problem"]): r for r in on_kept[screened]}
@@ -221,13 +222,16 @@ def summary_markdown(rows: list[dict], title: str) -> str:
             ma = sum(float(a[n]["motion_time"]) for n in both)
             mb = sum(float(b[n]["motion_time"]) for n in both)
             ratios = [float(b[n]["total_time"]) / max(float(a[n]["total_time"]), 1e-9) for n in both]
+            cpu = [float(b[n]["cpu_time"]) / max(float(a[n]["cpu_time"]), 1e-9) for n in both
+                   if a[n].get("cpu_time") not in ("", None) and b[n].get("cpu_time") not in ("", None)]
             same = sum(1 for n in both if a[n]["plan_length"] == b[n]["plan_length"])
             lines.append(f"| {base} | {screened[:3]} | {_median([a[n] for n in both], 'plans_refined'):.0f} / "
                          f"{_median([b[n] for n in both], 'plans_refined'):.0f} | "
                          f"{_median([a[n] for n in both], 'motion_calls'):.0f} / "
                          f"{_median([b[n] for n in both], 'motion_calls'):.0f} | "
-                         f"{100 * (1 - mb / ma):.1f} % | {statistics.median(ratios):.2f}x | {same}/{len(both)} |"
-                         if ma > 0 else f"| {base} | {screened[:3]} | - | - | - | - | - |")
+                         f"{100 * (1 - mb / ma):.1f} % | {statistics.median(ratios):.2f}x | "
+                         f"{f'{statistics.median(cpu):.2f}x' if cpu else '-'} | {same}/{len(both)} |"
+                         if ma > 0 else f"| {base} | {screened[:3]} | - | - | - | - | - | - |")
     lines += ["", "The paper (100 random Unpack scenes, its IDTMP and IDTMP-NFC): motion-planning problems per "
               f"scene {PAPER['refined_plain']} -> {PAPER['refined_nfc']}; {PAPER['motion_time_saved']} % of motion "
               f"time saved; {PAPER['solved_nfc']:.0f} % of the scenes solved by IDTMP-NFC (all by IDTMP).", ""]
