@@ -40,6 +40,7 @@ def tampkit_register_domains() -> list:
 @hookimpl
 def tampkit_register_experiments() -> list:
     """The experiment runners (conf/experiment/*.yaml select them with experiment.runner)."""
-    from tampkit.experiments import datasets, learning, nfc_vs_dvh, sweep
+    from tampkit.experiments import datasets, learning, nfc_vs_dvh, random_unpack, sweep, threshold_sweep
 
-    return [*sweep.SPECS, *datasets.SPECS, *learning.SPECS, *nfc_vs_dvh.SPECS]
+    return [*sweep.SPECS, *datasets.SPECS, *learning.SPECS, *random_unpack.SPECS, *threshold_sweep.SPECS,
+            *nfc_vs_dvh.SPECS]
