@@ -120,7 +120,7 @@ def run_threshold_sweep(ctx: RunContext) -> int:
 def _classify(ctx: RunContext, s: dict, console) -> None:
     """classification.json: the checker's rates at every beta on the held-out dataset (kept when made
     from the same dataset and checkpoint)."""
-    from tampkit.experiments.learning import _dataset
+    from tampkit.experiments.learning import open_dataset
     from tampkit.feasibility.checkpoint import load_checkpoint
     from tampkit.feasibility.evaluation import confusion, predict, roc_auc
     from tampkit.feasibility.learned import checker_settings, resolve_checkpoint
@@ -130,7 +130,7 @@ def _classify(ctx: RunContext, s: dict, console) -> None:
     name = s["checker"]
     settings = checker_settings(name, (plain(ctx.cfg.checkers) or {}).get(name, {}))
     path = resolve_checkpoint(name, settings["checkpoint"])
-    data = _dataset(ctx)
+    data = open_dataset(ctx)
     target = ctx.out_dir / "classification.json"
     key = {"dataset_manifest_sha256": data.checksum(), "checkpoint": str(path), "betas": s["betas"]}
     if target.is_file():
