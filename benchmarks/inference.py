@@ -73,7 +73,7 @@ def main() -> None:
     from tampkit.feasibility.checkpoint import read_checkpoint
     from tampkit.feasibility.inference import NumpyNet
     from tampkit.feasibility.learned import SHIPPED, LearnedChecker, _blas_threads
-    from tampkit.feasibility.protocol import CheckerContext
+    from tampkit.core.feasibility import CheckerContext
     from tampkit.world.scene import load_scene
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

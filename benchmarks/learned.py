@@ -39,7 +39,7 @@ def _dataset(path: str | None, tmp: Path):
 
 def _queries(scene, n: int, rng):
     """n distinct pick and place queries: Unpack's boxes at random grid locations of its regions."""
-    from tampkit.feasibility.protocol import FeasibilityQuery, WorldState
+    from tampkit.core.feasibility import FeasibilityQuery, WorldState
     from tampkit.world.scene import discretise
 
     disc = discretise(scene, 0.02)
@@ -67,7 +67,7 @@ def main() -> None:
     from tampkit.feasibility import learned
     from tampkit.feasibility.checkpoint import write_checkpoint
     from tampkit.feasibility.models import ARCHITECTURES, FeasibilityNet, parameter_count
-    from tampkit.feasibility.protocol import CheckerContext
+    from tampkit.core.feasibility import CheckerContext
     from tampkit.feasibility.training import batch_inputs, train
     from tampkit.world.scene import load_scene
 

@@ -78,7 +78,8 @@ def label_plans(problem, plans: list, refiner, out: PackQueries) -> None:
     and a place whose pick failed (no grasp to hold the body with), are states no refiner is ever in
     and stay unlabelled. A prefix shared by plans is asked once.
     """
-    from tampkit.feasibility.protocol import WorldState
+    from tampkit.core.failure import FailureKind
+    from tampkit.core.state import WorldState
 
     iface = problem.interface
     home = tuple(problem.scene.robot.initial_configuration)
@@ -95,13 +96,14 @@ def label_plans(problem, plans: list, refiner, out: PackQueries) -> None:
             res = None
             if q is not None and (q.kind == "pick" or state.grasp is not None):
                 res = refiner.check(q)
-                if failed and not res.feasible and res.details.get("failure") == "start":
+                kind = res.failure.kind if res.failure is not None else None
+                if failed and not res.feasible and kind is FailureKind.START:
                     out.unlabelled += 1
                 else:
                     out.queries.append(q)
                     out.labels.append(bool(res.feasible))
                     out.after_failure.append(failed)
-                    out.reasons.append("" if res.feasible else str(res.details.get("failure", "")))
+                    out.reasons.append("" if res.feasible or kind is None else kind.value)
             elif q is not None:
                 out.unlabelled += 1
             if q is not None:
@@ -118,7 +120,7 @@ def collect(pack: str, resolution: float | None, seed: int = 0, time_limit: floa
             overrides: Sequence[str] = ()) -> PackQueries:
     """Solve pack with plain IDTMP and label every step of every candidate plan it checked."""
     from tampkit import config
-    from tampkit.limits import LimitReached, TimeLimitOverrun
+    from tampkit.core.limits import LimitReached, TimeLimitOverrun
     from tampkit.plugins.manager import registry
     from tampkit.tamp import solve as solving
     from tampkit.tamp.pipeline import build_pipeline
@@ -198,7 +200,7 @@ def abstentions(data: PackQueries, checkpoint: str) -> list[bool]:
 
 
 def _answers(data: PackQueries, checkpoint: str, abstain: bool) -> list:
-    from tampkit.feasibility.protocol import CheckerContext
+    from tampkit.core.feasibility import CheckerContext
     from tampkit.plugins.manager import registry
 
     if not data.queries:

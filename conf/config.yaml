@@ -74,4 +74,4 @@ hydra:
     dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}-${tampkit.pid:}
   callbacks:
     exit_status:              # a multirun's exit status is the worst of its jobs, wherever they ran
-      _target_: tampkit.experiments.runner.ExitStatusCallback
+      _target_: tampkit.hydra_run.ExitStatusCallback

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from tampkit.errors import InputError, TampkitError, brief
-from tampkit.limits import LimitReached, TimeLimitOverrun
+from tampkit.core.errors import InputError, TampkitError, brief
+from tampkit.core.limits import LimitReached, TimeLimitOverrun
 
 # time_limit bounds the whole command, start-up included: main() restarts this clock per call
 _STARTED = time.perf_counter()
@@ -236,7 +236,7 @@ def cmd_check(argv: list[str]) -> int:
     """tampkit check DOMAIN [PROBLEM] "(action args)" [--scene S] [--json] [SETTINGS]: one query in the initial state."""
     import json
 
-    from tampkit.config import plain
+    from tampkit.tamp.settings import plain
     from tampkit.plugins.manager import registry
     from tampkit.tamp.pipeline import build_pipeline
     from tampkit.tamp.solve import load
@@ -337,7 +337,7 @@ def _time_limit_note(exc: BaseException, limit: float) -> str:
 
 def cmd_replay(argv: list[str]) -> int:
     """tampkit replay PLAN.json [--gif OUT] [--size WxH] [--fps N] [--gui] [--quiet] [--time-limit S]."""
-    from tampkit import limits
+    from tampkit.core import limits
     from tampkit.world.replay import check_plan_document, open_plan_document, render_gif, show_gui
 
     pos, opts, _ = _split(argv, COMMANDS["replay"])
@@ -387,7 +387,7 @@ def cmd_replay(argv: list[str]) -> int:
 
 def cmd_view(argv: list[str]) -> int:
     """tampkit view PLAN.json [--port N] [--host H] [--time-limit S]: the plan as a 3-D page in a browser."""
-    from tampkit import limits
+    from tampkit.core import limits
     from tampkit.world.replay import open_plan_document
     from tampkit.world.viewer import PlanViewer, build_timeline, check_listen, serve
 
@@ -470,7 +470,7 @@ def _show(value) -> str:
 
 def cmd_run(argv: list[str]) -> int:
     """tampkit run [SETTINGS]: Hydra main over conf/config.yaml."""
-    from tampkit.experiments.runner import main_with_hydra
+    from tampkit.hydra_run import main_with_hydra
 
     if any(a in ("-h", "--help") for a in argv):
         raise _Help()

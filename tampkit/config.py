@@ -14,27 +14,24 @@ module that loads them.
 
 from __future__ import annotations
 
-import enum
 import math
 import re
 from dataclasses import dataclass, field
 from importlib import resources
 from typing import Any, Dict, List, Optional
 
-from omegaconf import DictConfig, ListConfig, OmegaConf
+from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
+from tampkit.strategies.idtmp_learning import Generalisation
+from tampkit.tamp.settings import check_settings as _check_settings
+from tampkit.tamp.settings import did_you_mean, location_choice, plain
+
+__all__ = ["Generalisation", "TampkitConfig", "compose", "did_you_mean", "group_options", "known_keys",
+           "location_choice", "plain", "prepare_config_store", "register_resolvers", "validate"]
 
 CONFIG_MODULE = "tampkit.conf"
-
-
-class Generalisation(enum.Enum):
-    """How IDTMP generalises an infeasible step into a constraint."""
-
-    plan = "plan"
-    state = "state"
-    relevant = "relevant"
 
 
 @dataclass
@@ -248,16 +245,6 @@ def known_keys(reg) -> list[str]:
     return sorted(set(keys))
 
 
-def did_you_mean(word: str, candidates, n: int = 1) -> str:
-    """' (did you mean X?)' for the candidates closest to word, or ''."""
-    import difflib
-
-    close = difflib.get_close_matches(word, list(candidates), n=n, cutoff=0.6)
-    if not close:
-        return ""
-    return " (did you mean " + " or ".join(close) + "?)"
-
-
 def _override_key(text: str) -> str:
     return text.split("=", 1)[0].lstrip("+~")
 
@@ -375,43 +362,6 @@ def _culprit(overrides: list[str]) -> str | None:
     return None
 
 
-def plain(node) -> Any:
-    """A config node as plain Python data (enums as their names)."""
-    if isinstance(node, (DictConfig, ListConfig)):
-        return OmegaConf.to_container(node, resolve=True, enum_to_str=True)
-    return node
-
-
-def _check_settings(values: dict, defaults: dict, where: str) -> None:
-    for key, value in values.items():
-        if key == "name":
-            continue
-        if key not in defaults:
-            raise InputError(f"unknown setting{did_you_mean(key, defaults)} "
-                             f"(known: {', '.join(sorted(defaults)) or 'none'})", source=f"{where}.{key}")
-        d = defaults[key]
-        if d is None or value is None:
-            continue
-        if isinstance(d, bool):
-            ok = isinstance(value, bool)
-        elif isinstance(d, int):
-            ok = isinstance(value, int) and not isinstance(value, bool)
-        elif isinstance(d, float):
-            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        elif isinstance(d, str):
-            ok = isinstance(value, str)
-        elif isinstance(d, (list, tuple)):
-            ok = isinstance(value, (list, tuple))
-        elif isinstance(d, dict):
-            ok = isinstance(value, dict)
-        else:
-            ok = True
-        if not ok:
-            raise InputError(f"expected {type(d).__name__}, got {value!r}", source=f"{where}.{key}")
-        if isinstance(value, float) and math.isnan(value):
-            raise InputError("is not a number (nan)", source=f"{where}.{key}")
-
-
 def validate(cfg: DictConfig, reg) -> None:
     """Check the composed settings against the plugins of registry reg; InputError names the key."""
     for f in TampkitConfig.__dataclass_fields__:
@@ -464,19 +414,3 @@ def validate(cfg: DictConfig, reg) -> None:
         _check_settings(values, dict(lspec.defaults), f"locations.{n}")
     if cfg.domain.file is None:
         reg.get("domains", cfg.domain.name, key="domain")
-
-
-def location_choice(cfg: DictConfig, scene_locations: dict, reg) -> tuple[Any, dict]:
-    """(generator spec, settings) for a scene: the command line's locations=NAME and
-    locations.NAME.KEY over the scene file's `locations:` section, over the generator's defaults."""
-    chosen = plain(cfg.locations) or {}
-    scene_locations = dict(scene_locations or {})
-    name = chosen.get("name") or scene_locations.get("generator") or "grid"
-    spec = reg.get("locations", name, key="locations" if chosen.get("name") else "scene: locations.generator")
-    settings = dict(spec.defaults)
-    if scene_locations.get("generator") == name:
-        from_scene = {k: v for k, v in scene_locations.items() if k != "generator"}
-        _check_settings(from_scene, dict(spec.defaults), "scene: locations")
-        settings.update(from_scene)
-    settings.update({k: v for k, v in (chosen.get(name) or {}).items() if v is not None})
-    return spec, settings

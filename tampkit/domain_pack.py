@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 
 
 @dataclass(frozen=True)

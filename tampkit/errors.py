@@ -1,49 +1,7 @@
-"""Errors that the command line maps to exit statuses (2: bad input, 1: no plan)."""
+"""Moved to `tampkit.core.errors`; `tampkit.errors` stays a name for it (the same module object)."""
 
-from __future__ import annotations
+import sys
 
+from tampkit.core import errors as _moved
 
-class TampkitError(Exception):
-    """Base class of tampkit's own errors."""
-
-
-class InputError(TampkitError):
-    """Bad input (PDDL, scene, override, checkpoint, dataset, plan document): exit status 2.
-
-    The message names the file (and line) or the key, and what is wrong with it.
-    """
-
-    def __init__(self, message: str, *, source: str | None = None, line: int | None = None,
-                 column: int | None = None):
-        self.source = source
-        self.line = line
-        self.column = column
-        where = ""
-        if source is not None:
-            where = str(source)
-            if line is not None:
-                where += f":{line}"
-                if column is not None:
-                    where += f":{column}"
-            where += ": "
-        super().__init__(where + message)
-        self.detail = message
-
-
-class UnsupportedFeature(InputError):
-    """The problem uses a PDDL feature that no part of the front end supports."""
-
-
-def brief(value: object, limit: int = 80) -> str:
-    """A repr of user data short enough for a message: bounded work and length, whatever the value's size.
-
-    Messages quote what the user wrote; a value may be huge (a long list, or a YAML alias that
-    stands for megabytes), and a plain repr would build all of it first.
-    """
-    import reprlib
-
-    r = reprlib.Repr()
-    r.maxlevel, r.maxlist, r.maxtuple, r.maxdict, r.maxset = 3, 8, 8, 6, 6
-    r.maxstring, r.maxother, r.maxlong = limit, limit, 40
-    text = r.repr(value)
-    return text if len(text) <= limit else text[:limit - 3] + "..."
+sys.modules[__name__] = _moved

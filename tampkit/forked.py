@@ -18,8 +18,8 @@ import threading
 import time
 from typing import Any, Callable
 
-from tampkit.errors import InputError, TampkitError
-from tampkit.limits import LimitReached, TimeLimitOverrun
+from tampkit.core.errors import InputError, TampkitError
+from tampkit.core.limits import LimitReached, TimeLimitOverrun
 
 
 _PR_SET_PDEATHSIG = 1          # linux/prctl.h

@@ -5,7 +5,7 @@ from a scheduler would therefore wait until the call returns, seconds later. Pyt
 handler writes the signal number to a wakeup file descriptor at once, however, so `install()` starts
 a watcher thread that reads it and cancels the C calls registered with `cancellable(...)` (z3's
 interrupt is made to be called from another thread). The call returns, and the Python handler
-raises KeyboardInterrupt as usual. The time limit's alarm (SIGALRM, see tampkit.limits) cancels
+raises KeyboardInterrupt as usual. The time limit's alarm (SIGALRM, see tampkit.core.limits) cancels
 them the same way. Ctrl-C needs none of this: z3 catches SIGINT itself.
 """
 
@@ -83,7 +83,7 @@ def _watch(read: int) -> None:
         if not data:
             return
         if signal.SIGTERM in data or signal.SIGALRM in data:
-            # SIGALRM: the time limit's alarm (tampkit.limits), which a C call would also outlast
+            # SIGALRM: the time limit's alarm (tampkit.core.limits), which a C call would also outlast
             if signal.SIGTERM in data:
                 _TERMINATED.set()
             with _LOCK:

@@ -7,7 +7,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 
 
 def write_atomic(path: str | Path, data: str | bytes) -> Path:

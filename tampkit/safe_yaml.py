@@ -19,8 +19,8 @@ from typing import Any, Iterator
 
 import yaml
 
-from tampkit import limits
-from tampkit.errors import InputError
+from tampkit.core import limits
+from tampkit.core.errors import InputError
 from tampkit.forked import can_fork, run_forked
 
 # Nodes that aliases may add to a document when expanded (every shipped scene adds none; one

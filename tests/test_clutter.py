@@ -14,7 +14,7 @@ from tampkit.feasibility.motion import MotionChecker
 from tampkit.feasibility.protocol import CheckerContext, FeasibilityQuery, WorldState
 from tampkit.plugins.manager import registry
 from tampkit.tamp import solve as _solve
-from tampkit.tamp.interface import minimal_hitting_sets
+from tampkit.strategies.idtmp_learning import lessons, minimal_hitting_sets
 from tampkit.world.geometry import Box, penetration
 from tampkit.world.pose import Pose
 from tampkit.world.replay import check_plan_document
@@ -98,8 +98,8 @@ def test_minimal_hitting_sets():
 def test_blocked_target_names_its_alternatives(scene, checker):
     st = _initial(scene)
     r = checker.check(FeasibilityQuery("pick", "target", "+z", st.poses["target"], st))
-    assert not r.feasible and r.details["stage"] == "grasp"
-    blocking = r.details["blocking"]
+    assert not r.feasible and r.failure.stage == "grasp"
+    blocking = r.failure.blocking
     assert blocking and all(set(b) <= set(r.culprits) for b in blocking)
     # each alternative is freed only by moving all of its bodies; a hitting set is smaller than the union
     assert min(len(h) for h in minimal_hitting_sets(blocking)) < len(r.culprits)
@@ -119,12 +119,12 @@ def test_an_occupied_target_forbids_every_location_that_meets_the_body():
         held = iface.advance(iface.query(pick, st), st, picked)
         q = iface.query(place, held)
         r = mc.check(q)
-        assert not r.feasible and r.details["stage"] == "occupied" and "target" in r.culprits
+        assert not r.feasible and r.failure.stage == "occupied" and "target" in r.culprits
         trace = [task.init, task.apply(pick, task.init)]
-        lessons = iface.lessons([pick, place], 1, trace, q, r)
+        learned = lessons(iface, [pick, place], 1, trace, q, r)
         at_target_now = {i for i in trace[1] if "target" in task.atoms[i][1]}
         # (a) n anywhere its box would meet the target where it stands, while the target stays there
-        forbidden = {task.actions[a].args[1] for a, p in lessons
+        forbidden = {task.actions[a].args[1] for a, p in learned
                      if task.actions[a].args[0] == "n" and {i for i, _ in p} == at_target_now}
         assert "region1_0_0" in forbidden and len(forbidden) >= 9       # one learning step, many locations
         tb = Box(problem.scene.body("target").half_extents, st.poses["target"])
@@ -134,15 +134,15 @@ def test_an_occupied_target_forbids_every_location_that_meets_the_body():
             assert penetration(placed, tb) > 0
         # (b) n at region1_0_0 while the target is at any location near it, and (c) the target at
         # those locations while n is at region1_0_0: the pair's conflict both ways round
-        near = {task.atoms[i][1][1] for a, p in lessons if a == place.index for i, _ in p
+        near = {task.atoms[i][1][1] for a, p in learned if a == place.index for i, _ in p
                 if task.atoms[i][1][0] == "target"}
-        back = {task.actions[a].args[1] for a, p in lessons if task.actions[a].args[0] == "target"}
+        back = {task.actions[a].args[1] for a, p in learned if task.actions[a].args[0] == "target"}
         assert len(near) >= 9 and near == back
         for loc in near:
             other = Box(tb.half_extents, problem.discretisation.placed_pose(problem.scene, "target", loc,
                                                                            st.poses["target"].orientation))
             assert penetration(Box(problem.scene.body("n").half_extents, q.target_pose), other) > 0
-        assert all(all(v for _, v in p) for _, p in lessons)
+        assert all(all(v for _, v in p) for _, p in learned)
     finally:
         mc.close()
 
@@ -181,11 +181,11 @@ def test_a_body_that_cannot_leave_its_slot_fails_at_departure(tmp_path):
                      and a.args[1] == "region2_1_0")
         q = iface.query(place, held)
         r = mc.check(q)
-        assert not r.feasible and r.details["stage"] == "departure", (r.reason, r.details.get("stage"))
+        assert not r.feasible and r.failure.stage == "departure", (r.reason, getattr(r.failure, "stage", None))
         assert "lid" in r.culprits
-        lessons = iface.lessons([pick, place], 1, [task.init, task.apply(pick, task.init)], q, r)
-        assert {a for a, _ in lessons} == {pick.index}
-        for _, premise in lessons:
+        learned = lessons(iface, [pick, place], 1, [task.init, task.apply(pick, task.init)], q, r)
+        assert {a for a, _ in learned} == {pick.index}
+        for _, premise in learned:
             named = {task.atoms[i][1][0] for i, _ in premise}
             assert "plank" in named and all(v for _, v in premise)
         # without the lid the same place works

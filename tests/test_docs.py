@@ -111,6 +111,8 @@ def test_code_in_the_guides_is_the_tested_example():
     assert checker in (DOCS / "writing-a-checker.md").read_text()
     strategy = (ROOT / "examples/tampkit-strategy-example/tampkit_bfs/__init__.py").read_text().rstrip()
     assert strategy in (DOCS / "writing-a-strategy.md").read_text()
+    refiner = (ROOT / "examples/keep_out_refiner/keep_out.py").read_text().rstrip()
+    assert refiner in (DOCS / "writing-a-checker.md").read_text()
 
 
 def test_plan_document_page_names_every_schema_field():

@@ -52,7 +52,7 @@ def bad(r, *words: str) -> None:
 
 
 def test_a_second_run_in_a_held_folder_is_refused_naming_the_holder(tmp_path):
-    from tampkit.experiments.runner import LOCK_NAME, hold_folder, release_folder
+    from tampkit.hydra_run import LOCK_NAME, hold_folder, release_folder
 
     folder = tmp_path / "run"
     folder.mkdir()

@@ -12,6 +12,7 @@ import pytest
 
 from tampkit import config
 from tampkit.feasibility.motion import MotionChecker
+from tampkit.strategies.idtmp_learning import lessons
 from tampkit.feasibility.protocol import CheckerContext, FeasibilityQuery, WorldState
 from tampkit.plugins.manager import registry
 from tampkit.tamp import solve as _solve
@@ -114,8 +115,8 @@ def test_a_loaded_body_cannot_be_picked():
     try:
         st = WorldState({b.name: b.pose for b in scene.movable}, scene.robot.initial_configuration)
         r = mc.check(FeasibilityQuery("pick", "a", "+z", st.poses["a"], st))
-        assert not r.feasible and r.details["failure"] == "loaded" and r.culprits == ("c",)
-        assert r.details["stage"] == "departure"
+        assert not r.feasible and r.failure.kind == "loaded" and r.culprits == ("c",)
+        assert r.failure.stage == "departure"
     finally:
         mc.close()
 
@@ -216,10 +217,10 @@ def test_a_failure_on_a_box_keeps_the_box_in_its_premise():
         place = next((a for a in task.actions if a.name == "put-down" and a.args[:2] == ("b", "top-a_0_0")))
         q = iface.query(place, held)
         r = mc.check(q)
-        assert not r.feasible and r.details["stage"] == "occupied" and r.culprits == ("c",)
-        lessons = iface.lessons([pick, place], 1, [task.init, task.apply(pick, task.init)], q, r)
-        assert [a for a, _ in lessons] == [place.index]
-        named = {arg for _, premise in lessons for i, _ in premise for arg in task.atoms[i][1]}
+        assert not r.feasible and r.failure.stage == "occupied" and r.culprits == ("c",)
+        learned = lessons(iface, [pick, place], 1, [task.init, task.apply(pick, task.init)], q, r)
+        assert [a for a, _ in learned] == [place.index]
+        named = {arg for _, premise in learned for i, _ in premise for arg in task.atoms[i][1]}
         assert {"a", "c"} <= named
     finally:
         mc.close()

@@ -358,10 +358,10 @@ def test_reach_bound_never_rejects_a_reachable_pose(scene):
 
 def test_failure_kinds(scene, initial, checker):
     green = checker.check(pick(scene, initial, "green"))
-    assert green.details["failure"] == "collision" and {"blue", "red"} <= set(green.details["collisions"])
+    assert green.failure.kind == "collision" and {"blue", "red"} <= set(green.failure.collisions)
     far = WorldState({**initial.poses, "red": Pose((1.8, 0.0, 0.7))}, initial.configuration)
     r = checker.check(FeasibilityQuery("pick", "red", "+z", far.poses["red"], far))
-    assert not r.feasible and r.details["failure"] == "reach" and "reach" in r.reason
+    assert not r.feasible and r.failure.kind == "reach" and "reach" in r.reason
 
 
 def test_path_budget_is_counted_in_checks():

@@ -14,7 +14,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from tampkit.config import plain
+from tampkit.tamp.settings import plain
 from tampkit.experiments import ExperimentSpec, RunContext
 from tampkit.io import write_atomic
 

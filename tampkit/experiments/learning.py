@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from tampkit.config import plain
-from tampkit.errors import InputError
+from tampkit.tamp.settings import plain
+from tampkit.core.errors import InputError
 from tampkit.experiments import ExperimentSpec, RunContext
 from tampkit.io import check_can_create, write_atomic, write_json
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import statistics
 from pathlib import Path
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 from tampkit.experiments.reference import AUTHORS_CODE_HERE, authors_here
 from tampkit.io import write_atomic
 

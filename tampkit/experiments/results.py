@@ -7,9 +7,9 @@ import io
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 from tampkit.io import write_atomic
-from tampkit.tamp.result import SolveResult, SolveStats
+from tampkit.core.plan import SolveResult, SolveStats
 
 STAT_FIELDS = list(SolveStats().to_json())
 FIELDS = ["experiment", "variant", "domain", "resolution", "seed", "strategy", "feasibility",

@@ -16,7 +16,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from tampkit.errors import InputError, brief
+from tampkit.core.errors import InputError, brief
 from tampkit.io import read_json, write_json
 
 SETTINGS_FILE = "settings.json"

@@ -29,13 +29,13 @@ import time
 from omegaconf import DictConfig
 
 from tampkit import interrupts
-from tampkit.config import plain
-from tampkit.errors import InputError
+from tampkit.tamp.settings import plain
+from tampkit.core.errors import InputError
 from tampkit.experiments import ExperimentSpec, RunContext
 from tampkit.experiments.results import load_results, result_row, write_rows
 from tampkit.io import write_json
-from tampkit.limits import Deadline, LimitReached, TimeLimitOverrun, solving
-from tampkit.tamp.result import SolveResult
+from tampkit.core.limits import Deadline, LimitReached, TimeLimitOverrun, solving
+from tampkit.core.plan import SolveResult
 
 def _base_overrides() -> list[str]:
     from hydra.core.hydra_config import HydraConfig

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Mapping
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 from tampkit.feasibility.images import IMAGES, ImageSpec
 
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 from tampkit.feasibility.architecture import Architecture, tensor_shapes
 from tampkit.io import write_atomic
 

@@ -49,7 +49,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 from tampkit.feasibility.labels import FAILURES, FAILURE_TEXT, HIT_BITS
 from tampkit.feasibility.sampler import EMPTY, MAX_BODIES, NEIGHBOUR, ROLES, TARGET, RobotSetup
 from tampkit.io import read_json, write_atomic

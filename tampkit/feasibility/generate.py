@@ -33,7 +33,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 from tampkit.feasibility import dataset as ds
 from tampkit.feasibility.labels import Labeller
 from tampkit.feasibility.sampler import check_sampler, robot_setup, sample_scene, scene_arrays

@@ -34,7 +34,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from tampkit.feasibility.sampler import EMPTY, NEIGHBOUR, STATIC, SUPPORT, TARGET
-from tampkit.world.pose import Pose
+from tampkit.core.pose import Pose
 
 _SUPPORT_TOLERANCE = 0.005    # metres between a body's top and the target's bottom for it to be the support
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 from tampkit.feasibility.motion import MotionChecker
-from tampkit.feasibility.protocol import CheckerContext, FeasibilityQuery, WorldState
+from tampkit.core.feasibility import CheckerContext, FeasibilityQuery, WorldState
 from tampkit.feasibility.sampler import RobotSetup
 from tampkit.world.scene import DIRECTIONS, Scene
 from tampkit.world.world import SELF
@@ -85,11 +85,13 @@ class Labeller:
         for d in DIRECTIONS:
             res = checker.check(FeasibilityQuery("pick", "target", d, target.pose, state,
                                                  f"(pick-up target spot_0_0 {_object(d)})"))
-            kind = "feasible" if res.feasible else str(res.details.get("failure", "other"))
+            failure = res.failure
+            kind = ("feasible" if res.feasible else
+                    failure.kind.value if failure is not None and failure.kind is not None else "other")
             feasible.append(bool(res.feasible))
             failures.append(FAILURES.index(kind) if kind in FAILURES else FAILURES.index("other"))
             mask = 0
-            for name in res.details.get("collisions", ()):
+            for name in (failure.collisions if failure is not None else ()):
                 mask |= HIT_BITS[roles.get(name, "static")]
             hits.append(mask)
             wall |= bool(res.details.get("wall_clock_limited"))

@@ -29,10 +29,10 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 from tampkit.feasibility import images, symmetry
 from tampkit.feasibility.sampler import NEIGHBOUR
-from tampkit.feasibility.protocol import CheckerContext, CheckerSpec, FeasibilityQuery, FeasibilityResult
+from tampkit.core.feasibility import CheckerContext, CheckerSpec, FeasibilityQuery, FeasibilityResult
 from tampkit.world.scene import DIRECTIONS
 
 CHECKPOINTS = Path(__file__).resolve().parent / "checkpoints"

@@ -20,7 +20,7 @@ distances (`lift_distance`, `approach_distance`, `retreat_distance`) are minima.
 Culprits (why a step is infeasible) are the movable bodies that block it: every body that an in-limit
 IK answer collided with, that a straight segment hit, or (when no path was found) that the path
 found with the movable bodies removed passes through: a union over the alternatives tried.
-`details["blocking"]` keeps them per alternative (the movable bodies that must all go for that
+`failure.blocking` keeps them per alternative (the movable bodies that must all go for that
 alternative to work; alternatives that also hit a static body or the robot are left out): the step
 stays infeasible, for the alternatives sampled, while each of these sets has a body in place.
 
@@ -32,14 +32,14 @@ checks (`planning_checks`, all grasp candidates together), so the answer does no
 machine's load either; `planning_time` is only an outer wall-clock limit, and an answer it decided
 says so (`details["wall_clock_limited"]`).
 
-Every failure names its kind in `details["failure"]` (the furthest stage any alternative
-reached): "reach" (the target is beyond the arm's reach bound: no IK tried), "ik" (no IK answer
-within the joint limits), "collision" (every in-limit IK answer collides; `details["collisions"]`
+Every failure is a typed `Failure` (tampkit.core.failure) in `result.failure`. Its `kind` is the
+furthest stage any alternative reached: "reach" (the target is beyond the arm's reach bound: no IK
+tried), "ik" (no IK answer within the joint limits), "collision" (every in-limit IK answer collides; `failure.collisions`
 names with what, static bodies included), "approach" (the straight approach or descent is blocked
 or leaves the workspace), "departure" (the body cannot rise out of its slot), "loaded", "path" (no
 path within the budget), "occupied", "unsupported", "start" (the start configuration is invalid)
-and "hand" (holding the wrong thing); and the part of the step in `details["stage"]`: "grasp",
-"departure", "transfer", "arrival", "occupied" or "start" (docs/learning.md: how each is learned).
+and "hand" (holding the wrong thing); its `stage` is the part of the step: "grasp", "departure",
+"transfer", "arrival", "occupied" or "start" (docs/learning.md: how each is learned).
 """
 
 from __future__ import annotations
@@ -51,17 +51,17 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
-from tampkit import limits
-from tampkit.errors import InputError
-from tampkit.feasibility.protocol import (CheckerContext, CheckerSpec, Configuration, FeasibilityQuery,
-                                          FeasibilityResult, Grasp, WorldState)
+from tampkit.core import limits
+from tampkit.core.errors import InputError
+from tampkit.core.failure import Failure, FailureKind, Stage
+from tampkit.core.feasibility import CheckerContext, CheckerSpec, FeasibilityQuery, FeasibilityResult
+from tampkit.core.state import Configuration, Grasp, WorldState
 from tampkit.motion.grasps import DIRECTIONS, grasp_candidates, pregrasp
 from tampkit.motion.ik import cartesian_path, solve_ik
 from tampkit.motion.planner import first_invalid, interpolate, plan_path, planner_class
-from tampkit.world.geometry import Box, aabb_arrays, clearance_height, footprints_meet, footprints_meeting, rests_on
-from tampkit.world.pose import Pose
-from tampkit.world.replay import MAX_WAYPOINT_STEP
-from tampkit.world.tolerances import REPLAY_TOLERANCE
+from tampkit.core.geometry import Box, aabb_arrays, clearance_height, footprints_meet, footprints_meeting, rests_on
+from tampkit.core.pose import Pose
+from tampkit.world.tolerances import MAX_WAYPOINT_STEP, REPLAY_TOLERANCE
 from tampkit.world.world import SELF, World
 
 DEFAULTS: dict[str, Any] = {
@@ -169,19 +169,19 @@ class _Failures:
                 out.add(tuple(sorted(hits)))
         return [list(h) for h in sorted(out)]
 
-    def kind(self) -> str:
+    def kind(self) -> FailureKind:
         """The failure kind (see the module docstring): the furthest stage an alternative reached."""
         if self.path_failed:
-            return "path"
+            return FailureKind.PATH
         if self.departure_failed:
-            return "departure"
+            return FailureKind.DEPARTURE
         if self.approach_failed or self.approach_unreachable:
-            return "approach"
+            return FailureKind.APPROACH
         if self.ik_free == 0 and self.ik_in_limit > 0:
-            return "collision"
+            return FailureKind.COLLISION
         if self.ik_in_limit == 0 and self.out_of_reach and not self.ik_tried:
-            return "reach"
-        return "ik"
+            return FailureKind.REACH
+        return FailureKind.IK
 
     @property
     def ik_tried(self) -> bool:
@@ -302,12 +302,15 @@ class MotionChecker:
 
     # -- helpers --------------------------------------------------------------------------------
 
-    def _fail(self, reason: str, culprits: Iterable[str] = (), **details: Any) -> FeasibilityResult:
+    def _fail(self, reason: str, culprits: Iterable[str] = (), *, kind: FailureKind, stage: Stage,
+              blocking: list[list[str]] | None = None, collisions: Iterable[str] = (),
+              **details: Any) -> FeasibilityResult:
         return FeasibilityResult(False, self.name, probability=0.0, culprits=tuple(sorted(culprits)),
-                                 reason=reason, details=details)
+                                 reason=reason, details=details,
+                                 failure=Failure(stage, kind, blocking, tuple(collisions)))
 
-    def _failed(self, fails: "_Failures", stage: str) -> FeasibilityResult:
-        return self._fail(fails.reason(), fails.culprits(), failure=fails.kind(), stage=stage,
+    def _failed(self, fails: "_Failures", stage: Stage) -> FeasibilityResult:
+        return self._fail(fails.reason(), fails.culprits(), kind=fails.kind(), stage=stage,
                           blocking=fails.blocking(),
                           collisions=sorted(fails.ik_collisions | fails.approach),
                           wall_clock_limited=fails.wall_clock)
@@ -362,11 +365,12 @@ class MotionChecker:
             raise InputError(f"motion checker: configuration has {len(q0)} values, the robot "
                              f"{len(self.world.joint_indices)} joints")
         if not self.world.within_limits(q0, slack=1e-6):
-            return self._fail("start configuration outside the joint limits", failure="start", stage="start")
+            return self._fail("start configuration outside the joint limits", kind=FailureKind.START,
+                              stage=Stage.START)
         hits = self.world.collisions(q0, attached=attached, grasp=grasp)
         if hits:
             return self._fail("start configuration collides with " + _names(hits),
-                              hits & set(self.world.movable_names), failure="start", stage="start",
+                              hits & set(self.world.movable_names), kind=FailureKind.START, stage=Stage.START,
                               collisions=sorted(hits))
         return None
 
@@ -411,11 +415,11 @@ class MotionChecker:
     def _pick(self, query: FeasibilityQuery, rng: np.random.Generator) -> FeasibilityResult:
         s, w, st = self.settings, self.world, query.state
         if st.held is not None:
-            return self._fail(f"the hand already holds {st.held}", failure="hand", stage="start")
+            return self._fail(f"the hand already holds {st.held}", kind=FailureKind.HAND, stage=Stage.START)
         on_top = self._resting_on(query.body, query.target_pose, st)
         if on_top:
-            return self._fail(f"{', '.join(on_top)} stand(s) on {query.body}", on_top, failure="loaded",
-                              stage="departure", blocking=[on_top])
+            return self._fail(f"{', '.join(on_top)} stand(s) on {query.body}", on_top, kind=FailureKind.LOADED,
+                              stage=Stage.DEPARTURE, blocking=[on_top])
         w.set_state(st)
         w.set_pose(query.body, query.target_pose)
         q0 = tuple(float(v) for v in st.configuration)
@@ -483,7 +487,8 @@ class MotionChecker:
         if fails.first_path and s["culprit_analysis"]:
             fails.path_blockers = self._path_blockers(*fails.first_path, None, None, [query.body], rng)
         kind = fails.kind()
-        return self._failed(fails, {"path": "transfer", "departure": "departure"}.get(kind, "grasp"))
+        return self._failed(fails, {FailureKind.PATH: Stage.TRANSFER,
+                                    FailureKind.DEPARTURE: Stage.DEPARTURE}.get(kind, Stage.GRASP))
 
     def _hand_points_down(self, q: Configuration) -> bool:
         """Whether the tool's approach axis points (roughly) down at q: a top grasp, left straight up."""
@@ -497,20 +502,20 @@ class MotionChecker:
         body = query.body
         if st.held != body or st.grasp is None:
             return self._fail(f"placing {body} needs it in hand (the hand holds {st.held or 'nothing'})",
-                              failure="hand", stage="start")
+                              kind=FailureKind.HAND, stage=Stage.START)
         grasp = st.grasp
         w.set_state(st)
         blocked = w.body_collisions(body, query.target_pose)
         if blocked:
             return self._fail(f"target pose of {body} intersects " + ", ".join(sorted(blocked)),
-                              blocked & set(w.movable_names), failure="occupied", stage="occupied",
+                              blocked & set(w.movable_names), kind=FailureKind.OCCUPIED, stage=Stage.OCCUPIED,
                               collisions=sorted(blocked))
         spec = self.scene.body(body)
         there = Box(spec.half_extents, query.target_pose)
         if not any(rests_on(there, other, _RESTING_GAP) for other in self._boxes(st, [body], there, 0.0)):
             # never a floating release: a location on a body that is not where the location says
-            return self._fail(f"nothing would support {body} at its target pose", failure="unsupported",
-                              stage="arrival", blocking=[])
+            return self._fail(f"nothing would support {body} at its target pose", kind=FailureKind.UNSUPPORTED,
+                              stage=Stage.ARRIVAL, blocking=[])
         q0 = tuple(float(v) for v in st.configuration)
         problem = self._start_problem(q0, body, grasp)
         if problem is not None:
@@ -568,11 +573,10 @@ class MotionChecker:
                                                            "wall_clock_limited": res.wall_clock_limited})
         if fails.first_path and s["culprit_analysis"]:
             fails.path_blockers = self._path_blockers(*fails.first_path, body, grasp, [], rng)
-        kind = fails.kind()
-        if kind == "path":
-            stage = "transfer" if left_slot else "departure"
+        if fails.kind() is FailureKind.PATH:
+            stage = Stage.TRANSFER if left_slot else Stage.DEPARTURE
         else:
-            stage = "arrival"
+            stage = Stage.ARRIVAL
         return self._failed(fails, stage)
 
 

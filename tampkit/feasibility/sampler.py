@@ -29,8 +29,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from tampkit.errors import InputError
-from tampkit.world.pose import Pose, quat_from_euler
+from tampkit.core.errors import InputError
+from tampkit.core.pose import Pose, quat_from_euler
 from tampkit.world.scene import (PLACE_CLEARANCE, ActionBinding, Bindings, BodySpec, RegionSpec, RobotSpec,
                                  Scene)
 

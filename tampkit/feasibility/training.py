@@ -27,7 +27,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 from tampkit.feasibility import images, symmetry
 from tampkit.feasibility.dataset import FeasibilityDataset
 from tampkit.feasibility.models import Architecture, FeasibilityNet

@@ -18,8 +18,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from tampkit.feasibility.protocol import Grasp
-from tampkit.world.pose import Pose, Quat, Vec3
+from tampkit.core.state import Grasp
+from tampkit.core.pose import Pose, Quat, Vec3
 from tampkit.world.scene import DIRECTIONS
 
 _AXES: dict[str, Vec3] = {"+x": (1.0, 0.0, 0.0), "-x": (-1.0, 0.0, 0.0), "+y": (0.0, 1.0, 0.0),

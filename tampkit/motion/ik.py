@@ -18,8 +18,8 @@ from typing import Iterable, Sequence
 import numpy as np
 from tampkit.world.bullet import pb
 
-from tampkit.feasibility.protocol import Grasp
-from tampkit.world.pose import Pose
+from tampkit.core.state import Grasp
+from tampkit.core.pose import Pose
 from tampkit.world.world import World
 
 Configuration = tuple[float, ...]

@@ -36,7 +36,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 
 Configuration = tuple[float, ...]
 Validity = Callable[[Sequence[float]], bool]

@@ -19,7 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from tampkit.errors import InputError, UnsupportedFeature, brief
+from tampkit.core.errors import InputError, UnsupportedFeature, brief
 from tampkit.pddl.support import UNREADABLE, WHAT_IS_SUPPORTED
 
 # Parentheses deep a PDDL file may nest (define, goal and a formula nested 90 deep fit). The

@@ -17,8 +17,8 @@ import itertools
 from dataclasses import dataclass, field
 from typing import Iterator, Union
 
-from tampkit import limits
-from tampkit.errors import InputError, UnsupportedFeature
+from tampkit.core import limits
+from tampkit.core.errors import InputError, UnsupportedFeature
 
 Atom = tuple[str, tuple[str, ...]]            # (predicate, object names)
 Formula = Union[bool, tuple]                   # see module docstring; atoms are ints once indexed

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 from tampkit.pddl.grounding import GroundAction, GroundTask, ground
 from tampkit.pddl.reader import parse_pddl, read_problem
 from tampkit.pddl.support import check_supported

@@ -8,7 +8,7 @@ import threading
 import time
 from pathlib import Path
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 from tampkit.pddl.declarations import MAX_NESTING, check_declarations
 
 _LINE = re.compile(r"line:?\s*(\d+),?\s*col:?\s*(\d+)")

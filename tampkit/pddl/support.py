@@ -9,7 +9,7 @@ ignored: plans are shortest in the number of actions.
 
 from __future__ import annotations
 
-from tampkit.errors import UnsupportedFeature
+from tampkit.core.errors import UnsupportedFeature
 
 SUPPORTED = frozenset({
     "ACTION_BASED", "FLAT_TYPING", "HIERARCHICAL_TYPING",

@@ -29,7 +29,7 @@ from collections import defaultdict
 
 import numpy as np
 
-from tampkit import limits
+from tampkit.core import limits
 from tampkit.pddl.grounding import Atom, Formula, GroundAction, GroundTask
 from tampkit.planning.clauses import at_most_one, ground_formula
 from tampkit.planning.invariants import Invariant, choose_partition, find_invariants, is_simple, simple_literals

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 
-from tampkit import limits
+from tampkit.core import limits
 from tampkit.pddl.grounding import Formula, GroundAction, GroundTask
 from tampkit.planning.clauses import at_most_one, ground_formula
 

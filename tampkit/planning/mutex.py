@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tampkit import limits
+from tampkit.core import limits
 from tampkit.pddl.grounding import GroundTask
 
 

@@ -8,7 +8,7 @@ from functools import lru_cache
 
 import pluggy
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 import tampkit.plugins.hookspecs as hookspecs
 
 KINDS = ("strategies", "checkers", "locations", "domains", "experiments")

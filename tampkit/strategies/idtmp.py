@@ -49,18 +49,18 @@ import time
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
-from tampkit.config import Generalisation
-from tampkit.errors import InputError
-from tampkit.feasibility.protocol import FeasibilityQuery, FeasibilityResult
-from tampkit import limits
-from tampkit.limits import LimitReached
+from tampkit.core import limits
+from tampkit.core.errors import InputError
+from tampkit.core.feasibility import FeasibilityQuery, FeasibilityResult
+from tampkit.core.limits import LimitReached
+from tampkit.core.plan import PlanStep, SolveResult, SolveStats
 from tampkit.pddl.grounding import GroundAction
 from tampkit.pddl.problem import validate_plan
 from tampkit.planning.smt import SmtPlanner
+from tampkit.strategies.idtmp_learning import Generalisation, full_premise, lessons, relevant_premise
+from tampkit.strategies.scene_facts import stop_if_scene_forbids
 from tampkit.tamp.pipeline import FeasibilityPipeline
 from tampkit.tamp.problem import TampProblem
-from tampkit.tamp.result import PlanStep, SolveResult, SolveStats
-from tampkit.tamp.scene_facts import stop_if_scene_forbids
 from tampkit.tamp.strategy import StrategySpec
 
 GENERALISATIONS = tuple(g.value for g in Generalisation)
@@ -503,10 +503,10 @@ class Idtmp:
         if mode == "plan":
             return ("plan", tuple(a.index for a in plan[: failure.index + 1]))
         if mode == "state":
-            premise = iface.full_premise(failure.atoms)
+            premise = full_premise(iface, failure.atoms)
         else:
-            premise = iface.relevant_premise(failure.atoms, failure.query, failure.result.culprits,
-                                             plan[failure.index])
+            premise = relevant_premise(iface, failure.atoms, failure.query, failure.result.culprits,
+                                       plan[failure.index])
         return ("forbid", plan[failure.index].index, tuple(premise))
 
     def _learn(self, planner: SmtPlanner, plan: list[GroundAction], failure: _Failure, iface) -> None:
@@ -521,9 +521,9 @@ class Idtmp:
     def _learn_constraints(self, planner: SmtPlanner, plan: list[GroundAction], failure: _Failure, iface) -> None:
         key = self._key(plan, failure, iface)
         if key[0] == "forbid" and not failure.screened and self.settings["generalisation"] == "relevant":
-            # the refiner said which part of the step failed: learn by cause (see TaskMotionInterface.lessons)
-            for action, premise in iface.lessons(plan, failure.index, failure.trace, failure.query,
-                                                 failure.result):
+            # the refiner said which part of the step failed: learn by cause (idtmp_learning.lessons)
+            for action, premise in lessons(iface, plan, failure.index, failure.trace, failure.query,
+                                           failure.result):
                 planner.forbid(action, premise)
             return
         if key[0] == "plan":

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 from tampkit.planning.classical import PLANNERS, ClassicalError, ClassicalTaskPlanner, unsupported_features
 from tampkit.strategies.idtmp import DEFAULTS as IDTMP_DEFAULTS
 from tampkit.strategies.idtmp import Idtmp

@@ -1,19 +1,17 @@
-"""The task-motion interface: symbolic steps become feasibility queries, failures become premises.
+"""The task-motion interface: symbolic steps become feasibility queries along a plan's world states.
 
 It follows a task plan through the geometry: the world state before each step (box poses, robot
 configuration, held box) is the initial scene changed by the steps before it. A pick's target pose
 is where the box stands; a place's is the location's grid point on its support, the box keeping the
-orientation it had when picked.
+orientation it had when picked. What a failure teaches the task planner (premises, lessons) is
+the strategy's policy, not the interface's: tampkit/strategies/idtmp_learning.py.
 """
 
 from __future__ import annotations
 
-from itertools import combinations
-
-from tampkit.errors import InputError
-from tampkit.feasibility.protocol import FeasibilityQuery, FeasibilityResult, WorldState
+from tampkit.core.errors import InputError
+from tampkit.core.feasibility import FeasibilityQuery, FeasibilityResult, WorldState
 from tampkit.pddl.grounding import GroundAction, GroundTask
-from tampkit.world.geometry import Box, footprints_meet, penetration
 from tampkit.world.scene import Discretisation, Scene
 
 
@@ -155,131 +153,26 @@ class TaskMotionInterface:
         poses[query.body] = query.target_pose
         return WorldState(poses, q)
 
-    # -- failures as premises ----------------------------------------------------------------
-    def relevant_premise(self, atoms_true: frozenset[int], query: FeasibilityQuery,
-                         culprits: tuple[str, ...], action: GroundAction | None = None) -> list[tuple[int, bool]]:
-        """The true atoms that mention the target body or a culprit: "where they were".
+    # -- indexes the learning policy reads (tampkit.strategies.idtmp_learning) ------------------
+    def object_of(self, body: str) -> str:
+        """The PDDL object that stands for a body (the body's own name when none is bound)."""
+        return self._objects_of_body.get(body, body)
 
-        A place on a location that lies on a movable body also keeps that body where it was: the
-        target pose moves with it.
-        """
-        extra = self._location_support(action) if action is not None else ()
-        return self.premise_of(atoms_true, (query.body, *culprits, *extra))
+    def atoms_mentioning(self, name: str) -> list[int]:
+        """The indices of the task's atoms that mention a PDDL object."""
+        return self._atoms_mentioning.get(name, [])
 
-    def _location_support(self, action: GroundAction) -> tuple[str, ...]:
-        """The movable body that a place action's location lies on, if any."""
+    def places_at(self, body: str, location: str) -> list[int]:
+        """The ground place actions that put body at location."""
+        return self._places.get((body, location), [])
+
+    def location_support(self, action: GroundAction) -> tuple[str, ...]:
+        """The movable body that a place action's location lies on, if any (a place on it moves with it)."""
         p = self._params.get(action.name)
         if p is None or p[0] != "place" or p[2] is None:
             return ()
         sup = self.support_of(action.args[p[2]])
         return (sup,) if sup is not None else ()
-
-    def premise_of(self, atoms_true: frozenset[int], bodies) -> list[tuple[int, bool]]:
-        """The true atoms that mention any of bodies (by their PDDL objects)."""
-        objects = {self._objects_of_body.get(b, b) for b in bodies}
-        lits = set()
-        for obj in objects:
-            for i in self._atoms_mentioning.get(obj, ()):
-                if i in atoms_true:
-                    lits.add((i, True))
-        return sorted(lits)
-
-    def full_premise(self, atoms_true: frozenset[int]) -> list[tuple[int, bool]]:
-        """The exact symbolic state: every atom with its value."""
-        return [(i, i in atoms_true) for i in range(len(self.task.atoms))]
-
-
-    # -- failures by cause -------------------------------------------------------------------
-    def lessons(self, plan: list[GroundAction], index: int, trace: list[frozenset[int]],
-                query: FeasibilityQuery, result: FeasibilityResult) -> list[tuple[int, list[tuple[int, bool]]]]:
-        """What a refiner's failure of plan[index] teaches, by its cause: (ground action, premise) pairs.
-
-        departure (a place whose body never left its slot): the body cannot be carried out of
-            the slot it was picked from while the culprits stand where they are, so every place
-            after that pick fails; the pick itself is forbidden under the premise of the state it
-            was taken in (the body at its location and the culprits at theirs).
-        occupied (a place whose target pose intersects bodies): for each such body Y, every
-            location at which the placed body would intersect Y, wherever Y stands now, under the
-            premise "Y where it is" (nothing for a static body).
-        anything else: the failed action under the relevant premise (target and culprits).
-        See docs/learning.md for why each premise is sound.
-        """
-        stage = result.details.get("stage")
-        blocking = result.details.get("blocking")
-        # each hitting set of the blocked alternatives keeps every alternative blocked while it stays
-        groups = (minimal_hitting_sets(blocking) if blocking is not None else None) or [tuple(result.culprits)]
-        if query.kind == "place" and stage == "departure":
-            for j in range(index - 1, -1, -1):
-                kind, body, _ = self.describe(plan[j])
-                if kind == "pick" and body == query.body:
-                    return [(plan[j].index, self.premise_of(trace[j], (body, *g))) for g in groups]
-        if query.kind == "place" and stage == "occupied":
-            out = []
-            for other in result.details.get("collisions", ()):
-                premise = self.premise_of(trace[index], (other,)) if other in query.state.poses else []
-                for loc in self.conflicting_locations(query.body, query.target_pose.orientation, other,
-                                                      query.state):
-                    out.extend((a, premise) for a in self._places.get((query.body, loc), ()))
-                if other in query.state.poses:
-                    out.extend(self._pair_conflicts(plan[index], query, other))
-            if out:
-                return out
-        extra = self._location_support(plan[index])
-        return [(plan[index].index, self.premise_of(trace[index], (query.body, *g, *extra))) for g in groups]
-
-    def _pair_conflicts(self, action: GroundAction, query: FeasibilityQuery, other: str
-                        ) -> list[tuple[int, list[tuple[int, bool]]]]:
-        """The failed place of body at L conflicts with other at every location near L, both ways round.
-
-        For each location L2 at which other (as it is oriented now) would intersect the body placed
-        at L: the place at L is forbidden while other is at L2, and placing other at L2 is forbidden
-        while the body is at L. Pure geometry of two boxes at two grid locations, so the planner stops
-        choosing neighbouring locations for the pair one plan at a time.
-        """
-        p = self._params[action.name]
-        loc = action.args[p[2]]
-        if self.support_of(loc) is not None:
-            return []
-        me = self._objects_of_body.get(query.body, query.body)
-        them = self._objects_of_body.get(other, other)
-        placed = Box(self.scene.body(query.body).half_extents, query.target_pose)
-        orientation = query.state.poses[other].orientation
-        he = self.scene.body(other).half_extents
-        mine = set(self._atoms_mentioning.get(me, ())) & set(self._atoms_mentioning.get(loc, ()))
-        out = []
-        for name in self.disc.locations:
-            if self.support_of(name) is not None:
-                continue
-            box = Box(he, self.disc.placed_pose(self.scene, other, name, orientation))
-            if not (footprints_meet(placed, box) and penetration(placed, box) > _CONFLICT_DEPTH):
-                continue
-            for i in set(self._atoms_mentioning.get(them, ())) & set(self._atoms_mentioning.get(name, ())):
-                out.append((action.index, [(i, True)]))
-            for a in self._places.get((other, name), ()):
-                out.extend((a, [(i, True)]) for i in mine)
-        return out
-
-    def conflicting_locations(self, body: str, orientation, other: str, state: WorldState) -> list[str]:
-        """The grid locations at which body, placed with orientation, would intersect other (where it stands in state)."""
-        spec = self.scene.body(other)
-        pose = state.poses.get(other, spec.pose)
-        if other == state.held:
-            return []
-        obstacle = Box(spec.half_extents, pose)
-        he = self.scene.body(body).half_extents
-        out = []
-        for name in self.disc.locations:
-            if self.support_of(name) is not None:
-                continue        # it moves with its support: only the failed location itself is learned
-            placed = Box(he, self.disc.placed_pose(self.scene, body, name, orientation))
-            # a margin above the motion checker's contact tolerance: never forbid a location that a
-            # collision query might find free
-            if footprints_meet(placed, obstacle) and penetration(placed, obstacle) > _CONFLICT_DEPTH:
-                out.append(name)
-        return out
-
-
-_CONFLICT_DEPTH = 1e-4      # metres of interpenetration that make a location conflict with a body
 
 
 def _check_every_motion_bound(up, scene: Scene, bound: set[str]) -> None:
@@ -303,29 +196,3 @@ def _check_every_motion_bound(up, scene: Scene, bound: set[str]) -> None:
             raise InputError(f"bindings.actions: action {action.name!r} changes {moved[0]!r} (where bodies stand: "
                              "bindings.body_facts) but is not bound as a pick or place, so its steps would "
                              "have no geometric check", source=scene.path)
-
-
-def minimal_hitting_sets(families, limit: int = 64, max_bodies: int = 12) -> list[tuple[str, ...]] | None:
-    """The minimal sets of bodies that meet every set in families (each a list of body names); None if too many.
-
-    A failure whose alternatives were each blocked by a set of bodies (each alternative works
-    only once all of its set has gone) stays infeasible exactly while some hitting set stands:
-    one constraint per minimal hitting set says that and nothing more. The empty family has the
-    one hitting set (): nothing that moves can make the step feasible.
-    """
-    sets = [frozenset(f) for f in families]
-    sets = [f for f in sets if not any(g < f for g in sets)]      # a superset is hit whenever its subset is
-    universe = sorted(frozenset().union(*sets)) if sets else []
-    if len(universe) > max_bodies:
-        return None
-    found: list[frozenset[str]] = []
-    for size in range(len(universe) + 1):
-        for combo in combinations(universe, size):
-            c = frozenset(combo)
-            if any(f <= c for f in found):
-                continue
-            if all(c & f for f in sets):
-                found.append(c)
-                if len(found) > limit:
-                    return None
-    return [tuple(sorted(h)) for h in found]

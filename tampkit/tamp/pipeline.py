@@ -5,8 +5,8 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
-from tampkit.errors import InputError
-from tampkit.feasibility.protocol import (CheckerContext, FeasibilityChecker, FeasibilityQuery,
+from tampkit.core.errors import InputError
+from tampkit.core.feasibility import (CheckerContext, FeasibilityChecker, FeasibilityQuery,
                                           FeasibilityResult, check_all)
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
-from tampkit import limits
+from tampkit.core import limits
 from tampkit.pddl.grounding import GroundTask
 from tampkit.pddl.problem import PddlProblem, load_problem
 from tampkit.pddl.reader import import_unified_planning

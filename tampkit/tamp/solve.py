@@ -13,13 +13,13 @@ from typing import Callable
 
 from omegaconf import DictConfig
 
-from tampkit.config import plain
-from tampkit.limits import Deadline, LimitReached, SizeLimits, TimeLimitOverrun, current, solving
+from tampkit.tamp.settings import plain
+from tampkit.core.limits import Deadline, LimitReached, SizeLimits, TimeLimitOverrun, current, solving
 from tampkit.domain_pack import DomainSpec, pddl_domain_name, resolve_problem_file
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 from tampkit.tamp.pipeline import build_pipeline
 from tampkit.tamp.problem import TampProblem, build_problem
-from tampkit.tamp.result import SolveResult, SolveStats
+from tampkit.core.plan import SolveResult, SolveStats
 
 
 def resolve_domain(cfg: DictConfig, reg) -> tuple[DomainSpec, str, str | None]:
@@ -52,7 +52,7 @@ def load(cfg: DictConfig, reg) -> TampProblem:
     Inside a solve the solve's deadline applies; called alone (a sweep loading once for its runs,
     `tampkit check`), time_limit counts from this call.
     """
-    from tampkit.config import location_choice
+    from tampkit.tamp.settings import location_choice
 
     spec, problem_file, scene_file = resolve_domain(cfg, reg)
     with solving(current() or Deadline(float(cfg.time_limit)), size_limits(cfg)):

@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 from tampkit.pddl.grounding import GroundTask
-from tampkit.world.geometry import Box, aabb_arrays, footprints_meeting, penetration
+from tampkit.core.geometry import Box, aabb_arrays, footprints_meeting, penetration
 from tampkit.world.scene import Discretisation, Scene
 from tampkit.world.tolerances import START_DEPTH, length
 

@@ -12,7 +12,7 @@ class Strategy(Protocol):
     name: str
 
     def solve(self, problem, pipeline, deadline: float, progress=None):
-        """Return a tampkit.tamp.result.SolveResult."""
+        """Return a tampkit.core.plan.SolveResult."""
         ...
 
 

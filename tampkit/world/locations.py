@@ -21,7 +21,7 @@ import random
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
 
-from tampkit.errors import InputError, brief
+from tampkit.core.errors import InputError, brief
 
 
 @dataclass(frozen=True)

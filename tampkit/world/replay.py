@@ -28,23 +28,18 @@ from typing import Any, Sequence
 import numpy as np
 from tampkit.world.bullet import pb
 
-from tampkit import limits
-from tampkit.errors import InputError, TampkitError, brief
+from tampkit.core import limits
+from tampkit.core.errors import InputError, TampkitError, brief
 from tampkit.io import read_json, write_atomic
-from tampkit.world.pose import Pose
+from tampkit.core.pose import Pose
 from tampkit.world.tolerances import HOLD_ANGLE as _HOLD_ANGLE
 from tampkit.world.tolerances import HOLD_POSITION as _HOLD_POSITION
-from tampkit.world.tolerances import REPLAY_TOLERANCE, length
+from tampkit.world.tolerances import MAX_WAYPOINT_STEP, REPLAY_TOLERANCE, length
 
 _JOINT_TOLERANCE = 1e-6      # radians: continuity and limits of waypoints
 # a grasp direction is the face of the box the hand comes from, in the box's frame (docs/motion.md)
 _FACES = {"+x": (0, 1.0), "-x": (0, -1.0), "+y": (1, 1.0), "-y": (1, -1.0), "+z": (2, 1.0)}
 SUPPORT_GAP = 2e-3           # metres: a released body rests on another when its bottom is this close above its top
-# radians: the most any joint may move between two consecutive waypoints of a trajectory. The
-# motion checker's waypoints are 0.05 rad apart (checkers.motion.interpolation, at most this
-# bound) and its straight tool lines refuse IK jumps above it; a bigger step is a jump that no
-# dense check between waypoints makes safe (a real controller would not follow that straight line).
-MAX_WAYPOINT_STEP = 0.25
 
 
 def robot_document(robot) -> dict:

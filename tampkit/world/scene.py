@@ -18,11 +18,11 @@ from typing import Any
 
 import yaml
 
-from tampkit import limits
-from tampkit.errors import InputError, brief
+from tampkit.core import limits
+from tampkit.core.errors import InputError, brief
 from tampkit.safe_yaml import load_yaml
 from tampkit.world.locations import GRID, Location, LocationContext, LocationsSpec, grid_locations
-from tampkit.world.pose import Pose, quat_from_euler
+from tampkit.core.pose import Pose, quat_from_euler
 
 DIRECTIONS = ("+x", "-x", "+y", "-y", "+z")
 # A placed box is released this far above its support: IK reaches its target to ~1e-6 m, and a
@@ -228,7 +228,7 @@ def discretise(scene: Scene, resolution: float, generator: LocationsSpec | None 
 def _generated(gen: LocationsSpec, ctx: LocationContext) -> list:
     """What a generator returns for one region, as a list; a generator that fails or returns no
     sequence is bad input naming it (a plugin's bug must not end in a traceback)."""
-    from tampkit.errors import TampkitError
+    from tampkit.core.errors import TampkitError
 
     key = f"locations.{gen.name}"
     try:

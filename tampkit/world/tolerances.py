@@ -33,6 +33,12 @@ REPLAY_TOLERANCE = 2 * CONTACT_TOLERANCE
 HOLD_POSITION = 1e-3         # metres
 HOLD_ANGLE = 1e-2            # radians
 
+# radians: the most any joint may move between two consecutive waypoints of a trajectory. The
+# motion checker's waypoints are 0.05 rad apart (checkers.motion.interpolation, at most this
+# bound) and its straight tool lines refuse IK jumps above it; a bigger step is a jump that no
+# dense check between waypoints makes safe (a real controller would not follow that straight line).
+MAX_WAYPOINT_STEP = 0.25
+
 
 def length(metres: float) -> str:
     """A length for a message, 3 significant digits in a unit that shows them: '11.2 um', '3.4 mm', '465 mm'.

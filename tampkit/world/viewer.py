@@ -19,10 +19,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tampkit import limits
-from tampkit.errors import InputError, TampkitError, brief
+from tampkit.core import limits
+from tampkit.core.errors import InputError, TampkitError, brief
 from tampkit.world.bullet import pb
-from tampkit.world.pose import Pose
+from tampkit.core.pose import Pose
 from tampkit.world.replay import _dense, _Rebuilt
 
 _BOX, _SPHERE, _CYLINDER, _MESH, _CAPSULE = pb.GEOM_BOX, pb.GEOM_SPHERE, pb.GEOM_CYLINDER, pb.GEOM_MESH, pb.GEOM_CAPSULE

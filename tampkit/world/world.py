@@ -34,11 +34,11 @@ from typing import Iterable, Sequence
 
 from tampkit.world.bullet import pb
 
-from tampkit import limits
-from tampkit.errors import InputError
-from tampkit.feasibility.protocol import Grasp, WorldState
-from tampkit.world.geometry import Box
-from tampkit.world.pose import Pose
+from tampkit.core import limits
+from tampkit.core.errors import InputError
+from tampkit.core.state import Grasp, WorldState
+from tampkit.core.geometry import Box
+from tampkit.core.pose import Pose
 from tampkit.world.scene import BodySpec, Scene
 from tampkit.world.tolerances import CONTACT_TOLERANCE
 

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import math
 
-from tampkit.errors import InputError
-from tampkit.feasibility.protocol import (CheckerContext, CheckerSpec, FeasibilityQuery,
-                                          FeasibilityResult)
+from tampkit.core.errors import InputError
+from tampkit.core.feasibility import CheckerContext, CheckerSpec, FeasibilityQuery, FeasibilityResult
 from tampkit.plugins import hookimpl
 
 DEFAULTS = {"max_reach": 1.0, "shoulder_height": 0.36}

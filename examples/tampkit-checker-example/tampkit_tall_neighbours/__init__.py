@@ -1,7 +1,7 @@
 """A minimal tampkit checker: a top grasp fails when a taller box stands within `gap` metres."""
 import math
 
-from tampkit.feasibility.protocol import CheckerContext, CheckerSpec, FeasibilityQuery, FeasibilityResult
+from tampkit.core.feasibility import CheckerContext, CheckerSpec, FeasibilityQuery, FeasibilityResult
 from tampkit.plugins import hookimpl
 
 

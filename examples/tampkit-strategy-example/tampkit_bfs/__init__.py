@@ -11,7 +11,7 @@ from collections import deque
 
 from tampkit.pddl.problem import validate_plan
 from tampkit.plugins import hookimpl
-from tampkit.tamp.result import PlanStep, SolveResult, SolveStats
+from tampkit.core.plan import PlanStep, SolveResult, SolveStats
 from tampkit.tamp.strategy import StrategySpec
 from tampkit.world.replay import check_plan_document, scene_document
 

@@ -17,11 +17,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from weakref import WeakKeyDictionary
 
-from tampkit import limits
+from tampkit.core import limits
+from tampkit.core.failure import START_INDEPENDENT
 from tampkit.pddl.grounding import GroundAction, GroundTask, Grounder
-
-# the motion checker's stages of a step (details["stage"]) that the robot's start does not change
-FACT_STAGES = frozenset({"grasp", "departure", "arrival", "occupied"})
+from tampkit.strategies.idtmp_learning import lessons as lessons_of
 
 
 @dataclass
@@ -84,15 +83,15 @@ def stop_if_scene_forbids(planner, problem, plan: list[GroundAction], failure, n
     if iface is None or failure.screened:
         return None
     result = failure.result
-    if result.details.get("stage") not in FACT_STAGES:
+    if result.failure is None or result.failure.stage not in START_INDEPENDENT:
         return None
     # the lessons say what would unblock the step: one whose premise is the action's own
     # precondition names no movable body (every alternative is blocked by static bodies alone,
     # or by nothing: out of reach)
-    lessons = iface.lessons(plan, failure.index, failure.trace, failure.query, result)
+    lessons = lessons_of(iface, plan, failure.index, failure.trace, failure.query, result)
     facts = _FACTS.setdefault(planner, SceneFacts(problem.task))
     static = {b.name for b in problem.scene.bodies if not b.movable}
-    named = sorted(set(result.details.get("collisions") or ()) & static)
+    named = sorted(set(result.failure.collisions) & static)
     why = (result.reason or "infeasible") + (f" (static bodies in the way: {', '.join(named)})" if named else "")
     new = facts.learn(lessons, why)
     for index in new[:3]:

@@ -19,7 +19,7 @@ from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 from tampkit.config import compose, prepare_config_store, validate
-from tampkit.errors import InputError, TampkitError
+from tampkit.core.errors import InputError, TampkitError
 from tampkit.experiments import RunContext
 from tampkit.experiments import settings as run_settings
 from tampkit.io import write_atomic

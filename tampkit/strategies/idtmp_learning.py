@@ -1,0 +1,186 @@
+"""IDTMP's learning policy: what an infeasible step teaches the task planner (docs/learning.md).
+
+A lesson is a (ground action, premise) pair: "never take this action at a step where every
+literal of the premise holds" (SmtPlanner.forbid). The premise speaks of symbolic atoms only; "a
+body where it is" means the true atoms that mention the body's PDDL object. How general a lesson
+is decides how many plans the search tries, and whether it is sound decides whether a feasible
+plan can be pruned: this is the soundness-critical part of the strategy, unit-tested on small real
+scenes in tests/test_learning_policy.py.
+
+The refiner's typed failure (FeasibilityResult.failure: stage, blocking sets, collisions) chooses
+the lesson; a failure that says nothing (a third-party refiner's, a screen's) falls back to the
+failed action under "the target and the culprits where they are".
+"""
+
+from __future__ import annotations
+
+import enum
+from itertools import combinations
+
+from tampkit.core.failure import Stage
+from tampkit.core.feasibility import FeasibilityQuery, FeasibilityResult
+from tampkit.core.geometry import Box, footprints_meet, penetration
+from tampkit.core.state import WorldState
+from tampkit.pddl.grounding import GroundAction
+from tampkit.tamp.interface import TaskMotionInterface
+
+Premise = list[tuple[int, bool]]        # (atom index, value) literals, sorted
+Lesson = tuple[int, Premise]            # (ground action index, premise)
+
+
+class Generalisation(enum.Enum):
+    """How IDTMP generalises an infeasible step into a constraint (strategy.generalisation)."""
+
+    plan = "plan"               # this plan prefix never starts a plan again
+    state = "state"             # this action is never taken in exactly this symbolic state
+    relevant = "relevant"       # learned by the failure's cause (lessons)
+
+
+# metres of interpenetration that make a location conflict with a body: above the motion
+# checker's contact tolerance, so that no location a collision query might find free is forbidden
+CONFLICT_DEPTH = 1e-4
+
+
+# -- premises ------------------------------------------------------------------------------------
+def premise_of(iface: TaskMotionInterface, atoms_true: frozenset[int], bodies) -> Premise:
+    """The true atoms that mention any of bodies (by their PDDL objects): "these bodies where they are"."""
+    lits = set()
+    for obj in {iface.object_of(b) for b in bodies}:
+        for i in iface.atoms_mentioning(obj):
+            if i in atoms_true:
+                lits.add((i, True))
+    return sorted(lits)
+
+
+def relevant_premise(iface: TaskMotionInterface, atoms_true: frozenset[int], query: FeasibilityQuery,
+                     culprits: tuple[str, ...], action: GroundAction | None = None) -> Premise:
+    """The true atoms that mention the target body or a culprit: "where they were".
+
+    A place on a location that lies on a movable body also keeps that body where it was: the
+    target pose moves with it.
+    """
+    extra = iface.location_support(action) if action is not None else ()
+    return premise_of(iface, atoms_true, (query.body, *culprits, *extra))
+
+
+def full_premise(iface: TaskMotionInterface, atoms_true: frozenset[int]) -> Premise:
+    """The exact symbolic state: every atom with its value."""
+    return [(i, i in atoms_true) for i in range(len(iface.task.atoms))]
+
+
+# -- lessons by cause ----------------------------------------------------------------------------
+def lessons(iface: TaskMotionInterface, plan: list[GroundAction], index: int, trace: list[frozenset[int]],
+            query: FeasibilityQuery, result: FeasibilityResult) -> list[Lesson]:
+    """What a refiner's failure of plan[index] teaches, by its cause: (ground action, premise) pairs.
+
+    departure (a place whose body never left its slot): the body cannot be carried out of
+        the slot it was picked from while the culprits stand where they are, so every place
+        after that pick fails; the pick itself is forbidden under the premise of the state it
+        was taken in (the body at its location and the culprits at theirs).
+    occupied (a place whose target pose intersects bodies): for each such body Y, every
+        location at which the placed body would intersect Y, wherever Y stands now, under the
+        premise "Y where it is" (nothing for a static body), and the pair's conflicts both ways.
+    anything else: the failed action under the relevant premise (target and culprits), one
+        lesson per minimal hitting set of the blocking sets.
+    trace[j] is the symbolic state before plan[j]. See docs/learning.md for why each is sound.
+    """
+    failure = result.failure
+    stage = failure.stage if failure is not None else None
+    blocking = failure.blocking if failure is not None else None
+    # each hitting set of the blocked alternatives keeps every alternative blocked while it stays
+    groups = (minimal_hitting_sets(blocking) if blocking is not None else None) or [tuple(result.culprits)]
+    if query.kind == "place" and stage is Stage.DEPARTURE:
+        for j in range(index - 1, -1, -1):
+            kind, body, _ = iface.describe(plan[j])
+            if kind == "pick" and body == query.body:
+                return [(plan[j].index, premise_of(iface, trace[j], (body, *g))) for g in groups]
+    if query.kind == "place" and stage is Stage.OCCUPIED:
+        out: list[Lesson] = []
+        for other in failure.collisions:
+            premise = premise_of(iface, trace[index], (other,)) if other in query.state.poses else []
+            for loc in conflicting_locations(iface, query.body, query.target_pose.orientation, other, query.state):
+                out.extend((a, premise) for a in iface.places_at(query.body, loc))
+            if other in query.state.poses:
+                out.extend(pair_conflicts(iface, plan[index], query, other))
+        if out:
+            return out
+    extra = iface.location_support(plan[index])
+    return [(plan[index].index, premise_of(iface, trace[index], (query.body, *g, *extra))) for g in groups]
+
+
+def pair_conflicts(iface: TaskMotionInterface, action: GroundAction, query: FeasibilityQuery,
+                   other: str) -> list[Lesson]:
+    """The failed place of body at L conflicts with other at every location near L, both ways round.
+
+    For each location L2 at which other (as it is oriented now) would intersect the body placed
+    at L: the place at L is forbidden while other is at L2, and placing other at L2 is forbidden
+    while the body is at L. Pure geometry of two boxes at two grid locations, so the planner stops
+    choosing neighbouring locations for the pair one plan at a time.
+    """
+    loc = iface.location_of(action)
+    if loc is None or iface.support_of(loc) is not None:
+        return []
+    scene, disc = iface.scene, iface.disc
+    me, them = iface.object_of(query.body), iface.object_of(other)
+    placed = Box(scene.body(query.body).half_extents, query.target_pose)
+    orientation = query.state.poses[other].orientation
+    he = scene.body(other).half_extents
+    mine = set(iface.atoms_mentioning(me)) & set(iface.atoms_mentioning(loc))
+    out: list[Lesson] = []
+    for name in disc.locations:
+        if iface.support_of(name) is not None:
+            continue
+        box = Box(he, disc.placed_pose(scene, other, name, orientation))
+        if not (footprints_meet(placed, box) and penetration(placed, box) > CONFLICT_DEPTH):
+            continue
+        for i in set(iface.atoms_mentioning(them)) & set(iface.atoms_mentioning(name)):
+            out.append((action.index, [(i, True)]))
+        for a in iface.places_at(other, name):
+            out.extend((a, [(i, True)]) for i in mine)
+    return out
+
+
+def conflicting_locations(iface: TaskMotionInterface, body: str, orientation, other: str,
+                          state: WorldState) -> list[str]:
+    """The grid locations at which body, placed with orientation, would intersect other (where it stands in state)."""
+    scene, disc = iface.scene, iface.disc
+    spec = scene.body(other)
+    pose = state.poses.get(other, spec.pose)
+    if other == state.held:
+        return []
+    obstacle = Box(spec.half_extents, pose)
+    he = scene.body(body).half_extents
+    out = []
+    for name in disc.locations:
+        if iface.support_of(name) is not None:
+            continue        # it moves with its support: only the failed location itself is learned
+        placed = Box(he, disc.placed_pose(scene, body, name, orientation))
+        if footprints_meet(placed, obstacle) and penetration(placed, obstacle) > CONFLICT_DEPTH:
+            out.append(name)
+    return out
+
+
+def minimal_hitting_sets(families, limit: int = 64, max_bodies: int = 12) -> list[tuple[str, ...]] | None:
+    """The minimal sets of bodies that meet every set in families (each a list of body names); None if too many.
+
+    A failure whose alternatives were each blocked by a set of bodies (each alternative works
+    only once all of its set has gone) stays infeasible exactly while some hitting set stands:
+    one constraint per minimal hitting set says that and nothing more. The empty family has the
+    one hitting set (): nothing that moves can make the step feasible.
+    """
+    sets = [frozenset(f) for f in families]
+    sets = [f for f in sets if not any(g < f for g in sets)]      # a superset is hit whenever its subset is
+    universe = sorted(frozenset().union(*sets)) if sets else []
+    if len(universe) > max_bodies:
+        return None
+    found: list[frozenset[str]] = []
+    for size in range(len(universe) + 1):
+        for combo in combinations(universe, size):
+            c = frozenset(combo)
+            if any(f <= c for f in found):
+                continue
+            if all(c & f for f in sets):
+                found.append(c)
+                if len(found) > limit:
+                    return None
+    return [tuple(sorted(h)) for h in found]
