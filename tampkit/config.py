@@ -152,7 +152,7 @@ class TampkitConfig:
     max_locations: int = 100_000
     max_ground_actions: int = 1_000_000
     generalisation: Generalisation = Generalisation.relevant
-    max_horizon: int = 30
+    max_horizon: int = 100
     quick: bool = False
     verbose: bool = False
     strategy: Dict[str, Any] = field(default_factory=lambda: {"name": "idtmp"})   # the strategy group: name and settings

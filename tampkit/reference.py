@@ -125,7 +125,14 @@ def _cell(text: str) -> str:
 # -- the configuration page -----------------------------------------------------------------------
 
 
-def _dataclass_rows(cls, prefix: str, yaml_help: dict[str, str]) -> list[tuple[str, str, str, str]]:
+def _dataclass_rows(cls, prefix: str, yaml_help: dict[str, str], composed) -> list[tuple[str, str, str, str]]:
+    """Rows of a schema section; each default is the composed config's value (what a run gets), not the schema's.
+
+    The sections the plugins fill (dicts: strategy, checkers, locations, experiment) show the
+    schema's skeleton; their keys get tables of their own.
+    """
+    from omegaconf import DictConfig, OmegaConf
+
     from tampkit import config
 
     comments = _trailing_comments(inspect.getsource(cls))
@@ -135,6 +142,9 @@ def _dataclass_rows(cls, prefix: str, yaml_help: dict[str, str]) -> list[tuple[s
         key = f"{prefix}{f.name}"
         default = f.default if f.default is not dataclasses.MISSING else (
             f.default_factory() if f.default_factory is not dataclasses.MISSING else None)  # type: ignore[misc]
+        node = OmegaConf.select(composed, key, throw_on_missing=False)
+        if not isinstance(node, DictConfig) and not isinstance(default, dict):
+            default = config.plain(node)
         hint = hints.get(f.name)
         if dataclasses.is_dataclass(hint):
             nested.append((hint, f"{key}."))
@@ -147,7 +157,7 @@ def _dataclass_rows(cls, prefix: str, yaml_help: dict[str, str]) -> list[tuple[s
         rows.append((key, tname, _show(default), desc))
     for hint, p in nested:
         rows.append((p.rstrip("."), "section", "", (hint.__doc__ or "").strip().splitlines()[0]))
-        rows.extend(_dataclass_rows(hint, p, yaml_help))
+        rows.extend(_dataclass_rows(hint, p, yaml_help, composed))
     return rows
 
 
@@ -172,7 +182,7 @@ def _plugin_rows(prefix: str, spec) -> list[tuple[str, str, str, str]]:
 
 def configuration_markdown(reg) -> str:
     """docs/configuration.md: every key with its type, default and meaning."""
-    from tampkit.config import TampkitConfig, group_options
+    from tampkit.config import TampkitConfig, compose, group_options
 
     yaml_help = yaml_comments(_conf_text("config.yaml"))
     lines = [GENERATED, "", "# Configuration reference", "",
@@ -181,7 +191,9 @@ def configuration_markdown(reg) -> str:
              "options; `tampkit run` also takes Hydra's sweep syntax (`-m seed=0,1,2`). A wrong key or type "
              "is exit status 2 with the key named (and the nearest key suggested). The defaults live in "
              "`conf/config.yaml` and its groups; the types in `tampkit/config.py`. This page is generated "
-             "from both, and from the settings each registered plugin declares (a test fails when it is stale).",
+             "from the composed configuration (what a run with no overrides gets) and from the settings each "
+             "registered plugin declares (a test fails when it is stale, another when a default here is not "
+             "what a run gets).",
              "", "## Groups", "",
              "A group picks a whole section by name: `strategy=NAME`, `feasibility=NAME`, `domain=NAME` (or "
              "`domain=PATH`, a pack folder or a domain file), `locations=NAME`, and `+experiment=NAME` for "
@@ -196,7 +208,7 @@ def configuration_markdown(reg) -> str:
               "refines what the screen accepts); for a refiner, `[NAME]`. `locations=scene` (the default) uses "
               "the scene file's `locations:` section, or the grid when it has none.", "",
               "## Top-level settings", ""]
-    lines += _table(_dataclass_rows(TampkitConfig, "", yaml_help))
+    lines += _table(_dataclass_rows(TampkitConfig, "", yaml_help, compose([], reg)))
     lines += ["", "`strategy`, `checkers` and `locations` are filled from the registered plugins: their keys "
               "follow.", "", "## Strategies (`strategy.*`)", "",
               "| key | type | default | meaning |", "|---|---|---|---|",
