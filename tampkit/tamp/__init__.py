@@ -1,2 +1,2 @@
 """The TAMP core: the problem as planned, the task-motion interface, the feasibility pipeline,
-strategy contract, results and their verification."""
+the strategy contract and one solve (the plan types are in tampkit.core.plan)."""
