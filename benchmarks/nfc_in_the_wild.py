@@ -120,7 +120,7 @@ def collect(pack: str, resolution: float | None, seed: int = 0, time_limit: floa
     from tampkit import config
     from tampkit.limits import LimitReached, TimeLimitOverrun
     from tampkit.plugins.manager import registry
-    from tampkit.tamp import solve as solving
+    from tampkit import from_config as solving
     from tampkit.tamp.pipeline import build_pipeline
 
     reg = registry()

@@ -3,7 +3,8 @@
 Every command has its own `--help` (`tampkit COMMAND --help`, or `tampkit help COMMAND`), made from
 the same `Command` table that docs/cli.md is generated from, so the two cannot drift apart.
 Exit status: 0 solved (or done), 1 no plan within the limits, 2 bad input (a message naming the
-file, line or key; no traceback).
+file, line or key; no traceback), 70 an internal error (a bug: the traceback, and the plugin whose
+code raised, if one did), 130 interrupted.
 """
 
 from __future__ import annotations
@@ -19,11 +20,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from tampkit.errors import InputError, TampkitError, brief
+from tampkit.errors import InputError, PluginError, TampkitError, brief
 from tampkit.limits import LimitReached, TimeLimitOverrun
 
 # time_limit bounds the whole command, start-up included: main() restarts this clock per call
 _STARTED = time.perf_counter()
+
+# an unexpected exception: a bug (sysexits.h's EX_SOFTWARE), never confused with "no plan" (1)
+EXIT_INTERNAL_ERROR = 70
 
 
 @dataclass(frozen=True)
@@ -151,7 +155,8 @@ def usage() -> str:
              "", "commands:"]
     for c in COMMANDS.values():
         lines.append(f"  {c.name:9s} {c.summary}")
-    lines += ["", "exit status: 0 solved or done, 1 no plan within the limits, 2 bad input",
+    lines += ["", f"exit status: 0 solved or done, 1 no plan within the limits, 2 bad input, "
+                  f"{EXIT_INTERNAL_ERROR} internal error (a bug), 130 interrupted",
               "documentation: docs/README.md (the user guide)"]
     return "\n".join(lines)
 
@@ -197,7 +202,7 @@ def cmd_solve(argv: list[str]) -> int:
     """tampkit solve DOMAIN [PROBLEM] [--scene S] [--json OUT] [--quiet] [SETTINGS]."""
     from tampkit.io import write_json
     from tampkit.plugins.manager import registry
-    from tampkit.tamp.solve import solve
+    from tampkit.from_config import solve
 
     pos, opts, overrides = _split(argv, COMMANDS["solve"])
     if not pos:
@@ -214,8 +219,12 @@ def cmd_solve(argv: list[str]) -> int:
 
     def progress(ev: dict) -> None:
         if cfg.verbose:
-            print(f"  plan {ev['plans_tried']:4d} (horizon {ev['horizon']}): {ev['failed']} infeasible: "
-                  f"{ev['reason']}", file=sys.stderr)
+            if ev.get("failed") is not None:
+                print(f"  plan {ev['plans_tried']:4d} (horizon {ev['horizon']}): {ev['failed']} infeasible: "
+                      f"{ev['reason']}", file=sys.stderr)
+            elif ev.get("outcome") == "refused":
+                print(f"  plan {ev['plans_tried']:4d} (horizon {ev['horizon']}): every step feasible, refused "
+                      f"by the final check: {ev['reason']}", file=sys.stderr)
         elif live:
             print(f"\r  plans tried {ev['plans_tried']}, horizon {ev['horizon']}, solver calls "
                   f"{ev['solver_calls']} ... ", end="", file=sys.stderr, flush=True)
@@ -239,7 +248,7 @@ def cmd_check(argv: list[str]) -> int:
     from tampkit.config import plain
     from tampkit.plugins.manager import registry
     from tampkit.tamp.pipeline import build_pipeline
-    from tampkit.tamp.solve import load
+    from tampkit.from_config import load
 
     pos, opts, overrides = _split(argv, COMMANDS["check"])
     actions = [p for p in pos if p.strip().startswith("(")]
@@ -843,7 +852,7 @@ def _run(cmd: Command, argv: list[str]) -> int:
         return 0
     except OSError as exc:
         if exc.errno not in _STORAGE_ERRORS:
-            raise
+            return internal_error(exc)
         # a full disk or a failing device where nothing names the file (standard output, a
         # library's own write): the environment, not the input, and no traceback
         try:
@@ -851,6 +860,25 @@ def _run(cmd: Command, argv: list[str]) -> int:
         except OSError:
             pass
         return 2
+    except Exception as exc:          # noqa: BLE001 - a bug, ours or a plugin's: said so, with its traceback
+        return internal_error(exc)
+
+
+def internal_error(exc: BaseException) -> int:
+    """Report an unexpected exception (its traceback, then one line naming it) and return its exit status."""
+    import traceback
+
+    try:
+        traceback.print_exception(type(exc), exc, exc.__traceback__, file=sys.stderr)
+        remote = getattr(exc, "remote_traceback", None)
+        if remote:
+            print(f"in the child process:\n{remote}", end="" if remote.endswith("\n") else "\n", file=sys.stderr)
+        # a plugin's bug names the plugin and its distribution: whom to report it to
+        what = str(exc) if isinstance(exc, PluginError) else f"{type(exc).__name__}: {exc}"
+        print(f"tampkit: internal error (a bug, please report): {what}", file=sys.stderr)
+    except OSError:                   # stderr gone: the status still says it
+        pass
+    return EXIT_INTERNAL_ERROR
 
 
 _STORAGE_ERRORS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO, errno.EFBIG}

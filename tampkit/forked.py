@@ -48,6 +48,14 @@ def _die_with(parent: int) -> None:
     threading.Thread(target=watch, name="tampkit-parent-watch", daemon=True).start()
 
 
+class ChildFailed(RuntimeError):
+    """A bug in the child's work: its message, and the child's traceback as remote_traceback."""
+
+    def __init__(self, message: str, remote_traceback: str = ""):
+        super().__init__(message)
+        self.remote_traceback = remote_traceback
+
+
 def can_fork() -> bool:
     """Whether this platform can fork (not Windows)."""
     return "fork" in mp.get_all_start_methods()
@@ -78,7 +86,9 @@ def run_forked(fn: Callable[[], Any], timeout: float | None = None, what: str = 
         except KeyboardInterrupt:
             send.send(("interrupt", None))
         except BaseException as exc:     # noqa: BLE001 - reported to the parent, which raises
-            send.send(("crash", f"{type(exc).__name__}: {exc}"))
+            import traceback
+
+            send.send(("crash", (f"{type(exc).__name__}: {exc}", traceback.format_exc())))
 
     proc = ctx.Process(target=child, daemon=True)
     proc.start()
@@ -111,5 +121,5 @@ def run_forked(fn: Callable[[], Any], timeout: float | None = None, what: str = 
     if kind == "interrupt":
         raise KeyboardInterrupt
     if kind == "crash":
-        raise RuntimeError(f"{what} failed: {value}")
+        raise ChildFailed(f"{what} failed: {value[0]}", value[1])
     return value

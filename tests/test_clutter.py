@@ -13,7 +13,7 @@ from tampkit import config
 from tampkit.feasibility.motion import MotionChecker
 from tampkit.feasibility.protocol import CheckerContext, FeasibilityQuery, WorldState
 from tampkit.plugins.manager import registry
-from tampkit.tamp import solve as _solve
+from tampkit import from_config as _solve
 from tampkit.tamp.interface import minimal_hitting_sets
 from tampkit.world.geometry import Box, penetration
 from tampkit.world.pose import Pose

@@ -14,7 +14,7 @@ from tampkit.planning.classical import Constraint, classical_plan
 from tampkit.planning.factored_encoding import FactoredEncoding
 from tampkit.planning.smt import SmtPlanner
 from tampkit.plugins.manager import registry
-from tampkit.tamp import solve as _solve
+from tampkit import from_config as _solve
 
 BENCH = Path(__file__).resolve().parent.parent / "benchmarks"
 sys.path.insert(0, str(BENCH))

@@ -11,7 +11,7 @@ import pytest
 from conftest import DOMAINS
 from tampkit import config
 from tampkit.plugins.manager import registry
-from tampkit.tamp import solve as _solve
+from tampkit import from_config as _solve
 from tampkit.world.tolerances import REPLAY_TOLERANCE   # the final check of a plan: deeper is a collision
 
 

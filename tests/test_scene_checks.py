@@ -173,7 +173,7 @@ def test_a_goal_that_only_static_bodies_rule_out_stops_at_once_naming_the_step(t
     to the maximum horizon 100 before, with no cause named)."""
     from tampkit import config
     from tampkit.plugins.manager import registry
-    from tampkit.tamp import solve as _solve
+    from tampkit import from_config as _solve
 
     pack = tmp_path / "blocked"
     pack.mkdir()

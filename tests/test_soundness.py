@@ -16,7 +16,7 @@ from conftest import DATA
 from tampkit import config
 from tampkit.motion.grasps import grasp_candidates
 from tampkit.plugins.manager import registry
-from tampkit.tamp import solve as _solve
+from tampkit import from_config as _solve
 from tampkit.world.pose import Pose, quat_from_euler
 from tampkit.world.replay import _Rebuilt, check_plan_document, grasp_fault
 from tampkit.world import tolerances
@@ -53,7 +53,7 @@ _YES_MODES = """
 import json, sys
 from tampkit import config
 from tampkit.plugins.manager import registry
-from tampkit.tamp import solve
+from tampkit import from_config as solve
 out = {}
 for mode in ("cheat", "given", "none"):
     cfg = config.compose(["domain=unpack", "resolution=0.1", "feasibility=yes", f"checkers.yes.mode={mode}",

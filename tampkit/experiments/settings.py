@@ -60,7 +60,7 @@ def with_inputs(current: RunSettings, cfg: DictConfig, reg) -> RunSettings:
     A resume compares these instead of the paths: a scene file edited since, at the same path, is
     other input; the same contents at another path are not.
     """
-    from tampkit.tamp.solve import resolve_domain
+    from tampkit.from_config import resolve_domain
 
     spec, problem, scene = resolve_domain(cfg, reg)
     digests = {}

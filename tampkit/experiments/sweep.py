@@ -77,7 +77,7 @@ def run_sweep(ctx: RunContext) -> int:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from tampkit.experiments.report import rebuild
-    from tampkit.tamp.solve import load
+    from tampkit.from_config import load
 
     cfg, out = ctx.cfg, ctx.out_dir
     name = str(cfg.experiment.get("name", "sweep"))
@@ -195,7 +195,7 @@ def solve_isolated(cfg: DictConfig, registry, problem) -> SolveResult:
     isolation costs milliseconds. Where fork does not exist, the run happens in this process.
     """
     from tampkit.forked import can_fork, run_forked
-    from tampkit.tamp.solve import solve
+    from tampkit.from_config import solve
 
     if not can_fork():
         return solve(cfg, registry, problem=problem)
@@ -206,7 +206,7 @@ def solve_isolated(cfg: DictConfig, registry, problem) -> SolveResult:
 def run_single(ctx: RunContext) -> int:
     """`tampkit run` without an experiment: solve the configured problem once."""
     from tampkit.experiments.report import rebuild
-    from tampkit.tamp.solve import solve
+    from tampkit.from_config import solve
 
     out = ctx.out_dir
     result = solve(ctx.cfg, ctx.registry)

@@ -55,13 +55,13 @@ from tampkit.feasibility.protocol import FeasibilityQuery, FeasibilityResult
 from tampkit import limits
 from tampkit.limits import LimitReached
 from tampkit.pddl.grounding import GroundAction
-from tampkit.pddl.problem import validate_plan
 from tampkit.planning.smt import SmtPlanner
 from tampkit.tamp.pipeline import FeasibilityPipeline
 from tampkit.tamp.problem import TampProblem
 from tampkit.tamp.result import PlanStep, SolveResult, SolveStats
 from tampkit.tamp.scene_facts import stop_if_scene_forbids
-from tampkit.tamp.strategy import StrategySpec
+from tampkit.tamp.strategy import STOP, StrategySpec
+from tampkit.tamp.verify import verify_plan
 
 GENERALISATIONS = tuple(g.value for g in Generalisation)
 
@@ -100,7 +100,13 @@ class _Refined:
 
 
 class Idtmp:
-    """The IDTMP strategy; settings as in DEFAULTS (see conf/strategy/idtmp.yaml)."""
+    """The IDTMP strategy; settings as in DEFAULTS (see conf/strategy/idtmp.yaml).
+
+    A class to reuse and extend (docs/writing-a-strategy.md): a subclass overrides the hooks
+    make_planner (the task planner), on_plan (called with every candidate plan's event) and
+    verify (the check of a plan whose steps were all found feasible); stop() ends a solve at its
+    next plan, as does a progress callback or on_plan that returns STOP.
+    """
 
     name = "idtmp"
 
@@ -131,9 +137,16 @@ class Idtmp:
                                  source=f"strategy.{key}")
         self.settings = s
         self.seed = seed
+        self._stopped = False
+        self._progress: Callable[[dict], Any] | None = None
 
-    def _make_planner(self, task):
-        """The task planner this strategy drives (the SMT planner; `replan` swaps in a classical one)."""
+    # -- the hooks a subclass overrides ------------------------------------------------------
+    def make_planner(self, task):
+        """The task planner this strategy drives (the SMT planner; `replan` swaps in a classical one).
+
+        It offers next_plan(deadline), block_plan, forbid, deepen, readmit_here, k, max_horizon,
+        proven_shortest, timed_out and stats, as tampkit.planning.smt.SmtPlanner does.
+        """
         s = self.settings
         return SmtPlanner(task, max_horizon=int(s["max_horizon"]), seed=self.seed,
                           clear_at_last_horizon=bool(s["clear_at_last_horizon"]),
@@ -142,6 +155,32 @@ class Idtmp:
                           upper_bound_planner=s["upper_bound_planner"],
                           recheck_screened=bool(s["recheck_screened"]),
                           pause_on_soft=int(s["screen_audits"]) > 0)
+
+    def on_plan(self, event: dict) -> Any:
+        """Called with every candidate plan the task planner proposes, once it is decided (see
+        docs/writing-a-strategy.md for the keys); returns what the progress callback returns (STOP ends the solve)."""
+        return self._progress(event) if self._progress is not None else None
+
+    def stop(self) -> None:
+        """End the solve at its next candidate plan, with no plan (safe to call from another thread)."""
+        self._stopped = True
+
+    def verify(self, problem: TampProblem, plan: list[GroundAction], steps: list[PlanStep],
+               stats: SolveStats, notes: list[str]) -> bool:
+        """Whether a plan whose every step was found feasible passes the final check (tampkit.tamp.verify).
+
+        A plan the validator refuses is a bug (the task planner and the validator disagree), never
+        a returned plan; one the dense replay refuses is blocked and the search goes on.
+        """
+        verdict = verify_plan(problem, steps)
+        stats.validation_time += verdict.validation_time
+        stats.verify_time += verdict.replay_time
+        if verdict.symbolic:
+            raise RuntimeError(f"the task planner and unified-planning's validator disagree: plan "
+                               f"{[str(a) for a in plan]} is invalid: {verdict.symbolic}")
+        if verdict.geometric:
+            notes.append(f"dense replay rejected a plan: {verdict.geometric[0]}")
+        return verdict.ok
 
     # -- the loop ----------------------------------------------------------------------------
     def solve(self, problem: TampProblem, pipeline: FeasibilityPipeline | None, deadline: float,
@@ -153,7 +192,9 @@ class Idtmp:
         stats = SolveStats(parse_time=problem.parse_time, ground_time=problem.ground_time,
                            atoms=len(task.atoms), ground_actions=len(task.actions),
                            locations=len(problem.discretisation.locations) if problem.discretisation else 0)
-        planner = self._make_planner(task)
+        self._stopped = False
+        self._progress = progress
+        planner = self.make_planner(task)
         cache: dict[tuple[int, ...], _Refined] = {}
         cleared_seen = lifts_seen = 0
         audited_solution = False
@@ -181,6 +222,9 @@ class Idtmp:
             reason = "the goal can never hold: relaxed reachability rules it out"
         try:
             while task.goal is not False:
+                if self._stopped:
+                    reason = f"stopped by the caller after {stats.plans_tried} candidate plan(s)"
+                    break
                 limits.mark(f"searching for a task plan at horizon {planner.k}")
                 plan = planner.next_plan(deadline)
                 if plan is None and getattr(planner, "paused", False):
@@ -194,6 +238,7 @@ class Idtmp:
                     if found:
                         plan, steps = found
                         audited_solution = True
+                        self._event(stats, planner, plan, "verified")
                         break
                     continue
                 if plan is None:
@@ -252,12 +297,15 @@ class Idtmp:
                         failure, steps = None, outcome
                 if failure is None:
                     assert steps is not None
-                    if self._verified(problem, plan, steps, stats, notes):
+                    verified = self.verify(problem, plan, steps, stats, notes)
+                    self._event(stats, planner, plan, "verified" if verified else "refused", notes=notes)
+                    if verified:
                         break
                     planner.block_plan(plan)
                     steps = None
                     continue
                 self._learn(planner, plan, failure, iface)
+                self._event(stats, planner, plan, "screened" if failure.screened else "infeasible", failure)
                 if failure.screened:
                     self._screened_here.append((plan, failure))
                     self._learn_siblings(planner, plan, failure, iface, pipeline)
@@ -268,11 +316,6 @@ class Idtmp:
                     if why is not None:
                         reason = why      # a step that only static bodies block, and the goal needs it
                         break
-                if progress is not None:
-                    progress({"plans_tried": stats.plans_tried, "horizon": planner.k,
-                              "solver_calls": planner.stats.solver_calls,
-                              "failed": str(plan[failure.index]), "reason": failure.result.reason,
-                              "culprits": list(failure.result.culprits)})
         except LimitReached as exc:
             # the encoding or the grounding of a motion query passed time_limit: the plan so far
             # is not verified, so no plan
@@ -321,24 +364,21 @@ class Idtmp:
         solved = steps is not None
         return SolveResult(solved, steps or [], stats, {}, "" if solved else reason, notes=notes)
 
+    def _event(self, stats: SolveStats, planner, plan: list[GroundAction], outcome: str,
+               failure: _Failure | None = None, notes: list[str] | None = None) -> None:
+        """Tell on_plan how a candidate plan was decided; a STOP it returns ends the solve."""
+        event = {"plans_tried": stats.plans_tried, "horizon": planner.k,
+                 "solver_calls": planner.stats.solver_calls, "plan": [str(a) for a in plan], "outcome": outcome,
+                 "step": failure.index if failure is not None else None,
+                 "failed": str(plan[failure.index]) if failure is not None else None,
+                 "checker": failure.result.checker if failure is not None else None,
+                 "reason": failure.result.reason if failure is not None else
+                 (notes[-1] if outcome == "refused" and notes else ""),
+                 "culprits": list(failure.result.culprits) if failure is not None else []}
+        if self.on_plan(event) is STOP:
+            self.stop()
+
     # -- verifying and auditing --------------------------------------------------------------
-    def _verified(self, problem: TampProblem, plan: list[GroundAction], steps: list[PlanStep],
-                  stats: SolveStats, notes: list[str]) -> bool:
-        """Whether a plan whose every step was found feasible passes the validator and the dense replay."""
-        ok, why, dt = validate_plan(problem.task, plan)
-        stats.validation_time += dt
-        if not ok:
-            # The SMT encoding and the validator disagree: a bug, never a returned plan.
-            raise RuntimeError(f"internal error: plan {[str(a) for a in plan]} is invalid: {why}")
-        if problem.interface is None:
-            return True
-        limits.mark("re-checking a plan densely")
-        t0 = time.perf_counter()
-        geo = self._verify_geometry(problem, steps)
-        stats.verify_time += time.perf_counter() - t0
-        if geo:
-            notes.append(f"dense replay rejected a plan: {geo[0]}")
-        return not geo
 
     def _rejected_again(self, plan: list[GroundAction], failure: _Failure, pipeline: FeasibilityPipeline) -> bool:
         """Whether this uncertain rejection of a step is its 3rd, 9th, 27th, ... (then it is audited).
@@ -414,7 +454,7 @@ class Idtmp:
                     falsified |= outcome.index > screened.index
                     self._learn(planner, plan, outcome, problem.interface)
                     continue
-                if self._verified(problem, plan, outcome, stats, notes):
+                if self.verify(problem, plan, outcome, stats, notes):
                     return plan, outcome
                 planner.block_plan(plan)
                 falsified = True
@@ -594,13 +634,6 @@ class Idtmp:
                     found.append(a)
             self._siblings[key] = found
         return found
-
-    def _verify_geometry(self, problem: TampProblem, steps: list[PlanStep]) -> list[str]:
-        from tampkit.world.replay import check_plan_document, scene_document
-
-        doc = {"plan": [s.to_json() for s in steps], "scene": scene_document(problem.scene)}
-        # a fault here comes from the scene file (its document is built from it), not from a user's document
-        return list(check_plan_document(doc, source=f"{problem.scene.path} (as the plan document's scene)"))
 
 
 SPEC = StrategySpec(

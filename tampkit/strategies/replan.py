@@ -44,7 +44,7 @@ class Replan(Idtmp):
         super().__init__({**IDTMP_DEFAULTS, **s}, seed)
         self.settings["planner"] = planner
 
-    def _make_planner(self, task):
+    def make_planner(self, task):
         # asked before the search: a planner that cannot read the domain would otherwise fail at
         # its first call, deep in the loop
         try:

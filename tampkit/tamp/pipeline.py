@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
-from tampkit.errors import InputError
+from tampkit.errors import InputError, PluginError, TampkitError, blame
 from tampkit.feasibility.protocol import (CheckerContext, FeasibilityChecker, FeasibilityQuery,
                                           FeasibilityResult, check_all)
 
@@ -27,6 +27,7 @@ class FeasibilityPipeline:
     screens: list[FeasibilityChecker]
     refiner: FeasibilityChecker | None
     stats: dict[str, CheckerStats] = field(default_factory=dict)
+    distributions: dict[str, str | None] = field(default_factory=dict)   # checker name -> who registered it
 
     @property
     def names(self) -> list[str]:
@@ -36,7 +37,12 @@ class FeasibilityPipeline:
     def _run(self, checker: FeasibilityChecker, query: FeasibilityQuery) -> FeasibilityResult:
         st = self.stats.setdefault(checker.name, CheckerStats())
         t0 = time.perf_counter()
-        res = checker.check(query)
+        try:
+            res = checker.check(query)
+        except (TampkitError, PluginError):
+            raise
+        except Exception as exc:
+            raise self._blame(checker, exc, f"checking {query.action or query.kind}") from exc
         dt = time.perf_counter() - t0
         res.time = res.time or dt
         st.calls += 1
@@ -77,7 +83,12 @@ class FeasibilityPipeline:
                 break
             st = self.stats.setdefault(c.name, CheckerStats())
             t0 = time.perf_counter()
-            results = check_all(c, [q for _, q in todo])
+            try:
+                results = check_all(c, [q for _, q in todo])
+            except (TampkitError, PluginError):
+                raise
+            except Exception as exc:
+                raise self._blame(c, exc, f"checking {len(todo)} steps at once") from exc
             st.time += time.perf_counter() - t0
             st.calls += len(todo)
             for (i, _), res in zip(todo, results):
@@ -86,6 +97,11 @@ class FeasibilityPipeline:
                     rejected[i] = res
                     st.rejected += 1
         return sorted(rejected.items())
+
+    def _blame(self, checker: FeasibilityChecker, exc: Exception, during: str) -> PluginError:
+        """The error that names the checker whose code raised exc."""
+        name = getattr(checker, "name", type(checker).__name__)
+        return PluginError.raised("checker", name, self.distributions.get(name), exc, during)
 
     def refine(self, query: FeasibilityQuery) -> FeasibilityResult:
         """The refiner's answer (with a trajectory when feasible)."""
@@ -113,8 +129,15 @@ def build_pipeline(names: list[str], registry, scene, settings: dict, seed: int)
         if s.refines:
             raise InputError(f"checker {s.name!r} returns trajectories and must come last in the pipeline "
                              f"{[x.name for x in specs]}", source="feasibility.pipeline")
+    dists = {s.name: getattr(getattr(registry, "checkers", {}).get(s.name), "distribution", None) for s in specs}
     checkers = []
-    for s in specs:
-        ctx = CheckerContext(scene, dict(settings.get(s.name, {}) or {}), seed)
-        checkers.append(s.factory(ctx))
-    return FeasibilityPipeline(checkers[:-1], checkers[-1]), notes
+    try:
+        for s in specs:
+            ctx = CheckerContext(scene, dict(settings.get(s.name, {}) or {}), seed)
+            with blame("checker", s.name, dists[s.name], "being built"):
+                checkers.append(s.factory(ctx))
+    except BaseException:
+        # the checkers built so far hold physics clients, models, processes: closed, not leaked
+        FeasibilityPipeline(checkers, None).close()
+        raise
+    return FeasibilityPipeline(checkers[:-1], checkers[-1], distributions=dists), notes

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Any, Callable
 
 from tampkit import limits
 from tampkit.pddl.grounding import GroundTask
@@ -30,6 +31,28 @@ class TampProblem:
     notes: list[str] = field(default_factory=list)
     startup_time: float = 0.0       # importing unified-planning on first use: not parse time
     startup_cpu_time: float = 0.0
+
+
+@dataclass(frozen=True)
+class ProblemSource:
+    """A problem named but not yet loaded: its files and how its regions become locations.
+
+    A solve given one loads it within its own time limit (what `tampkit solve` does); load() is
+    build_problem with these arguments.
+    """
+
+    name: str
+    domain_file: str
+    problem_file: str
+    scene_file: str | None = None
+    resolution: float = 0.04
+    seed: int = 0
+    locations: Callable[[Scene], tuple[Any, dict]] | None = None   # scene -> (generator spec, settings)
+
+    def load(self) -> TampProblem:
+        """Parse, discretise and ground (within the current limits)."""
+        return build_problem(self.name, self.domain_file, self.problem_file, self.scene_file, self.resolution,
+                             self.locations, self.seed)
 
 
 def build_problem(name: str, domain_file: str, problem_file: str, scene_file: str | None = None,

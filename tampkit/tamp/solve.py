@@ -1,106 +1,98 @@
-"""One solve, from composed settings to a verified result (what `tampkit solve` and experiments call).
+"""One solve: a strategy and a feasibility pipeline on a problem, and the framework's final check of the plan.
+
+The plain-Python core under tampkit.api.solve, `tampkit solve` and the experiments (which reach it
+from a composed config through tampkit.from_config). Every plan a strategy returns as solved is
+checked here (tampkit.tamp.verify), whatever the strategy did itself: a plan the validator refuses
+is the strategy's bug (a PluginError naming it); one the dense replay refuses is no plan.
 
 The plugin registry (strategies, checkers, domains) is an argument, not an import: experiments are
-plugins and call these functions, so this module must not import the module that loads plugins.
+plugins and call this module, so it must not import the module that loads plugins.
 """
 
 from __future__ import annotations
 
 import random
 import time
-from pathlib import Path
-from typing import Callable
+from typing import Any, Callable, Mapping, Sequence
 
-from omegaconf import DictConfig
-
-from tampkit.config import plain
+from tampkit.domain_pack import pddl_domain_name
+from tampkit.errors import InputError, PluginError, blame
 from tampkit.limits import Deadline, LimitReached, SizeLimits, TimeLimitOverrun, current, solving
-from tampkit.domain_pack import DomainSpec, pddl_domain_name, resolve_problem_file
-from tampkit.errors import InputError
-from tampkit.tamp.pipeline import build_pipeline
-from tampkit.tamp.problem import TampProblem, build_problem
+from tampkit.tamp import verify
+from tampkit.tamp.pipeline import FeasibilityPipeline, build_pipeline
+from tampkit.tamp.problem import ProblemSource, TampProblem
 from tampkit.tamp.result import SolveResult, SolveStats
 
 
-def resolve_domain(cfg: DictConfig, reg) -> tuple[DomainSpec, str, str | None]:
-    """(domain spec, problem file, scene file) named by the domain settings (registry reg)."""
-    d = cfg.domain
-    if d.file is not None:
-        path = Path(d.file)
-        if not path.is_file():
-            raise InputError("domain file not found", source=str(path))
-        spec = DomainSpec(d.name or path.parent.name, str(path.resolve()), "", None)
-        if d.problem is None:
-            raise InputError("a domain file needs a problem file", source="domain.problem")
-    else:
-        spec = reg.get("domains", d.name, key="domain")
-    problem = resolve_problem_file(spec, d.problem)
-    scene = d.scene if d.scene is not None else spec.scene
-    if d.scene is not None and not Path(d.scene).is_file():
-        raise InputError("scene file not found", source=str(d.scene))
-    return spec, problem, scene
+def distribution(registry, kind: str, name: str) -> str | None:
+    """The distribution that registered name (None where the registry does not say)."""
+    entry = getattr(registry, kind, {}).get(name)
+    return getattr(entry, "distribution", None)
 
 
-def size_limits(cfg: DictConfig) -> SizeLimits:
-    """The size limits the settings name (max_locations, max_ground_actions)."""
-    return SizeLimits(int(cfg.max_locations), int(cfg.max_ground_actions))
+def load_source(source: ProblemSource, time_limit: float, size_limits: SizeLimits | None = None) -> TampProblem:
+    """source loaded within time_limit (counted from now, or the deadline of the solve this runs in) and the size limits."""
+    with solving(current() or Deadline(float(time_limit)), size_limits or SizeLimits()):
+        return source.load()
 
 
-def load(cfg: DictConfig, reg) -> TampProblem:
-    """The problem the settings name, parsed, discretised and grounded, within time_limit and the size limits.
+def solve_problem(problem: TampProblem | ProblemSource, registry, *, strategy: str = "idtmp",
+                  settings: Mapping[str, Any] | None = None, checkers: Sequence[str] = ("motion",),
+                  checker_settings: Mapping[str, Mapping[str, Any]] | None = None, feasibility: str | None = None,
+                  time_limit: float = 300.0, seed: int = 0, size_limits: SizeLimits | None = None,
+                  progress: Callable[[dict], Any] | None = None, started: float | None = None) -> SolveResult:
+    """Solve problem (loaded, or a source loaded here within the time limit) with a strategy of registry.
 
-    Inside a solve the solve's deadline applies; called alone (a sweep loading once for its runs,
-    `tampkit check`), time_limit counts from this call.
-    """
-    from tampkit.config import location_choice
-
-    spec, problem_file, scene_file = resolve_domain(cfg, reg)
-    with solving(current() or Deadline(float(cfg.time_limit)), size_limits(cfg)):
-        return build_problem(spec.name, spec.domain, problem_file, scene_file, float(cfg.resolution),
-                             lambda scene: location_choice(cfg, scene.locations, reg), int(cfg.seed))
-
-
-def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
-          problem: TampProblem | None = None, started: float | None = None) -> SolveResult:
-    """Solve the problem the settings name with the strategy and feasibility pipeline of registry reg.
-
-    time_limit counts from started (a time.perf_counter() value; default: now) and bounds every
-    phase: loading, checker set-up, search and motion. A phase it cuts short, or an input that
-    grows past a size limit, gives an unsolved result that says so.
+    settings are the strategy's (over its defaults), checkers the feasibility pipeline (a refiner is
+    appended where it has none), checker_settings each checker's by name; feasibility names the
+    pipeline in the plan document. time_limit counts from started (a time.perf_counter() value;
+    default: now) and bounds every phase: loading, checker set-up, search, motion and the final
+    check. A phase it cuts short, or an input that grows past a size limit, gives an unsolved
+    result that says so. The arguments are trusted: tampkit.api and the composed config check them.
     """
     t0 = time.perf_counter()
     c0 = time.process_time()
-    deadline = Deadline(float(cfg.time_limit), t0 if started is None else started)
-    seed = int(cfg.seed)
+    deadline = Deadline(float(time_limit), t0 if started is None else started)
+    seed = int(seed)
     random.seed(seed)
-    strat_settings = plain(cfg.strategy)
-    strat_spec = reg.get("strategies", strat_settings.pop("name"), key="strategy")
-    preloaded = problem is not None
-    pipeline = None
+    strat_spec = registry.get("strategies", strategy, key="strategy")
+    strat_settings = {**dict(strat_spec.defaults), **dict(settings or {})}
+    dist = distribution(registry, "strategies", strat_spec.name)
+    source = problem if isinstance(problem, ProblemSource) else None
+    loaded: TampProblem | None = None if source is not None else problem   # type: ignore[assignment]
+    preloaded = loaded is not None
+    pipeline: FeasibilityPipeline | None = None
+    notes: list[str] = []
+    closing = 0.0
     try:
-        with solving(deadline, size_limits(cfg)):
+        with solving(deadline, size_limits or SizeLimits()):
             try:
                 deadline.check("starting up")
-                if problem is None:
-                    problem = load(cfg, reg)
+                if loaded is None:
+                    assert source is not None
+                    loaded = source.load()
                 t_setup = time.perf_counter()
-                strategy = strat_spec.factory(strat_settings, seed)
-                notes = list(problem.notes)
-                if problem.scene is not None:
-                    pipeline, pnotes = build_pipeline(list(plain(cfg.feasibility.pipeline)), reg, problem.scene,
-                                                      plain(cfg.checkers) or {}, seed)
+                with blame("strategy", strat_spec.name, dist, "being built"):
+                    strat = strat_spec.factory(strat_settings, seed)
+                notes = list(loaded.notes)
+                if loaded.scene is not None:
+                    pipeline, pnotes = build_pipeline(list(checkers), registry, loaded.scene,
+                                                      dict(checker_settings or {}), seed)
                     notes.extend(pnotes)
                 elif strat_spec.needs_scene:
-                    raise InputError(f"strategy {strat_spec.name!r} needs a scene; domain {problem.name!r} "
+                    raise InputError(f"strategy {strat_spec.name!r} needs a scene; domain {loaded.name!r} "
                                      "has none", source="strategy")
                 setup_time = time.perf_counter() - t_setup
                 deadline.check("setting up the checkers")
-                result = strategy.solve(problem, pipeline, deadline, progress)
+                with verify.session(loaded):
+                    with blame("strategy", strat_spec.name, dist, "solving"):
+                        result = strat.solve(loaded, pipeline, deadline, progress)
+                    result = _final_check(loaded, result, strat_spec.name, dist)
                 result.stats.setup_time = setup_time
             except (LimitReached, TimeLimitOverrun) as exc:
-                result, notes = _cut_short(exc, problem)
+                result, notes = _cut_short(exc, loaded)
     except TimeLimitOverrun as exc:       # the alarm as the block ended: the same answer
-        result, notes = _cut_short(exc, problem)
+        result, notes = _cut_short(exc, loaded)
     finally:
         if pipeline is not None:      # after the alarm is off: closing is never cut short
             t_close = time.perf_counter()
@@ -108,25 +100,45 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], None] | None = None,
             closing = time.perf_counter() - t_close
     if pipeline is not None:
         result.stats.setup_time += closing     # set-up and closing of the checkers
-    if pipeline is not None:
         result.checkers = {n: {"calls": c.calls, "rejected": c.rejected, "abstained": c.abstained,
                                "time": round(c.time, 6)} for n, c in pipeline.stats.items()}
-    result.problem = _problem_section(cfg, reg, problem, seed, strat_spec.name, strat_settings, pipeline)
+    result.problem = _problem_section(loaded, source, seed, strat_spec.name, strat_settings, pipeline,
+                                      checkers, feasibility)
     # total: from the call to the answer, set-up of checkers included; a problem loaded earlier
     # (and shared by the runs of a sweep) is charged its parse and ground time
     # (importing unified-planning on first use is process start-up, left out)
     result.stats.total_time = time.perf_counter() - t0 + (
-        problem.parse_time + problem.ground_time if preloaded and problem is not None else 0.0) - (
-        problem.startup_time if problem is not None and not preloaded else 0.0)
+        loaded.parse_time + loaded.ground_time if preloaded and loaded is not None else 0.0) - (
+        loaded.startup_time if loaded is not None and not preloaded else 0.0)
     # the same span in this process's CPU seconds: what a loaded machine does not inflate
     result.stats.cpu_time = time.process_time() - c0 - (
-        problem.startup_cpu_time if problem is not None and not preloaded else 0.0)
+        loaded.startup_cpu_time if loaded is not None and not preloaded else 0.0)
     result.notes = notes + result.notes
-    if problem is not None and problem.scene is not None:
+    if loaded is not None and loaded.scene is not None:
         from tampkit.world.replay import scene_document
 
-        result.scene = scene_document(problem.scene)
+        result.scene = scene_document(loaded.scene)
     account_time(result.stats)
+    return result
+
+
+def _final_check(problem: TampProblem, result: Any, name: str, dist: str | None) -> SolveResult:
+    """The strategy's result with its plan checked: the checked steps, or no plan (the dense replay
+    refused it); a result that is none, or a plan the validator refuses, is the strategy's bug."""
+    if not isinstance(result, SolveResult):
+        raise PluginError("strategy", name, dist, f"returned {type(result).__name__}, not a SolveResult")
+    if not result.solved:
+        return result
+    verdict = verify.final_check(problem, result.steps)
+    result.stats.validation_time += verdict.validation_time
+    result.stats.verify_time += verdict.replay_time
+    if verdict.symbolic:
+        raise PluginError("strategy", name, dist, f"returned a plan that is not one: {verdict.reason()}")
+    if not verdict.ok:
+        result.notes.append(f"the final check refused the plan strategy {name!r} returned: {verdict.reason()}")
+        return SolveResult(False, [], result.stats, {}, reason=f"the plan strategy {name!r} returned failed the "
+                           f"final check ({verdict.reason(1)})", notes=result.notes)
+    result.steps = list(verdict.steps)
     return result
 
 
@@ -147,17 +159,19 @@ def _cut_short(exc: BaseException, problem: TampProblem | None) -> tuple[SolveRe
     return result, list(problem.notes)
 
 
-def _problem_section(cfg: DictConfig, reg, problem: TampProblem | None, seed: int, strategy: str,
-                     strat_settings: dict, pipeline) -> dict:
-    """The plan document's `problem` section (from the settings where loading was cut short)."""
+def _problem_section(problem: TampProblem | None, source: ProblemSource | None, seed: int, strategy: str,
+                     strat_settings: dict, pipeline: FeasibilityPipeline | None, checkers: Sequence[str],
+                     feasibility: str | None) -> dict:
+    """The plan document's `problem` section (from the source where loading was cut short)."""
+    label = feasibility if feasibility is not None else "+".join(checkers)
     if problem is None:
-        spec, problem_file, scene_file = resolve_domain(cfg, reg)
-        return {"domain": spec.name, "pddl_domain": pddl_domain_name(spec.domain), "domain_file": spec.domain,
-                "problem_file": problem_file, "resolution": float(cfg.resolution) if scene_file else None,
-                "locations": None, "seed": seed, "strategy": strategy,
-                "feasibility": str(cfg.feasibility.name) if scene_file else None,
-                "pipeline": list(plain(cfg.feasibility.pipeline)) if scene_file else [],
-                "generalisation": strat_settings.get("generalisation")}
+        assert source is not None
+        scene = source.scene_file is not None
+        return {"domain": source.name, "pddl_domain": pddl_domain_name(source.domain_file),
+                "domain_file": source.domain_file, "problem_file": source.problem_file,
+                "resolution": float(source.resolution) if scene else None, "locations": None, "seed": seed,
+                "strategy": strategy, "feasibility": label if scene else None,
+                "pipeline": list(checkers) if scene else [], "generalisation": strat_settings.get("generalisation")}
     return {
         "domain": problem.name,
         "pddl_domain": pddl_domain_name(problem.pddl.domain_file),
@@ -167,7 +181,7 @@ def _problem_section(cfg: DictConfig, reg, problem: TampProblem | None, seed: in
         "locations": problem.discretisation.generator if problem.discretisation is not None else None,
         "seed": seed,
         "strategy": strategy,
-        "feasibility": str(cfg.feasibility.name) if problem.scene is not None else None,
+        "feasibility": label if problem.scene is not None else None,
         "pipeline": pipeline.names if pipeline is not None else [],
         "generalisation": strat_settings.get("generalisation"),
     }

@@ -6,13 +6,24 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Protocol
 
 
+class _Stop:
+    """The type of STOP."""
+
+    def __repr__(self) -> str:
+        return "STOP"
+
+
+STOP = _Stop()
+"""What a progress callback returns to end a solve at its next candidate plan (IDTMP honours it)."""
+
+
 class Strategy(Protocol):
     """Solves one TampProblem with a feasibility pipeline within a deadline."""
 
     name: str
 
     def solve(self, problem, pipeline, deadline: float, progress=None):
-        """Return a tampkit.tamp.result.SolveResult."""
+        """Return a tampkit.tamp.result.SolveResult (the framework checks its plan: tampkit.tamp.verify)."""
         ...
 
 
