@@ -382,6 +382,11 @@ def plain(node) -> Any:
     return node
 
 
+def check_settings(values: dict, defaults: dict, where: str) -> None:
+    """Check a plugin's settings against its defaults (known keys, types); InputError names where.KEY."""
+    _check_settings(values, defaults, where)
+
+
 def _check_settings(values: dict, defaults: dict, where: str) -> None:
     for key, value in values.items():
         if key == "name":
@@ -470,13 +475,20 @@ def location_choice(cfg: DictConfig, scene_locations: dict, reg) -> tuple[Any, d
     """(generator spec, settings) for a scene: the command line's locations=NAME and
     locations.NAME.KEY over the scene file's `locations:` section, over the generator's defaults."""
     chosen = plain(cfg.locations) or {}
+    name = chosen.get("name")
+    return choose_locations(name, lambda n: chosen.get(n) or {}, scene_locations, reg)
+
+
+def choose_locations(name: str | None, given, scene_locations: dict, reg) -> tuple[Any, dict]:
+    """(generator spec, settings): generator name (None: the scene's choice, else grid) with
+    given(name)'s settings over the scene file's `locations:` section, over the generator's defaults."""
     scene_locations = dict(scene_locations or {})
-    name = chosen.get("name") or scene_locations.get("generator") or "grid"
-    spec = reg.get("locations", name, key="locations" if chosen.get("name") else "scene: locations.generator")
+    chosen = name or scene_locations.get("generator") or "grid"
+    spec = reg.get("locations", chosen, key="locations" if name else "scene: locations.generator")
     settings = dict(spec.defaults)
-    if scene_locations.get("generator") == name:
+    if scene_locations.get("generator") == chosen:
         from_scene = {k: v for k, v in scene_locations.items() if k != "generator"}
         _check_settings(from_scene, dict(spec.defaults), "scene: locations")
         settings.update(from_scene)
-    settings.update({k: v for k, v in (chosen.get(name) or {}).items() if v is not None})
+    settings.update({k: v for k, v in (given(chosen) or {}).items() if v is not None})
     return spec, settings
