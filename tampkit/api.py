@@ -21,11 +21,11 @@ from tampkit.errors import InputError
 from tampkit.limits import SizeLimits
 from tampkit.tamp.problem import ProblemSource, TampProblem
 from tampkit.tamp.result import PlanStep, SolveResult, SolveStats
-from tampkit.tamp.strategy import STOP
+from tampkit.tamp.strategy import STOP, StrategySpec
 from tampkit.tamp.verify import Verdict, verify_plan
 
 __all__ = ["load_problem", "solve", "verify_plan", "TampProblem", "SolveResult", "SolveStats", "PlanStep",
-           "Verdict", "STOP"]
+           "Verdict", "STOP", "StrategySpec"]
 
 DEFAULT_TIME_LIMIT = 300.0      # conf/config.yaml's time_limit
 DEFAULT_RESOLUTION = 0.04       # ... and resolution
@@ -118,14 +118,15 @@ def load_problem(domain: str | Path, problem: str | Path | None = None, scene: s
     return load_source(src, limit, sizes)
 
 
-def solve(problem: TampProblem | str | Path, *, strategy: str = "idtmp", checkers: Sequence[str] = ("motion",),
+def solve(problem: TampProblem | str | Path, *, strategy: str | StrategySpec = "idtmp", checkers: Sequence[str] = ("motion",),
           settings: Mapping[str, Any] | None = None, checker_settings: Mapping[str, Mapping[str, Any]] | None = None,
           time_limit: float = DEFAULT_TIME_LIMIT, seed: int = 0, progress: Callable[[dict], Any] | None = None,
           feasibility: str | None = None, registry=None) -> SolveResult:
     """Solve a problem with a strategy and a feasibility pipeline; the result's plan passed the final check.
 
     problem: what load_problem returned, or a domain as load_problem takes it (then loaded here,
-    with its defaults, within time_limit). strategy: a registered strategy's name; settings its
+    with its defaults, within time_limit). strategy: a registered strategy's name, or a
+    StrategySpec (a strategy tried without registering it); settings its
     settings (over its defaults, as `strategy.KEY=VALUE`). checkers: the feasibility pipeline, screens
     first, a refiner last (the motion checker is appended where none is); checker_settings:
     {checker: {key: value}}. progress: called with an event per candidate plan (docs/python-api.md);
@@ -139,9 +140,12 @@ def solve(problem: TampProblem | str | Path, *, strategy: str = "idtmp", checker
     reg = _registry(registry)
     limit = _positive(time_limit, "time_limit", "seconds")
     seed = _whole(seed, "seed")
-    if not isinstance(strategy, str):
-        raise InputError(f"expected a strategy's name, got {strategy!r}", source="strategy")
-    spec = reg.get("strategies", strategy, key="strategy")
+    if isinstance(strategy, StrategySpec):
+        spec = strategy
+    elif isinstance(strategy, str):
+        spec = reg.get("strategies", strategy, key="strategy")
+    else:
+        raise InputError(f"expected a strategy's name or a StrategySpec, got {strategy!r}", source="strategy")
     given = _mapping(settings, "settings")
     check_settings(given, dict(spec.defaults), "strategy")
     if isinstance(checkers, str) or not isinstance(checkers, Sequence) or not checkers:
@@ -160,6 +164,6 @@ def solve(problem: TampProblem | str | Path, *, strategy: str = "idtmp", checker
     elif not isinstance(problem, TampProblem):
         raise InputError(f"expected what load_problem returns (or a domain), got {type(problem).__name__}",
                          source="problem")
-    return solve_problem(problem, reg, strategy=strategy, settings=given, checkers=list(checkers),
+    return solve_problem(problem, reg, strategy=spec, settings=given, checkers=list(checkers),
                          checker_settings=filled, feasibility=feasibility, time_limit=limit, seed=seed,
                          progress=progress)

@@ -254,8 +254,10 @@ def cli_markdown() -> str:
              "`tampkit COMMAND --help` (or `tampkit help COMMAND`) prints the same text for one command. "
              "Options and `key=value` settings may come in any order. Exit status: 0 solved (or done), 1 no "
              "plan within the limits (or, for `check`, infeasible; for `replay`, a problem found), 2 bad input: "
-             "a message naming the file and line, or the key, and what is wrong; never a traceback; 130 "
-             "interrupted (Ctrl-C or SIGTERM), with nothing half-written.", ""]
+             "a message naming the file and line, or the key, and what is wrong; never a traceback; 70 "
+             "internal error (a bug, ours or a plugin's): the traceback, then `tampkit: internal error (a bug, please "
+             "report): ...` naming the exception and, when a plugin's code raised it, the plugin and its "
+             "distribution; 130 interrupted (Ctrl-C or SIGTERM), with nothing half-written.", ""]
     for c in COMMANDS.values():
         lines += [f"## `tampkit {c.name}`", "", "```", f"tampkit {c.synopsis}", "```", "", c.description, ""]
         if c.options:

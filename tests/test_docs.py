@@ -19,13 +19,13 @@ PAGES = sorted(DOCS.glob("*.md")) + [ROOT / "README.md"]
 FENCE = re.compile(r"^```([^\n]*)\n(.*?)^```", re.S | re.M)
 
 
-def runnable_blocks() -> list[tuple[str, int, str]]:
-    """(page, line, script) of every block fenced as ```bash runnable."""
+def runnable_blocks(language: str = "bash") -> list[tuple[str, int, str]]:
+    """(page, line, script) of every block fenced as ```bash runnable (or ```python runnable)."""
     out = []
     for page in PAGES:
         text = page.read_text()
         for m in FENCE.finditer(text):
-            if m.group(1).split() == ["bash", "runnable"]:
+            if m.group(1).split() == [language, "runnable"]:
                 out.append((page.name, text[:m.start()].count("\n") + 1, m.group(2)))
     return out
 
@@ -35,8 +35,12 @@ def test_there_are_runnable_blocks():
     assert {"getting-started.md", "writing-a-checker.md", "writing-a-strategy.md", "plan-document.md"} <= pages
 
 
+def test_there_are_runnable_python_blocks():
+    assert {"python-api.md", "writing-a-strategy.md"} <= {p for p, _, _ in runnable_blocks("python")}
+
+
 def _pages_with_blocks() -> list[str]:
-    return sorted({p for p, _, _ in runnable_blocks()})
+    return sorted({p for p, _, _ in runnable_blocks() + runnable_blocks("python")})
 
 
 @pytest.mark.parametrize("page", _pages_with_blocks())
@@ -49,9 +53,15 @@ def test_runnable_blocks_top_to_bottom(tmp_path, page):
     env = dict(os.environ)
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     env.pop("PYTHONPATH", None)
-    for _, line, script in (b for b in runnable_blocks() if b[0] == page):
-        r = subprocess.run(["bash", "-euo", "pipefail", "-c", script], cwd=tmp_path, env=env,
-                           capture_output=True, text=True, timeout=600)
+    # a page's Python blocks run as one program, after its shell blocks: a later block uses what an
+    # earlier one defined, as a reader who pastes them into one session does
+    scripts = [(line, ["bash", "-euo", "pipefail", "-c", script])
+               for _, line, script in (b for b in runnable_blocks() if b[0] == page)]
+    python = [(line, script) for p, line, script in runnable_blocks("python") if p == page]
+    if python:
+        scripts.append((python[0][0], [sys.executable, "-c", "\n".join(script for _, script in python)]))
+    for line, command in scripts:
+        r = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
         assert r.returncode == 0, f"{page}:{line}: exit {r.returncode}\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
         assert "Traceback" not in r.stderr, f"{page}:{line}\n{r.stderr[-3000:]}"
 

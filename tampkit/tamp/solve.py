@@ -22,12 +22,13 @@ from tampkit.tamp import verify
 from tampkit.tamp.pipeline import FeasibilityPipeline, build_pipeline
 from tampkit.tamp.problem import ProblemSource, TampProblem
 from tampkit.tamp.result import SolveResult, SolveStats
+from tampkit.tamp.strategy import StrategySpec
 
 
-def distribution(registry, kind: str, name: str) -> str | None:
-    """The distribution that registered name (None where the registry does not say)."""
-    entry = getattr(registry, kind, {}).get(name)
-    return getattr(entry, "distribution", None)
+def distribution(registry, kind: str, spec: Any) -> str | None:
+    """The distribution that registered spec (None for a spec it does not hold, or where it does not say)."""
+    entry = getattr(registry, kind, {}).get(spec.name)
+    return getattr(entry, "distribution", None) if getattr(entry, "spec", None) is spec else None
 
 
 def load_source(source: ProblemSource, time_limit: float, size_limits: SizeLimits | None = None) -> TampProblem:
@@ -36,14 +37,15 @@ def load_source(source: ProblemSource, time_limit: float, size_limits: SizeLimit
         return source.load()
 
 
-def solve_problem(problem: TampProblem | ProblemSource, registry, *, strategy: str = "idtmp",
+def solve_problem(problem: TampProblem | ProblemSource, registry, *, strategy: str | StrategySpec = "idtmp",
                   settings: Mapping[str, Any] | None = None, checkers: Sequence[str] = ("motion",),
                   checker_settings: Mapping[str, Mapping[str, Any]] | None = None, feasibility: str | None = None,
                   time_limit: float = 300.0, seed: int = 0, size_limits: SizeLimits | None = None,
                   progress: Callable[[dict], Any] | None = None, started: float | None = None) -> SolveResult:
     """Solve problem (loaded, or a source loaded here within the time limit) with a strategy of registry.
 
-    settings are the strategy's (over its defaults), checkers the feasibility pipeline (a refiner is
+    strategy is a registered strategy's name or a StrategySpec (not registered: a strategy tried
+    from Python); settings are its settings (over its defaults), checkers the feasibility pipeline (a refiner is
     appended where it has none), checker_settings each checker's by name; feasibility names the
     pipeline in the plan document. time_limit counts from started (a time.perf_counter() value;
     default: now) and bounds every phase: loading, checker set-up, search, motion and the final
@@ -55,9 +57,9 @@ def solve_problem(problem: TampProblem | ProblemSource, registry, *, strategy: s
     deadline = Deadline(float(time_limit), t0 if started is None else started)
     seed = int(seed)
     random.seed(seed)
-    strat_spec = registry.get("strategies", strategy, key="strategy")
+    strat_spec = strategy if isinstance(strategy, StrategySpec) else registry.get("strategies", strategy, key="strategy")
     strat_settings = {**dict(strat_spec.defaults), **dict(settings or {})}
-    dist = distribution(registry, "strategies", strat_spec.name)
+    dist = distribution(registry, "strategies", strat_spec)
     source = problem if isinstance(problem, ProblemSource) else None
     loaded: TampProblem | None = None if source is not None else problem   # type: ignore[assignment]
     preloaded = loaded is not None

@@ -3,17 +3,17 @@ pipeline about every pick and place as it is expanded (no task planner, no learn
 
 It finds a shortest plan whose steps are all feasible along the way it explored them, which is
 fine on small problems (regrasp) and hopeless on large ones: a teaching example of the contract.
+It checks nothing itself: tampkit checks every plan a strategy returns (the validator and a dense
+replay) before anyone sees it.
 """
 from __future__ import annotations
 
 import time
 from collections import deque
 
-from tampkit.pddl.problem import validate_plan
 from tampkit.plugins import hookimpl
 from tampkit.tamp.result import PlanStep, SolveResult, SolveStats
 from tampkit.tamp.strategy import StrategySpec
-from tampkit.world.replay import check_plan_document, scene_document
 
 
 class BreadthFirst:
@@ -30,7 +30,8 @@ class BreadthFirst:
         while frontier and len(seen) < self.max_states and time.perf_counter() < deadline:
             (atoms, world), steps = frontier.popleft()
             if task.holds(task.goal, atoms):
-                return self._finish(problem, steps, stats, t0)
+                stats.horizon, stats.plans_tried, stats.total_time = len(steps), 1, time.perf_counter() - t0
+                return SolveResult(True, steps, stats, {})
             for action in task.actions:
                 if not task.applicable(action, atoms) or task.apply(action, atoms) in seen:
                     continue
@@ -48,18 +49,9 @@ class BreadthFirst:
                                     answer.grasp.body_in_hand if answer.grasp else None)
                 after = task.apply(action, atoms)
                 seen.add(after)
-                frontier.append(((after, iface.advance(query, world, answer) if iface else None), steps + [(action, step)]))
+                frontier.append(((after, iface.advance(query, world, answer) if iface else None), steps + [step]))
         stats.total_time = time.perf_counter() - t0
         return SolveResult(False, [], stats, {}, reason=f"no plan within {len(seen)} states or the time limit")
-
-    def _finish(self, problem, steps, stats, t0) -> SolveResult:
-        ok, why, _ = validate_plan(problem.task, [a for a, _ in steps])        # symbolic check
-        plan = [s for _, s in steps]
-        if ok and problem.scene is not None:                                   # geometric check: a dense replay
-            faults = check_plan_document({"plan": [s.to_json() for s in plan], "scene": scene_document(problem.scene)})
-            ok, why = not faults, "; ".join(faults[:3])
-        stats.horizon, stats.plans_tried, stats.total_time = len(plan), 1, time.perf_counter() - t0
-        return SolveResult(ok, plan if ok else [], stats, {}, reason="" if ok else f"the plan failed its check: {why}")
 
 
 @hookimpl
