@@ -25,11 +25,13 @@ from omegaconf.errors import OmegaConfBaseException
 
 from tampkit.core.errors import InputError
 from tampkit.strategies.idtmp_learning import Generalisation
+from tampkit.tamp.settings import check_settings
 from tampkit.tamp.settings import check_settings as _check_settings
-from tampkit.tamp.settings import did_you_mean, location_choice, plain
+from tampkit.tamp.settings import choose_locations, did_you_mean, location_choice, plain
 
-__all__ = ["Generalisation", "TampkitConfig", "compose", "did_you_mean", "group_options", "known_keys",
-           "location_choice", "plain", "prepare_config_store", "register_resolvers", "validate"]
+__all__ = ["Generalisation", "TampkitConfig", "check_settings", "choose_locations", "compose", "did_you_mean",
+           "group_options", "known_keys", "location_choice", "plain", "prepare_config_store", "register_resolvers",
+           "validate"]
 
 CONFIG_MODULE = "tampkit.conf"
 

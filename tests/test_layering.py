@@ -29,8 +29,10 @@ ORDER: list[set[str]] = [
     {"tamp"},                                  # problem assembly, interface, pipeline, solve
     {"strategies"},                            # IDTMP and its learning policy, replan
     {"config"},                                # the application's Hydra schema
+    {"from_config"},                           # a composed config as calls of the plain-Python solve
     {"experiments"},                           # sweeps, datasets, training runs, reports
     {"plugins"},                               # hooks, the manager, the built-ins' registration
+    {"api"},                                   # tampkit.api: load_problem and solve in plain Python
     {"hydra_run"},                             # `tampkit run`
     {"cli"},                                   # every command
     {"reference", "__main__"},                 # the generated reference pages; python -m tampkit

@@ -15,7 +15,7 @@ from tampkit.feasibility.motion import MotionChecker
 from tampkit.strategies.idtmp_learning import lessons
 from tampkit.feasibility.protocol import CheckerContext, FeasibilityQuery, WorldState
 from tampkit.plugins.manager import registry
-from tampkit.tamp import solve as _solve
+from tampkit import from_config as _solve
 from tampkit.world.pose import Pose
 from tampkit.world.replay import check_plan_document
 

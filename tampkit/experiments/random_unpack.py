@@ -25,7 +25,7 @@ from omegaconf import DictConfig
 
 from tampkit import interrupts
 from tampkit.config import plain
-from tampkit.errors import InputError, TampkitError
+from tampkit.core.errors import InputError, TampkitError
 from tampkit.experiments import ExperimentSpec, RunContext
 from tampkit.experiments.parts import my_share, part_of
 from tampkit.experiments.random_scenes import generate, ranges_from, write_pack
@@ -90,8 +90,8 @@ def run_random_unpack(ctx: RunContext) -> int:
     from rich.console import Console
 
     from tampkit.experiments.sweep import _base_overrides, _resume_rows, _warm, solve_isolated
-    from tampkit.limits import LimitReached, TimeLimitOverrun
-    from tampkit.tamp.solve import load
+    from tampkit.core.limits import LimitReached, TimeLimitOverrun
+    from tampkit.from_config import load
 
     cfg, out = ctx.cfg, ctx.out_dir
     s = _settings(cfg)

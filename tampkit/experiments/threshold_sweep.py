@@ -23,7 +23,7 @@ from omegaconf import DictConfig
 
 from tampkit import interrupts
 from tampkit.config import plain
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 from tampkit.experiments import ExperimentSpec, RunContext
 from tampkit.experiments.parts import my_share, part_of
 from tampkit.experiments.results import result_row, write_rows
@@ -68,7 +68,7 @@ def run_threshold_sweep(ctx: RunContext) -> int:
 
     from tampkit.experiments.random_scenes import generate, ranges_from, write_pack
     from tampkit.experiments.sweep import _base_overrides, _resume_rows, solve_isolated
-    from tampkit.tamp.solve import load
+    from tampkit.from_config import load
 
     cfg, out = ctx.cfg, ctx.out_dir
     s = _settings(cfg)
