@@ -114,14 +114,22 @@ def up_plan(task: GroundTask, actions: Sequence[GroundAction]):
 
 
 def validate_plan(task: GroundTask, actions: Sequence[GroundAction]) -> tuple[bool, str, float]:
-    """Check a plan with unified-planning's PlanValidator: (valid, reason, seconds)."""
-    from unified_planning.engines import ValidationResultStatus
-    from unified_planning.shortcuts import PlanValidator
+    """Check a plan with unified-planning's sequential plan validator: (valid, reason, seconds)."""
+    from tampkit.pddl.engines import sequential_validator
 
     t0 = time.perf_counter()
     up = task.problem
-    with PlanValidator(problem_kind=up.kind, plan_kind=up_plan(task, actions).kind) as v:
-        res = v.validate(up, up_plan(task, actions))
+    validator = sequential_validator()
+    from unified_planning.engines import ValidationResultStatus
+
+    if validator.supports(up.kind):
+        with validator as v:
+            res = v.validate(up, up_plan(task, actions))
+    else:   # a kind outside the sequential validator's: the engine factory chooses one
+        from unified_planning.shortcuts import PlanValidator
+
+        with PlanValidator(problem_kind=up.kind, plan_kind=up_plan(task, actions).kind) as v:
+            res = v.validate(up, up_plan(task, actions))
     ok = res.status == ValidationResultStatus.VALID
     reason = "" if ok else str(getattr(res, "reason", "") or res.status.name) + \
         (f" ({res.inapplicable_action})" if getattr(res, "inapplicable_action", None) else "")

@@ -17,21 +17,25 @@ _LINE = re.compile(r"line:?\s*(\d+),?\s*col:?\s*(\d+)")
 def import_unified_planning() -> float:
     """Import unified-planning's reader and engines; the seconds it took (0 once imported).
 
-    About a second (ConfigSpace, SciPy) on first use: process start-up, which solve statistics
-    leave out, and which a size refusal of the scene never waits for.
+    Process start-up, which solve statistics leave out, and which a size refusal of the scene
+    never waits for. The engines come without ConfigSpace's cost (tampkit.pddl.engines).
     """
-    if "unified_planning.shortcuts" in sys.modules and "unified_planning.io" in sys.modules:
+    if "unified_planning.engines" in sys.modules and "unified_planning.io" in sys.modules:
         return 0.0
     t0 = time.perf_counter()
+    from tampkit.pddl.engines import import_engines
+
     import unified_planning.io  # noqa: F401
-    import unified_planning.shortcuts  # noqa: F401
+    import_engines()
     return time.perf_counter() - t0
 
 
 def _quiet_environment():
-    import unified_planning.shortcuts as ups
+    from tampkit.pddl.engines import import_engines
+    from unified_planning.environment import get_environment
 
-    env = ups.get_environment()
+    import_engines()
+    env = get_environment()
     env.credits_stream = None
     return env
 
