@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import importlib
 import inspect
 import re
 import sys
@@ -161,12 +162,15 @@ def _table(rows) -> list[str]:
 def _plugin_rows(prefix: str, spec) -> list[tuple[str, str, str, str]]:
     helps = dict(getattr(spec, "settings_help", {}) or {})
     owner = getattr(spec, "factory", None) or getattr(spec, "generate", None)
-    module = sys.modules.get(getattr(owner, "__module__", ""), None)
-    if module is not None and not helps:
+    name = getattr(owner, "__module__", "") or ""
+    # the comments beside the defaults: in the implementation's module, or its package's settings
+    # module (where the built-ins keep theirs, so that the registry imports no implementation)
+    for candidate in (name.rpartition(".")[0] + ".settings", name) if name and not helps else ():
         try:
-            helps = _trailing_comments(inspect.getsource(module))
-        except (OSError, TypeError):
-            helps = {}
+            module = sys.modules.get(candidate) or importlib.import_module(candidate)
+            helps = {**_trailing_comments(inspect.getsource(module)), **helps}
+        except (ImportError, OSError, TypeError):
+            pass
     return [(f"{prefix}{k}", _type_of(v), _show(v), helps.get(k, "")) for k, v in dict(spec.defaults).items()]
 
 

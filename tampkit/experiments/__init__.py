@@ -34,7 +34,7 @@ class ExperimentSpec:
     """A registered experiment: run(ctx: RunContext) -> exit status, writing into ctx.out_dir."""
 
     name: str
-    run: Callable[[RunContext], int]
+    run: Callable[[RunContext], int] | str   # or "module:attr", imported on first use
     description: str = ""
     report: Callable | None = None     # report(out_dir): rebuild summary and figures from results.csv
     # settings the runner varies itself (dotted keys): a resume may differ in these and nothing else

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from tampkit.config import plain
-from tampkit.experiments import ExperimentSpec, RunContext
+from tampkit.experiments import RunContext
 from tampkit.io import write_atomic
 
 QUICK_SIZE = 40
@@ -89,7 +89,3 @@ def run_make_dataset(ctx: RunContext) -> int:
     write_atomic(ctx.out_dir / "summary.md", f"# make_dataset\n\n```\n{text}\n```\n\n![label mix](label_mix.png)\n")
     label_mix_figure(manifest, ctx.out_dir / "label_mix.png")
     return 0
-
-
-SPECS = [ExperimentSpec("make_dataset", run_make_dataset,
-                        "generate a feasibility dataset (sharded, resumable, local cores or cluster jobs)")]

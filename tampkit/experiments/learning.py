@@ -26,7 +26,7 @@ import numpy as np
 
 from tampkit.config import plain
 from tampkit.errors import InputError
-from tampkit.experiments import ExperimentSpec, RunContext
+from tampkit.experiments import RunContext
 from tampkit.io import check_can_create, write_atomic, write_json
 
 QUICK_EPOCHS = 2
@@ -339,7 +339,3 @@ def run_evaluate(ctx: RunContext) -> int:
     write_atomic(ctx.out_dir / "summary.md", text)
     console.print(text.replace("![evaluation](evaluation.png)", f"figure: {ctx.out_dir / 'evaluation.png'}"), soft_wrap=True)
     return 0
-
-
-SPECS = [ExperimentSpec("train", run_train, "train a learned feasibility checker (train_nfc, train_dvh)"),
-         ExperimentSpec("evaluate", run_evaluate, "evaluate a learned checker on a dataset (evaluate_nfc, evaluate_dvh)")]

@@ -31,7 +31,7 @@ from omegaconf import DictConfig
 from tampkit import interrupts
 from tampkit.config import plain
 from tampkit.errors import InputError
-from tampkit.experiments import ExperimentSpec, RunContext
+from tampkit.experiments import RunContext
 from tampkit.experiments.results import load_results, result_row, write_rows
 from tampkit.io import write_json
 from tampkit.limits import Deadline, LimitReached, TimeLimitOverrun, solving
@@ -216,11 +216,3 @@ def run_single(ctx: RunContext) -> int:
     for p in rebuild(out):
         print(f"wrote {p}", file=sys.stderr)
     return 0 if result.solved else 1
-
-
-SPECS = [ExperimentSpec("sweep", run_sweep,
-                        "solve over resolutions x seeds x variants (unpack_sweep, ...)",
-                        # a row records its resolution and seed; quick=true and longer lists of
-                        # resolutions or seeds only choose which rows to make
-                        varies=("resolution", "seed", "quick", "experiment.resolutions",
-                                "experiment.seeds", "experiment.quick"), solves=True)]

@@ -32,18 +32,13 @@ import numpy as np
 from tampkit.errors import InputError
 from tampkit.feasibility import images, symmetry
 from tampkit.feasibility.sampler import NEIGHBOUR
-from tampkit.feasibility.protocol import CheckerContext, CheckerSpec, FeasibilityQuery, FeasibilityResult
+from tampkit.feasibility.protocol import CheckerContext, FeasibilityQuery, FeasibilityResult
+from tampkit.feasibility.settings import LEARNED
 from tampkit.world.scene import DIRECTIONS
 
 CHECKPOINTS = Path(__file__).resolve().parent / "checkpoints"
 SHIPPED = {"nfc": CHECKPOINTS / "nfc.safetensors"}
-DEFAULTS: dict[str, Any] = {
-    "checkpoint": "",          # a .safetensors file; empty: the shipped one
-    "beta": 0.5,               # feasible when the predicted probability exceeds beta
-    "threads": 1,              # BLAS threads for the forward pass
-    "abstain": True,           # queries outside the card's trained ranges go to the refiner unscreened
-    "allow_degenerate": False,  # use a checkpoint whose card marks it degenerate
-}
+DEFAULTS = LEARNED
 MAX_THREADS = 64
 CENTRES = {"nfc": "target", "dvh": "support"}
 
@@ -255,13 +250,3 @@ def dvh_factory(context: CheckerContext) -> LearnedChecker:
     """The DVH baseline checker."""
     return LearnedChecker("dvh", context)
 
-
-NFC_SPEC = CheckerSpec(
-    name="nfc", factory=nfc_factory, refines=False,
-    description="neural feasibility classifier on the object-centred depth image (the paper's NFC); "
-                "screens steps in one batched forward pass",
-    defaults=dict(DEFAULTS))
-DVH_SPEC = CheckerSpec(
-    name="dvh", factory=dvh_factory, refines=False,
-    description="deep visual heuristic baseline on the desktop depth image (needs checkers.dvh.checkpoint)",
-    defaults=dict(DEFAULTS))

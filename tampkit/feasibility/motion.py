@@ -53,7 +53,8 @@ import numpy as np
 
 from tampkit import limits
 from tampkit.errors import InputError
-from tampkit.feasibility.protocol import (CheckerContext, CheckerSpec, Configuration, FeasibilityQuery,
+from tampkit.feasibility.settings import MOTION
+from tampkit.feasibility.protocol import (CheckerContext, Configuration, FeasibilityQuery,
                                           FeasibilityResult, Grasp, WorldState)
 from tampkit.motion.grasps import DIRECTIONS, grasp_candidates, pregrasp
 from tampkit.motion.ik import cartesian_path, solve_ik
@@ -64,25 +65,7 @@ from tampkit.world.replay import MAX_WAYPOINT_STEP
 from tampkit.world.tolerances import REPLAY_TOLERANCE
 from tampkit.world.world import SELF, World
 
-DEFAULTS: dict[str, Any] = {
-    "planner": "RRTConnect",        # any OMPL geometric planner by name
-    "planning_checks": 25000,       # validity checks of path planning per query (all grasp candidates together)
-    "planning_time": 5.0,           # outer wall-clock limit of path planning per query, seconds
-    "ik_attempts": 8,               # IK tries per grasp candidate: the current configuration, then random
-    "collision_tolerance": 1e-5,    # metres of penetration that still count as contact, not collision
-    "check_resolution": 0.01,       # radians per joint between densely re-checked configurations
-    "interpolation": 0.05,          # radians per joint between returned waypoints, at most 0.25; 0: planner vertices split at 0.25
-    "simplify": True,               # shortcut planner paths (deterministic)
-    "grasp_depth": 0.025,           # metres the fingertips reach past the grasped face
-    "grasp_offset": 0.0,            # metres the whole hand stands off the face
-    "approach_distance": 0.05,      # metres of straight approach to a grasp
-    "retreat_distance": 0.05,       # metres the empty hand backs out before a pick's path
-    "lift_distance": 0.05,          # metres a carried body is at least lifted before and lowered after its path
-    "transfer_margin": 0.02,        # metres a carried body (and the fingertips) clears neighbouring bodies by
-    "max_lift": 0.5,                # metres: the adaptive lift and descent never exceed this
-    "cartesian_step": 0.01,         # metres between IK waypoints of straight-line segments
-    "culprit_analysis": True,       # on a path failure, plan without the movable bodies to name blockers
-}
+DEFAULTS = MOTION
 
 
 def _validate(settings: Mapping[str, Any]) -> dict[str, Any]:
@@ -584,12 +567,3 @@ def _rotate_z(q) -> tuple[float, float, float]:
 
 _RESTING_GAP = 5e-3     # metres: a body whose bottom is this close above another's top stands on it
 
-
-SPEC = CheckerSpec(
-    name="motion",
-    factory=MotionChecker,
-    refines=True,
-    description="IK with restarts + OMPL joint-space planning in pybullet: trajectories, or the movable "
-                "bodies that block the step",
-    defaults=dict(DEFAULTS),
-)

@@ -116,7 +116,7 @@ class CheckerSpec:
     """A registered checker: its name, factory and whether it refines (returns trajectories)."""
 
     name: str
-    factory: Callable[[CheckerContext], FeasibilityChecker]
+    factory: Callable[[CheckerContext], FeasibilityChecker] | str   # or "module:attr", imported on first use
     refines: bool
     description: str = ""
     defaults: Mapping[str, Any] = field(default_factory=dict)   # its settings and their defaults

@@ -1,4 +1,9 @@
-"""tampkit's built-in strategies, checkers, placement generators, domains and experiments, registered like any plugin's."""
+"""tampkit's built-in strategies, checkers, placement generators, domains and experiments, registered like any plugin's.
+
+Each implementation is named as "module:attr" and imported the first time it is used: listing
+the plugins or composing the settings imports none of them (a symbolic solve never imports the
+motion checker's OMPL and pybullet, nor the learned checkers' numpy).
+"""
 
 from __future__ import annotations
 
@@ -8,22 +13,46 @@ from tampkit.plugins.hookspecs import hookimpl
 @hookimpl
 def tampkit_register_strategies() -> list:
     """IDTMP, and its loop on a classical planner (replan)."""
-    from tampkit.strategies import idtmp, replan
+    from tampkit.strategies.settings import IDTMP, REPLAN
+    from tampkit.tamp.strategy import StrategySpec
 
-    return [idtmp.SPEC, replan.SPEC]
+    return [
+        StrategySpec("idtmp", "tampkit.strategies.idtmp:Idtmp",
+                     description="iteratively deepened TAMP: incremental SMT task planning + feasibility pipeline + "
+                                 "learned constraints (plan / state / relevant generalisation)",
+                     defaults=IDTMP),
+        StrategySpec("replan", "tampkit.strategies.replan:Replan",
+                     description="IDTMP's loop on a classical planner (Fast Downward via unified-planning): re-plans "
+                                 "after each failure with the learned constraints compiled in as preconditions",
+                     defaults=REPLAN),
+    ]
 
 
 @hookimpl
 def tampkit_register_checkers() -> list:
     """The motion-planning checker and the learned screens (NFC, DVH)."""
-    from tampkit.feasibility import learned, motion
+    from tampkit.feasibility.protocol import CheckerSpec
+    from tampkit.feasibility.settings import LEARNED, MOTION
 
-    return [motion.SPEC, learned.NFC_SPEC, learned.DVH_SPEC]
+    return [
+        CheckerSpec("motion", "tampkit.feasibility.motion:MotionChecker", refines=True,
+                    description="IK with restarts + OMPL joint-space planning in pybullet: trajectories, or the "
+                                "movable bodies that block the step",
+                    defaults=dict(MOTION)),
+        CheckerSpec("nfc", "tampkit.feasibility.learned:nfc_factory", refines=False,
+                    description="neural feasibility classifier on the object-centred depth image (the paper's NFC); "
+                                "screens steps in one batched forward pass",
+                    defaults=dict(LEARNED)),
+        CheckerSpec("dvh", "tampkit.feasibility.learned:dvh_factory", refines=False,
+                    description="deep visual heuristic baseline on the desktop depth image (needs "
+                                "checkers.dvh.checkpoint)",
+                    defaults=dict(LEARNED)),
+    ]
 
 
 @hookimpl
 def tampkit_register_locations() -> list:
-    """The placement generators: the grid discretiser and seeded random sampling."""
+    """The placement generators: the grid and seeded random sampling."""
     from tampkit.world import locations
 
     return list(locations.SPECS)
@@ -40,6 +69,19 @@ def tampkit_register_domains() -> list:
 @hookimpl
 def tampkit_register_experiments() -> list:
     """The experiment runners (conf/experiment/*.yaml select them with experiment.runner)."""
-    from tampkit.experiments import datasets, learning, sweep
+    from tampkit.experiments import ExperimentSpec
 
-    return [*sweep.SPECS, *datasets.SPECS, *learning.SPECS]
+    return [
+        ExperimentSpec("sweep", "tampkit.experiments.sweep:run_sweep",
+                       "solve over resolutions x seeds x variants (unpack_sweep, ...)",
+                       # a row records its resolution and seed; quick=true and longer lists of
+                       # resolutions or seeds only choose which rows to make
+                       varies=("resolution", "seed", "quick", "experiment.resolutions",
+                               "experiment.seeds", "experiment.quick"), solves=True),
+        ExperimentSpec("make_dataset", "tampkit.experiments.datasets:run_make_dataset",
+                       "generate a feasibility dataset (sharded, resumable, local cores or cluster jobs)"),
+        ExperimentSpec("train", "tampkit.experiments.learning:run_train",
+                       "train a learned feasibility checker (train_nfc, train_dvh)"),
+        ExperimentSpec("evaluate", "tampkit.experiments.learning:run_evaluate",
+                       "evaluate a learned checker on a dataset (evaluate_nfc, evaluate_dvh)"),
+    ]

@@ -61,25 +61,11 @@ from tampkit.tamp.pipeline import FeasibilityPipeline
 from tampkit.tamp.problem import TampProblem
 from tampkit.tamp.result import PlanStep, SolveResult, SolveStats
 from tampkit.tamp.scene_facts import stop_if_scene_forbids
-from tampkit.tamp.strategy import StrategySpec
+from tampkit.strategies.settings import IDTMP
 
 GENERALISATIONS = tuple(g.value for g in Generalisation)
 
-DEFAULTS: dict[str, Any] = {
-    "generalisation": "relevant",
-    "max_horizon": 100,
-    "clear_at_last_horizon": True,
-    "reuse_prefixes": True,
-    "encoding": "auto",
-    "optimality": "auto",
-    "proof_budget": 10_000_000,
-    "tighten_budget": 10_000_000,
-    "upper_bound_planner": "fast-downward",
-    "recheck_screened": False,
-    "screen_audits": 2,
-    "screen_distrust": 3,
-    "screen_siblings": True,
-}
+DEFAULTS = IDTMP
 
 
 @dataclass
@@ -602,11 +588,3 @@ class Idtmp:
         # a fault here comes from the scene file (its document is built from it), not from a user's document
         return list(check_plan_document(doc, source=f"{problem.scene.path} (as the plan document's scene)"))
 
-
-SPEC = StrategySpec(
-    name="idtmp",
-    factory=Idtmp,
-    description="iteratively deepened TAMP: incremental SMT task planning + feasibility pipeline + "
-                "learned constraints (plan / state / relevant generalisation)",
-    defaults=DEFAULTS,
-)

@@ -16,15 +16,9 @@ from tampkit.errors import InputError
 from tampkit.planning.classical import PLANNERS, ClassicalError, ClassicalTaskPlanner, unsupported_features
 from tampkit.strategies.idtmp import DEFAULTS as IDTMP_DEFAULTS
 from tampkit.strategies.idtmp import Idtmp
-from tampkit.tamp.strategy import StrategySpec
+from tampkit.strategies.settings import REPLAN
 
-DEFAULTS: dict[str, Any] = {
-    "generalisation": "relevant",
-    "max_horizon": IDTMP_DEFAULTS["max_horizon"],
-    "clear_at_last_horizon": True,
-    "reuse_prefixes": True,
-    "planner": "fast-downward",
-}
+DEFAULTS = REPLAN
 
 
 class Replan(Idtmp):
@@ -60,11 +54,3 @@ class Replan(Idtmp):
                                     max_horizon=int(self.settings["max_horizon"]),
                                     clear_at_last_horizon=bool(self.settings["clear_at_last_horizon"]))
 
-
-SPEC = StrategySpec(
-    name="replan",
-    factory=Replan,
-    description="IDTMP's loop on a classical planner (Fast Downward via unified-planning): re-plans "
-                "after each failure with the learned constraints compiled in as preconditions",
-    defaults=DEFAULTS,
-)

@@ -21,7 +21,7 @@ class StrategySpec:
     """A registered strategy: name, factory(settings: Mapping, seed: int) -> Strategy, defaults."""
 
     name: str
-    factory: Callable[[Mapping[str, Any], int], Strategy]
+    factory: Callable[[Mapping[str, Any], int], Strategy] | str   # or "module:attr", imported on first use
     description: str = ""
     defaults: Mapping[str, Any] = field(default_factory=dict)
     needs_scene: bool = False     # False: also solves purely symbolic problems

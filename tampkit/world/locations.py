@@ -50,7 +50,7 @@ class LocationsSpec:
     """A registered placement generator: generate(context) -> the region's locations, in a stable order."""
 
     name: str
-    generate: Callable[[LocationContext], Sequence[Location]]
+    generate: Callable[[LocationContext], Sequence[Location]] | str   # or "module:attr", imported on first use
     description: str = ""
     defaults: Mapping[str, Any] = field(default_factory=dict)
     settings_help: Mapping[str, str] = field(default_factory=dict)   # setting -> one line (docs, `tampkit plugins`)

@@ -1,0 +1,33 @@
+"""The built-in strategies' settings and their defaults (strategy.KEY).
+
+A module of plain values: the registry reads it to list and compose the settings without
+importing the strategies themselves (z3, pysmt), which a solve imports when it uses one.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+IDTMP: dict[str, Any] = {
+    "generalisation": "relevant",
+    "max_horizon": 100,
+    "clear_at_last_horizon": True,
+    "reuse_prefixes": True,
+    "encoding": "auto",
+    "optimality": "auto",
+    "proof_budget": 10_000_000,
+    "tighten_budget": 10_000_000,
+    "upper_bound_planner": "fast-downward",
+    "recheck_screened": False,
+    "screen_audits": 2,
+    "screen_distrust": 3,
+    "screen_siblings": True,
+}
+
+REPLAN: dict[str, Any] = {
+    "generalisation": "relevant",
+    "max_horizon": IDTMP["max_horizon"],
+    "clear_at_last_horizon": True,
+    "reuse_prefixes": True,
+    "planner": "fast-downward",
+}
