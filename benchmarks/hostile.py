@@ -1381,7 +1381,7 @@ def soundness_cases(w: Work) -> list[Case]:
     (info / "entry_points.txt").write_text("[tampkit]\nnanloc = tampkit_nan_locations\n")
     cases.append(Case("soundness/start: a placement generator that returns NaN positions",
                       ["solve", "unpack", "locations=nanloc", "time_limit=30"], env={"PYTHONPATH": str(site)},
-                      message="location generator 'nanloc'", max_wall=30))
+                      message="placement generator 'nanloc'", max_wall=30))
 
     # -- PDDL features unified-planning cannot read ----------------------------------------------
     dom = ("(define (domain d)\n  (:requirements :strips{req})\n  (:predicates (p ?x) (q ?x))\n  {derived}\n"

@@ -452,6 +452,12 @@ def cmd_plugins(argv: list[str]) -> int:
     print("experiment configs (+experiment=NAME, conf/experiment/):")
     for name in group_options("experiment", reg):
         print(f"  {name}")
+    if reg.broken:
+        print("broken plugins (left out; every command that needs none of their names still works):")
+        for b in reg.broken.values():
+            print(f"  {b.plugin}  ({b.distribution}) [broken]")
+            print(textwrap.fill(b.error, width, initial_indent="      ", subsequent_indent="      ",
+                                break_on_hyphens=False, break_long_words=False))
     return 0
 
 
@@ -738,8 +744,8 @@ _COMMAND_LIST = [
             "every command then takes as DOMAIN: the way to start a pack of your own from a shipped one.",
             (), ("tampkit export unpack my_pack", "tampkit solve my_pack/"), run=cmd_export),
     Command("plugins", "plugins",
-            "list the registered strategies, checkers, location generators, domains, experiments",
-            "List every registered strategy, feasibility checker, location generator, domain and experiment, the "
+            "list the registered strategies, checkers, placement generators, domains, experiments",
+            "List every registered strategy, feasibility checker, placement generator, domain and experiment, the "
             "distribution (package) that registered it, and its settings with their defaults.",
             (), ("tampkit plugins",), run=cmd_plugins),
     Command("help", "help [COMMAND]", "the global usage, or a command's options and examples",

@@ -125,13 +125,13 @@ def test_a_generator_that_returns_non_finite_locations_is_named(position, yaw, w
 
     with pytest.raises(InputError) as err:
         discretise(scene, 0.1, LocationsSpec("broken", broken))
-    assert err.value.source == "locations.broken" and "location generator 'broken'" in str(err.value)
+    assert err.value.source == "locations.broken" and "placement generator 'broken'" in str(err.value)
     assert what in str(err.value)
 
 
 def test_a_generator_that_returns_something_else_is_named():
     scene = load_scene(UNPACK / "scene.yaml")
-    with pytest.raises(InputError, match="location generator 'odd' returned .* not a tampkit.world.locations.Location"):
+    with pytest.raises(InputError, match="placement generator 'odd' returned .* not a tampkit.world.locations.Location"):
         discretise(scene, 0.1, LocationsSpec("odd", lambda ctx: [(0.4, 0.0, 0.6)]))
 
 
@@ -230,7 +230,7 @@ def test_solve_quiet_without_json_prints_its_outcome(tampkit_cli):
 
 def test_a_generator_that_fails_or_returns_no_list_is_named():
     scene = load_scene(UNPACK / "scene.yaml")
-    with pytest.raises(InputError, match="location generator 'none' failed on region 'region1': TypeError"):
+    with pytest.raises(InputError, match="placement generator 'none' failed on region 'region1': TypeError"):
         discretise(scene, 0.1, LocationsSpec("none", lambda ctx: None))
-    with pytest.raises(InputError, match="location generator 'boom' failed on region 'region1': ZeroDivisionError"):
+    with pytest.raises(InputError, match="placement generator 'boom' failed on region 'region1': ZeroDivisionError"):
         discretise(scene, 0.1, LocationsSpec("boom", lambda ctx: 1 / 0))

@@ -128,13 +128,14 @@ def _entry_points():
     return list(entry_points(group=hookspecs.PROJECT))
 
 
-def plugin_manager() -> Loaded:
-    """A plugin manager with the hook specifications and every installed plugin that imports."""
+def plugin_manager(entry_points=None) -> Loaded:
+    """A plugin manager with the hook specifications and every installed plugin that imports
+    (entry_points: the group "tampkit"'s entry points, or objects with their name, value, dist and load)."""
     pm = _PluginManager(hookspecs.PROJECT)
     pm.add_hookspecs(hookspecs)
     dists: dict[str, str] = {}
     broken: dict[str, Broken] = {}
-    for ep in _entry_points():
+    for ep in _entry_points() if entry_points is None else entry_points:
         dist = getattr(getattr(ep, "dist", None), "name", None) or "?"
         if pm.get_plugin(ep.name) is not None or pm.is_blocked(ep.name):
             continue

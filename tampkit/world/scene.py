@@ -202,7 +202,7 @@ def discretise(scene: Scene, resolution: float, generator: LocationsSpec | None 
         for loc in _generated(gen, ctx):
             _check_location(loc, gen.name, ctx.region.name)
             if loc.name in locations:
-                raise InputError(f"location generator {gen.name!r} named two locations {loc.name!r}",
+                raise InputError(f"placement generator {gen.name!r} named two locations {loc.name!r}",
                                  source=f"locations.{gen.name}")
             locations[loc.name] = loc
         limits.sizes().refuse_locations(len(locations), why)   # a plugin's generator without count()
@@ -237,7 +237,7 @@ def _generated(gen: LocationsSpec, ctx: LocationContext) -> list:
     except TampkitError:
         raise                     # its own InputError, or a limit: already says what is wrong
     except Exception as exc:      # noqa: BLE001 - any fault of a plugin's code
-        raise InputError(f"location generator {gen.name!r} failed on region {ctx.region.name!r}: "
+        raise InputError(f"placement generator {gen.name!r} failed on region {ctx.region.name!r}: "
                          f"{type(exc).__name__}: {brief(str(exc))}", source=key) from None
 
 
@@ -247,18 +247,18 @@ def _check_location(loc: Any, generator: str, region: str) -> None:
     and the search would end in "no plan" with no cause named)."""
     key = f"locations.{generator}"
     if not isinstance(loc, Location):
-        raise InputError(f"location generator {generator!r} returned {brief(loc)} for region {region!r}, "
+        raise InputError(f"placement generator {generator!r} returned {brief(loc)} for region {region!r}, "
                          "not a tampkit.world.locations.Location", source=key)
     pos = loc.position
     if not (isinstance(pos, (tuple, list)) and len(pos) == 3
             and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in pos)):
-        raise InputError(f"location generator {generator!r} returned location {brief(loc.name)} in region "
+        raise InputError(f"placement generator {generator!r} returned location {brief(loc.name)} in region "
                          f"{region!r} at position {brief(pos)}: expected 3 finite numbers", source=key)
     if loc.yaw is not None and not (isinstance(loc.yaw, (int, float)) and math.isfinite(loc.yaw)):
-        raise InputError(f"location generator {generator!r} returned location {brief(loc.name)} in region "
+        raise InputError(f"placement generator {generator!r} returned location {brief(loc.name)} in region "
                          f"{region!r} with yaw {brief(loc.yaw)}: expected a finite angle or none", source=key)
     if not isinstance(loc.name, str) or not loc.name:
-        raise InputError(f"location generator {generator!r} returned a location without a name in region "
+        raise InputError(f"placement generator {generator!r} returned a location without a name in region "
                          f"{region!r}", source=key)
 
 
