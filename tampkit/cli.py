@@ -233,7 +233,11 @@ def cmd_solve(argv: list[str]) -> int:
 
 
 def cmd_check(argv: list[str]) -> int:
-    """tampkit check DOMAIN [PROBLEM] "(action args)" [--scene S] [--json] [SETTINGS]: one query in the initial state."""
+    """tampkit check DOMAIN [PROBLEM] "(action args)"... [--held BODY] [--scene S] [--json] [SETTINGS]: one query.
+
+    The last action is asked; the ones before it (and, with --held, a pick of that body) are first
+    walked from the initial state, each refined, so that a place can be asked with its body in hand.
+    """
     import json
 
     from tampkit.config import plain
@@ -244,7 +248,7 @@ def cmd_check(argv: list[str]) -> int:
     pos, opts, overrides = _split(argv, COMMANDS["check"])
     actions = [p for p in pos if p.strip().startswith("(")]
     files = [p for p in pos if not p.strip().startswith("(")]
-    if len(actions) != 1 or not 1 <= len(files) <= 2:
+    if not actions or not 1 <= len(files) <= 2:
         raise InputError(f'usage: tampkit {COMMANDS["check"].synopsis} (the action in parentheses, '
                          'e.g. "(pick-up red region1_0_0 pz)")', source="command line")
     problem_arg = files[1] if len(files) > 1 else opts.get("problem")
@@ -253,39 +257,67 @@ def cmd_check(argv: list[str]) -> int:
     if problem.interface is None:
         raise InputError(f"domain {problem.name!r} has no scene: nothing geometric to check (give --scene)",
                          source="DOMAIN")
-    try:
-        action = problem.task.action(actions[0])
-    except KeyError:
-        import difflib
+    ground = []
+    for text in actions:
+        try:
+            ground.append(problem.task.action(text))
+        except KeyError:
+            import difflib
 
-        names = [str(a) for a in problem.task.actions]
-        close = difflib.get_close_matches(actions[0], names, n=3, cutoff=0.5)
-        hint = f"did you mean {', '.join(close)}?" if close else \
-            f"e.g. {names[0] if names else 'none'}"
-        raise InputError(f"no ground action {actions[0]} at resolution {cfg.resolution} (pruned as unreachable, "
-                         f"or misspelt; {hint})", source="ACTION") from None
+            names = [str(a) for a in problem.task.actions]
+            close = difflib.get_close_matches(text, names, n=3, cutoff=0.5)
+            hint = f"did you mean {', '.join(close)}?" if close else \
+                f"e.g. {names[0] if names else 'none'}"
+            raise InputError(f"no ground action {text} at resolution {cfg.resolution} (pruned as unreachable, "
+                             f"or misspelt; {hint})", source="ACTION") from None
+    *before, action = ground
     iface = problem.interface
-    state = iface.initial_state()
-    if not problem.task.applicable(action, problem.task.init):
-        raise InputError(f"{action} is not applicable in the initial state", source="ACTION")
-    query = iface.query(action, state)
-    if query is None:
-        print(f"{action}: no geometry (kind 'other'): feasible")
-        return 0
+    held = opts.get("held")
+    if held is not None and str(held) not in {b.name for b in problem.scene.movable}:
+        raise InputError(f"no movable body {held!r} (movable: {', '.join(b.name for b in problem.scene.movable)})",
+                         source="--held")
+    if not before and held is None:
+        state = iface.initial_state()
+        if not problem.task.applicable(action, problem.task.init):
+            raise InputError(f"{action} is not applicable in the initial state", source="ACTION")
+        query = iface.query(action, state)
+        if query is None:
+            print(f"{action}: no geometry (kind 'other'): feasible")
+            return 0
     pipeline, _ = build_pipeline(list(plain(cfg.feasibility.pipeline)), registry(), problem.scene,
                                  plain(cfg.checkers) or {}, int(cfg.seed))
     try:
+        walked = []
+        if before or held is not None:
+            done = _walk_before(problem, pipeline, before, str(held) if held is not None else None, action)
+            if isinstance(done, str):        # a step before the asked one was refused
+                print(done)
+                return 1
+            walked, atoms, state = done
+            if not problem.task.applicable(action, atoms):
+                raise InputError(f"{action} is not applicable after {', '.join(str(a) for a in walked)}",
+                                 source="ACTION")
+            query = iface.query(action, state)
+            if query is None:
+                print(f"{action}: no geometry (kind 'other'): feasible")
+                return 0
         answers = pipeline.answers(query)
     finally:
         pipeline.close()
     final = answers[-1]
     if opts.get("json"):
-        print(json.dumps({"action": str(action), "kind": query.kind, "body": query.body,
-                          "direction": query.direction, "feasible": final.feasible,
-                          "answers": [{"checker": r.checker, "feasible": r.feasible, "probability": r.probability,
-                                       "culprits": list(r.culprits), "reason": r.reason, "time": r.time,
-                                       "waypoints": len(r.trajectory or [])} for r in answers]}, indent=2))
+        doc = {"action": str(action), "kind": query.kind, "body": query.body,
+               "direction": query.direction, "feasible": final.feasible,
+               "answers": [{"checker": r.checker, "feasible": r.feasible, "probability": r.probability,
+                            "culprits": list(r.culprits), "reason": r.reason, "time": r.time,
+                            "waypoints": len(r.trajectory or [])} for r in answers]}
+        if walked:
+            doc["after"] = [str(a) for a in walked]
+            doc["held"] = query.state.held
+        print(json.dumps(doc, indent=2))
     else:
+        for a in walked:
+            print(f"after {a}")
         for r in answers:
             verdict = "feasible" if r.feasible else "infeasible"
             extra = f", culprits: {', '.join(r.culprits)}" if r.culprits else ""
@@ -294,6 +326,38 @@ def cmd_check(argv: list[str]) -> int:
             print(f"{action} [{query.kind} {query.body} {query.direction}] {r.checker}: {verdict}"
                   f"{prob}{extra}{wp} ({r.time * 1000:.0f} ms){' - ' + r.reason if r.reason else ''}")
     return 0 if final.feasible else 1
+
+
+def _walk_before(problem, pipeline, before: list, held: str | None, action):
+    """The steps before the asked one, refined from the initial state: (steps, atoms, state), or the
+    line that says which step the refiner refused. With held, a pick of that body comes first (the
+    first applicable one the refiner accepts, in the asked step's grasp direction when there is one)."""
+    from tampkit.tamp.walk import picks_of, walk
+
+    steps = []
+    if held is not None:
+        direction = problem.interface.describe(action)[2]
+        picks = picks_of(problem, held, problem.task.init)
+        picks.sort(key=lambda a: problem.interface.describe(a)[2] != direction)
+        if not picks:
+            raise InputError(f"no pick of {held!r} is applicable in the initial state", source="--held")
+        refused = None
+        for pick in picks:
+            w = walk(problem, pipeline, [pick, *before])
+            if w.failed is None or w.failed[0] is not pick:
+                break
+            refused = w.failed
+        else:
+            a, r = refused  # type: ignore[misc]
+            return f"--held {held}: no pick of it is feasible ({len(picks)} tried; the last, {a}: {r.reason})"
+    else:
+        w = walk(problem, pipeline, before)
+    steps = [a for a, _, _ in w.steps]
+    if w.failed is not None:
+        a, r = w.failed
+        return (f"{a} (a step before {action}) [{r.checker}]: infeasible{' - ' + r.reason if r.reason else ''}; "
+                f"{action} was not asked")
+    return steps, w.atoms, w.state
 
 
 def _size_option(text: str) -> tuple[int, int]:
@@ -672,14 +736,19 @@ _COMMAND_LIST = [
              "tampkit solve my/domain.pddl my/problem.pddl --scene my/scene.yaml",
              "tampkit solve blocksworld p03"),
             overrides=True, run=cmd_solve),
-    Command("check", 'check DOMAIN [PROBLEM] "(ACTION ARGS...)" [--scene SCENE] [--json] [SETTINGS...]',
-            "ask the feasibility pipeline about one action in the initial state",
-            "Ask the feasibility pipeline (screens, then the refiner) about one ground action in the initial "
-            "state and print each checker's answer; exit 0 feasible, 1 infeasible. " + _DOMAIN_HELP,
+    Command("check", 'check DOMAIN [PROBLEM] "(ACTION ARGS...)"... [--held BODY] [--scene SCENE] [--json] [SETTINGS...]',
+            "ask the feasibility pipeline about one action (in the initial state, or after others)",
+            "Ask the feasibility pipeline (screens, then the refiner) about one ground action and print each "
+            "checker's answer; exit 0 feasible, 1 infeasible. The action is asked in the initial state; given "
+            "several actions, the last is asked after the ones before it, each refined first (so a place can be "
+            "asked after its pick); --held BODY first picks BODY up (the first applicable pick the refiner "
+            "accepts). " + _DOMAIN_HELP,
             (Option("scene", "SCENE.yaml", "the scene file"),
              Option("problem", "PROBLEM.pddl", "the problem file (also accepted as a positional argument)"),
+             Option("held", "BODY", "ask with BODY in hand: a pick of it is refined first"),
              Option("json", None, "print the answers as JSON")),
             ('tampkit check unpack "(pick-up red region1_0_-1 pz)" resolution=0.1',
+             'tampkit check unpack "(put-down red region2_0_0 pz)" --held red resolution=0.1',
              'tampkit check path/to/my_pack/ "(pick-up box1 table_0_0 px)" feasibility=nfc'),
             overrides=True, run=cmd_check),
     Command("run", "run [SETTINGS...] [-m] [+experiment=NAME]",

@@ -204,6 +204,28 @@ def test_cli_check(tampkit_cli):
     assert r.returncode == 2 and "nowhere" in r.stderr
 
 
+def test_cli_check_asks_a_place_after_its_pick_or_with_the_body_held(tampkit_cli):
+    place = "(put-down red region2_0_0 pz)"
+    r = tampkit_cli("check", "unpack", place, "resolution=0.1")
+    assert r.returncode == 2 and "not applicable in the initial state" in r.stderr
+    r = tampkit_cli("check", "unpack", "(pick-up red region1_0_-1 pz)", place, "resolution=0.1", "--json")
+    assert r.returncode == 0, r.stderr
+    ans = json.loads(r.stdout)
+    assert ans["kind"] == "place" and ans["held"] == "red" and ans["after"] == ["(pick-up red region1_0_-1 pz)"]
+    assert ans["feasible"] is True and ans["answers"][-1]["waypoints"] > 2
+    r = tampkit_cli("check", "unpack", place, "--held", "red", "resolution=0.1")
+    assert r.returncode == 0, r.stderr
+    assert "after (pick-up red region1_0_-1 pz)" in r.stdout and "[place red +z] motion: feasible" in r.stdout
+    # a step before the asked one that the refiner refuses: exit 1, and the asked step is not asked
+    r = tampkit_cli("check", "unpack", "(pick-up green region1_0_0 pz)", "(put-down green region2_0_0 pz)",
+                    "resolution=0.1")
+    assert r.returncode == 1 and "a step before" in r.stdout and "was not asked" in r.stdout
+    r = tampkit_cli("check", "unpack", place, "--held", "blue", "resolution=0.1")
+    assert r.returncode in (1, 2) and "blue" in r.stdout + r.stderr
+    r = tampkit_cli("check", "unpack", place, "--held", "grn", "resolution=0.1")
+    assert r.returncode == 2 and "--held: no movable body 'grn'" in r.stderr
+
+
 def _scene_variant(tmp_path, edit) -> Path:
     import yaml
 
