@@ -195,10 +195,6 @@ def _compose_for(domain: str, problem: str | None, scene: str | None, overrides:
 
 def cmd_solve(argv: list[str]) -> int:
     """tampkit solve DOMAIN [PROBLEM] [--scene S] [--json OUT] [--quiet] [SETTINGS]."""
-    from tampkit.io import write_json
-    from tampkit.plugins.manager import registry
-    from tampkit.tamp.solve import solve
-
     pos, opts, overrides = _split(argv, COMMANDS["solve"])
     if not pos:
         raise InputError("missing DOMAIN (a registered name, a pack folder or a domain file)", source="command line")
@@ -209,6 +205,10 @@ def cmd_solve(argv: list[str]) -> int:
     if "json" in opts:
         d = cfg.domain
         _output_path(str(opts["json"]), "--json", (*pos, opts.get("scene"), d.file, d.problem, d.scene))  # type: ignore[arg-type]
+
+    from tampkit.io import write_json
+    from tampkit.plugins.manager import registry
+    from tampkit.tamp.solve import solve
 
     live = sys.stderr.isatty() and not cfg.verbose and not opts.get("quiet")
 
@@ -238,6 +238,7 @@ def cmd_check(argv: list[str]) -> int:
     The last action is asked; the ones before it (and, with --held, a pick of that body) are first
     walked from the initial state, each refined, so that a place can be asked with its body in hand.
     """
+    pos, opts, overrides = _split(argv, COMMANDS["check"])
     import json
 
     from tampkit.config import plain
@@ -245,7 +246,6 @@ def cmd_check(argv: list[str]) -> int:
     from tampkit.tamp.pipeline import build_pipeline
     from tampkit.tamp.solve import load
 
-    pos, opts, overrides = _split(argv, COMMANDS["check"])
     actions = [p for p in pos if p.strip().startswith("(")]
     files = [p for p in pos if not p.strip().startswith("(")]
     if not actions or not 1 <= len(files) <= 2:
@@ -401,10 +401,10 @@ def _time_limit_note(exc: BaseException, limit: float) -> str:
 
 def cmd_replay(argv: list[str]) -> int:
     """tampkit replay PLAN.json [--gif OUT] [--size WxH] [--fps N] [--gui] [--quiet] [--time-limit S]."""
+    pos, opts, _ = _split(argv, COMMANDS["replay"])
     from tampkit import limits
     from tampkit.world.replay import check_plan_document, open_plan_document, render_gif, show_gui
 
-    pos, opts, _ = _split(argv, COMMANDS["replay"])
     if len(pos) != 1:
         raise InputError(f"usage: tampkit {COMMANDS['replay'].synopsis}", source="command line")
     time_limit, max_waypoints = _document_bounds(opts)
@@ -451,11 +451,11 @@ def cmd_replay(argv: list[str]) -> int:
 
 def cmd_view(argv: list[str]) -> int:
     """tampkit view PLAN.json [--port N] [--host H] [--time-limit S]: the plan as a 3-D page in a browser."""
+    pos, opts, _ = _split(argv, COMMANDS["view"])
     from tampkit import limits
     from tampkit.world.replay import open_plan_document
     from tampkit.world.viewer import PlanViewer, build_timeline, check_listen, serve
 
-    pos, opts, _ = _split(argv, COMMANDS["view"])
     if len(pos) != 1:
         raise InputError(f"usage: tampkit {COMMANDS['view'].synopsis}", source="command line")
     port = 8080
@@ -484,10 +484,10 @@ def cmd_view(argv: list[str]) -> int:
 
 def cmd_plugins(argv: list[str]) -> int:
     """tampkit plugins: every registered name, the distribution that registered it, and its settings."""
+    _split(argv, COMMANDS["plugins"])
     from tampkit.config import group_options
     from tampkit.plugins.manager import KINDS, registry
 
-    _split(argv, COMMANDS["plugins"])
     reg = registry()
     width = 100
     for kind in KINDS:
@@ -540,18 +540,18 @@ def _show(value) -> str:
 
 def cmd_run(argv: list[str]) -> int:
     """tampkit run [SETTINGS]: Hydra main over conf/config.yaml."""
-    from tampkit.experiments.runner import main_with_hydra
-
     if any(a in ("-h", "--help") for a in argv):
         raise _Help()
+    from tampkit.experiments.runner import main_with_hydra
+
     return main_with_hydra(argv)
 
 
 def cmd_report(argv: list[str]) -> int:
     """tampkit report RUN_DIR."""
+    pos, _, _ = _split(argv, COMMANDS["report"])
     from tampkit.experiments.report import rebuild
 
-    pos, _, _ = _split(argv, COMMANDS["report"])
     if len(pos) != 1:
         raise InputError(f"usage: tampkit {COMMANDS['report'].synopsis}", source="command line")
     for p in rebuild(pos[0]):
@@ -561,10 +561,10 @@ def cmd_report(argv: list[str]) -> int:
 
 def cmd_dataset(argv: list[str]) -> int:
     """tampkit dataset info|verify|show DIR ..."""
-    from tampkit.feasibility import dataset as ds
-
     if argv and argv[0] in ("-h", "--help"):
         raise _Help()
+    from tampkit.feasibility import dataset as ds
+
     sub = argv[0] if argv else ""
     if sub not in ("info", "verify", "show"):
         raise InputError(f"usage: tampkit {COMMANDS['dataset'].synopsis}", source="command line")
