@@ -24,9 +24,27 @@ class Completed:
     stderr: str
 
 
+# Commands run in a process of their own even by default: `run` is Hydra's main (it reads sys.argv,
+# configures logging, may change directory and fork workers), and a changed environment (a plugin
+# on PYTHONPATH, TAMPKIT_* variables) must be seen by a fresh plugin registry.
+SUBPROCESS_COMMANDS = {"run"}
+
+
 def run_tampkit(*args: str, cwd: str | Path | None = None, timeout: float = 600,
-                env: dict | None = None) -> Completed:
-    """Run `python -m tampkit ARGS` as a user would, from cwd (default: a temp dir)."""
+                env: dict | None = None, process: bool | None = None) -> Completed:
+    """Run `tampkit ARGS` from cwd and return its exit status and output.
+
+    In this process by default (the CLI's main with argv, stdout and stderr captured, cwd and the
+    environment restored after): the same code as the console script but for the interpreter's
+    start and exit, which the subprocess smoke tests keep covering. process=True, a changed env, or
+    a command in SUBPROCESS_COMMANDS runs `python -m tampkit ARGS` as a user would.
+    """
+    if process is None:
+        process = bool(env) or (bool(args) and args[0] in SUBPROCESS_COMMANDS)
+    return (_in_subprocess if process else _in_process)(list(args), cwd, timeout, env)
+
+
+def _in_subprocess(args: list[str], cwd, timeout: float, env: dict | None) -> Completed:
     e = dict(os.environ)
     e.update(env or {})
     p = subprocess.run([sys.executable, "-m", "tampkit", *args], cwd=cwd, capture_output=True,
@@ -36,12 +54,53 @@ def run_tampkit(*args: str, cwd: str | Path | None = None, timeout: float = 600,
     return Completed(p.returncode, p.stdout, err)
 
 
+def _in_process(args: list[str], cwd, timeout: float, env: dict | None) -> Completed:
+    """main(args) here: an exception escaping it is what the interpreter would print, exit 1."""
+    import contextlib
+    import io
+    import signal
+    import traceback
+
+    from tampkit.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    old_cwd, old_env = os.getcwd(), dict(os.environ)
+    handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        if cwd is not None:
+            os.chdir(cwd)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main(args)
+            except SystemExit as exc:
+                code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+            except Exception:           # noqa: BLE001 - what the interpreter does with it
+                traceback.print_exc()
+                code = 1
+    finally:
+        os.chdir(old_cwd)
+        os.environ.clear()
+        os.environ.update(old_env)
+        for s, h in handlers.items():
+            signal.signal(s, h)
+    return Completed(int(code), out.getvalue(), err.getvalue())
+
+
 @pytest.fixture
 def tampkit_cli(tmp_path):
-    """Run the CLI from a temporary directory (not the checkout)."""
+    """Run the CLI from a temporary directory (not the checkout); in this process unless it must not be."""
     def run(*args: str, **kw) -> Completed:
         kw.setdefault("cwd", tmp_path)
         return run_tampkit(*args, **kw)
+    return run
+
+
+@pytest.fixture
+def tampkit_process(tmp_path):
+    """Run `python -m tampkit` as a process of its own (the smoke tests of start-up and exit)."""
+    def run(*args: str, **kw) -> Completed:
+        kw.setdefault("cwd", tmp_path)
+        return run_tampkit(*args, process=True, **kw)
     return run
 
 
