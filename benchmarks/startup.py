@@ -8,7 +8,10 @@ and its fastest run. Fast Downward is up-fast-downward's own driver with ``--ali
 machine's load average before and after is printed with the table: on a shared machine the
 figures are only comparable within one run.
 
-    python benchmarks/startup.py [--runs 5] [--markdown OUT.md]
+    python benchmarks/startup.py [--runs 5] [--markdown OUT.md] [--compare LABEL=PATH/TO/tampkit]
+
+--compare adds another installation's console script (an older checkout's, say) to the same turns,
+so that a before/after comparison shares the machine's load; its rows carry the label.
 """
 
 from __future__ import annotations
@@ -63,10 +66,12 @@ def timed(argv: list[str], cwd: Path) -> float:
     return dt
 
 
-def measure(runs: int) -> tuple[list[tuple[str, list[float], object]], str, str]:
+def measure(runs: int, compare: list[tuple[str, str]] = ()) -> tuple[list[tuple[str, list[float], object]], str, str]:
     """(label, seconds of each run, target) per command, and the load average before and after."""
     program = tampkit_program()
     commands = [(label, program + args, target) for label, args, target in TAMPKIT]
+    for name, script in compare:
+        commands += [(f"{label} ({name})", [script] + args, target) for label, args, target in TAMPKIT]
     fd = fast_downward_command()
     if fd is not None:
         commands.append(("Fast Downward seq-opt-lmcut, blocksworld p01", fd, None))
@@ -112,8 +117,16 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=5, help="runs of each command (default 5)")
     ap.add_argument("--markdown", help="also write the table to this file")
+    ap.add_argument("--compare", action="append", default=[], metavar="LABEL=PATH",
+                    help="also time another tampkit console script, in the same turns")
     args = ap.parse_args()
-    rows, before, after = measure(max(1, args.runs))
+    compare = []
+    for item in args.compare:
+        name, eq, path = item.partition("=")
+        if not eq or not Path(path).is_file():
+            ap.error(f"--compare {item}: expected LABEL=PATH to a tampkit console script")
+        compare.append((name, path))
+    rows, before, after = measure(max(1, args.runs), compare)
     text = table(rows, before, after, max(1, args.runs))
     print(text)
     if args.markdown:
