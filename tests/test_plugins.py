@@ -201,3 +201,18 @@ def test_a_broken_installed_plugin_leaves_the_other_commands_working(tampkit_cli
         or "tampkit_register_checkers() of 'builtins' (tampkit)" in r.stderr
     assert "imported tampkit.strategies.idtmp:Idtmp for strategy 'idtmp'" in r.stderr
     assert "tampkit.feasibility.motion" not in r.stderr                  # a symbolic solve needs no checker
+
+
+def test_a_misspelt_hook_of_an_installed_plugin_is_exit_2_naming_it(tampkit_cli, tmp_path):
+    site = tmp_path / "site"
+    (site / "tampkit_typo").mkdir(parents=True)
+    (site / "tampkit_typo" / "__init__.py").write_text(
+        "from tampkit.plugins import hookimpl\n\n@hookimpl\ndef tampkit_register_checker():\n    return []\n")
+    info = site / "tampkit_typo-0.1.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: tampkit-typo\nVersion: 0.1.0\n")
+    (info / "entry_points.txt").write_text("[tampkit]\ntypo = tampkit_typo\n")
+    r = tampkit_cli("plugins", env={"PYTHONPATH": str(site)})
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "plugin 'typo' (tampkit-typo) implements tampkit_register_checker" in r.stderr
+    assert "did you mean tampkit_register_checkers?" in r.stderr
