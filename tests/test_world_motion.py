@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from tampkit.errors import InputError, TampkitError
-from tampkit.feasibility.motion import SPEC, MotionChecker, query_seed
+from tampkit.feasibility.motion import MotionChecker, query_seed
 from tampkit.feasibility.protocol import CheckerContext, FeasibilityQuery, WorldState
 from tampkit.motion.grasps import grasp_candidates
 from tampkit.motion.ik import pose_error, solve_ik
@@ -233,7 +233,11 @@ def test_grasp_candidates_geometry(scene):
 
 
 def test_settings_are_validated(scene):
-    assert SPEC.name == "motion" and SPEC.refines and SPEC.defaults["planner"] == "RRTConnect"
+    from tampkit.plugins.manager import registry
+
+    spec = registry().get("checkers", "motion")         # the built-ins' specs live in tampkit.plugins.builtins
+    assert spec.name == "motion" and spec.refines and spec.defaults["planner"] == "RRTConnect"
+    assert spec.factory.load() is MotionChecker
     with pytest.raises(InputError, match="planner"):
         MotionChecker(CheckerContext(scene, {"planner": "NoSuchPlanner"}, 0))
     with pytest.raises(InputError, match="planning_tme"):
