@@ -102,7 +102,7 @@ def sample_queries(problem, *, places: bool = True, limit: int = 12, seed: int =
     """Queries of problem's actions: picks applicable in the initial state, and with places, places of
     the first body whose pick the motion checker refines, asked after that pick (at most limit in all)."""
     from tampkit.tamp.pipeline import build_pipeline
-    from tampkit.tamp.walk import picks_of, walk
+    from tampkit.tamp.walk import walk
 
     task, iface = problem.task, problem.interface
     if iface is None:
