@@ -28,20 +28,6 @@ class Walk:
     failed: tuple[GroundAction, FeasibilityResult] | None = None     # the step the refiner refused, if any
 
 
-def ground_action(problem: TampProblem, text: str, source: str = "ACTION") -> GroundAction:
-    """The ground action written as text, or an InputError with the nearest names."""
-    try:
-        return problem.task.action(text)
-    except KeyError:
-        import difflib
-
-        names = [str(a) for a in problem.task.actions]
-        close = difflib.get_close_matches(text, names, n=3, cutoff=0.5)
-        hint = f"did you mean {', '.join(close)}?" if close else f"e.g. {names[0] if names else 'none'}"
-        raise InputError(f"no ground action {text} (pruned as unreachable, or misspelt; {hint})",
-                         source=source) from None
-
-
 def walk(problem: TampProblem, pipeline: FeasibilityPipeline, actions: Sequence[GroundAction],
          source: str = "ACTION") -> Walk:
     """Apply actions in order from the initial state, refining each geometric one; stops at the first
