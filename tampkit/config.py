@@ -24,7 +24,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from tampkit.core.errors import InputError
-from tampkit.strategies.idtmp_learning import Generalisation
+from tampkit.strategies.settings import Generalisation
 from tampkit.tamp.settings import check_settings
 from tampkit.tamp.settings import check_settings as _check_settings
 from tampkit.tamp.settings import choose_locations, did_you_mean, location_choice, plain

@@ -32,7 +32,7 @@ ORDER: list[set[str]] = [
     {"from_config"},                           # a composed config as calls of the plain-Python solve
     {"experiments"},                           # sweeps, datasets, training runs, reports
     {"plugins"},                               # hooks, the manager, the built-ins' registration
-    {"api"},                                   # tampkit.api: load_problem and solve in plain Python
+    {"api", "testing"},                        # load_problem and solve in plain Python; plugin authors' test helpers
     {"hydra_run"},                             # `tampkit run`
     {"cli"},                                   # every command
     {"reference", "__main__"},                 # the generated reference pages; python -m tampkit

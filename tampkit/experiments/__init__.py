@@ -34,9 +34,9 @@ class ExperimentSpec:
     """A registered experiment: run(ctx: RunContext) -> exit status, writing into ctx.out_dir."""
 
     name: str
-    run: Callable[[RunContext], int]
+    run: Callable[[RunContext], int] | str   # or "module:attr", imported on first use
     description: str = ""
-    report: Callable | None = None     # report(out_dir): rebuild summary and figures from results.csv
+    report: Callable | str | None = None   # report(out_dir): rebuild summary and figures from results.csv (or "module:attr")
     # settings the runner varies itself (dotted keys): a resume may differ in these and nothing else
     varies: tuple[str, ...] = ()
     # whether its results are solves of the configured domain: the contents of the domain's files

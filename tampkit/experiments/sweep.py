@@ -31,7 +31,7 @@ from omegaconf import DictConfig
 from tampkit import interrupts
 from tampkit.tamp.settings import plain
 from tampkit.core.errors import InputError
-from tampkit.experiments import ExperimentSpec, RunContext
+from tampkit.experiments import RunContext
 from tampkit.experiments.parts import my_share, part_of
 from tampkit.experiments.results import load_results, result_row, write_rows
 from tampkit.io import write_json
@@ -219,11 +219,3 @@ def run_single(ctx: RunContext) -> int:
     for p in rebuild(out):
         print(f"wrote {p}", file=sys.stderr)
     return 0 if result.solved else 1
-
-
-SPECS = [ExperimentSpec("sweep", run_sweep,
-                        "solve over resolutions x seeds x variants (unpack_sweep, ...)",
-                        # a row records its resolution and seed; quick=true and longer lists of
-                        # resolutions or seeds only choose which rows to make
-                        varies=("resolution", "seed", "quick", "experiment.resolutions",
-                                "experiment.seeds", "experiment.quick"), solves=True)]

@@ -24,7 +24,7 @@ from omegaconf import DictConfig
 from tampkit import interrupts
 from tampkit.config import plain
 from tampkit.core.errors import InputError
-from tampkit.experiments import ExperimentSpec, RunContext
+from tampkit.experiments import RunContext
 from tampkit.experiments.parts import my_share, part_of
 from tampkit.experiments.results import result_row, write_rows
 from tampkit.io import read_json, write_atomic, write_json
@@ -273,8 +273,3 @@ def rebuild(run_dir: str | Path) -> list[Path]:
         w.writerows(classification["rates"])
         written.append(write_atomic(run_dir / "classification.csv", buf.getvalue()))
     return written
-
-
-SPECS = [ExperimentSpec("threshold_sweep", run_threshold_sweep,
-                        "the learned screen's threshold beta: held-out rates and solves per beta", report=rebuild,
-                        varies=("quick", "experiment.quick", "experiment.betas", "experiment.random_scenes"))]

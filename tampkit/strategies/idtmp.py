@@ -60,26 +60,13 @@ from tampkit.strategies.idtmp_learning import Generalisation, full_premise, less
 from tampkit.strategies.scene_facts import stop_if_scene_forbids
 from tampkit.tamp.pipeline import FeasibilityPipeline
 from tampkit.tamp.problem import TampProblem
-from tampkit.tamp.strategy import STOP, StrategySpec
+from tampkit.strategies.settings import IDTMP
+from tampkit.tamp.strategy import STOP
 from tampkit.tamp.verify import verify_plan
 
 GENERALISATIONS = tuple(g.value for g in Generalisation)
 
-DEFAULTS: dict[str, Any] = {
-    "generalisation": "relevant",
-    "max_horizon": 100,
-    "clear_at_last_horizon": True,
-    "reuse_prefixes": True,
-    "encoding": "auto",
-    "optimality": "auto",
-    "proof_budget": 10_000_000,
-    "tighten_budget": 10_000_000,
-    "upper_bound_planner": "fast-downward",
-    "recheck_screened": False,
-    "screen_audits": 2,
-    "screen_distrust": 3,
-    "screen_siblings": True,
-}
+DEFAULTS = IDTMP
 
 
 @dataclass
@@ -634,12 +621,3 @@ class Idtmp:
                     found.append(a)
             self._siblings[key] = found
         return found
-
-
-SPEC = StrategySpec(
-    name="idtmp",
-    factory=Idtmp,
-    description="iteratively deepened TAMP: incremental SMT task planning + feasibility pipeline + "
-                "learned constraints (plan / state / relevant generalisation)",
-    defaults=DEFAULTS,
-)

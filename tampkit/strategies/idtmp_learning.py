@@ -14,7 +14,6 @@ failed action under "the target and the culprits where they are".
 
 from __future__ import annotations
 
-import enum
 from itertools import combinations
 
 from tampkit.core.failure import Stage
@@ -22,18 +21,11 @@ from tampkit.core.feasibility import FeasibilityQuery, FeasibilityResult
 from tampkit.core.geometry import Box, footprints_meet, penetration
 from tampkit.core.state import WorldState
 from tampkit.pddl.grounding import GroundAction
+from tampkit.strategies.settings import Generalisation  # noqa: F401 - its documented home is here too
 from tampkit.tamp.interface import TaskMotionInterface
 
 Premise = list[tuple[int, bool]]        # (atom index, value) literals, sorted
 Lesson = tuple[int, Premise]            # (ground action index, premise)
-
-
-class Generalisation(enum.Enum):
-    """How IDTMP generalises an infeasible step into a constraint (strategy.generalisation)."""
-
-    plan = "plan"               # this plan prefix never starts a plan again
-    state = "state"             # this action is never taken in exactly this symbolic state
-    relevant = "relevant"       # learned by the failure's cause (lessons)
 
 
 # metres of interpenetration that make a location conflict with a body: above the motion
