@@ -3,7 +3,8 @@
 Every command has its own `--help` (`tampkit COMMAND --help`, or `tampkit help COMMAND`), made from
 the same `Command` table that docs/cli.md is generated from, so the two cannot drift apart.
 Exit status: 0 solved (or done), 1 no plan within the limits, 2 bad input (a message naming the
-file, line or key; no traceback).
+file, line or key; no traceback), 70 an internal error (a bug: the traceback, and the plugin whose
+code raised, if one did), 130 interrupted.
 """
 
 from __future__ import annotations
@@ -19,11 +20,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from tampkit.errors import InputError, TampkitError, brief
-from tampkit.limits import LimitReached, TimeLimitOverrun
+from tampkit.core.errors import InputError, PluginError, TampkitError, brief
+from tampkit.core.limits import LimitReached, TimeLimitOverrun
 
 # time_limit bounds the whole command, start-up included: main() restarts this clock per call
 _STARTED = time.perf_counter()
+
+# an unexpected exception: a bug (sysexits.h's EX_SOFTWARE), never confused with "no plan" (1)
+EXIT_INTERNAL_ERROR = 70
 
 
 @dataclass(frozen=True)
@@ -151,7 +155,8 @@ def usage() -> str:
              "", "commands:"]
     for c in COMMANDS.values():
         lines.append(f"  {c.name:9s} {c.summary}")
-    lines += ["", "exit status: 0 solved or done, 1 no plan within the limits, 2 bad input",
+    lines += ["", f"exit status: 0 solved or done, 1 no plan within the limits, 2 bad input, "
+                  f"{EXIT_INTERNAL_ERROR} internal error (a bug), 130 interrupted",
               "documentation: docs/README.md (the user guide)"]
     return "\n".join(lines)
 
@@ -195,10 +200,6 @@ def _compose_for(domain: str, problem: str | None, scene: str | None, overrides:
 
 def cmd_solve(argv: list[str]) -> int:
     """tampkit solve DOMAIN [PROBLEM] [--scene S] [--json OUT] [--quiet] [SETTINGS]."""
-    from tampkit.io import write_json
-    from tampkit.plugins.manager import registry
-    from tampkit.tamp.solve import solve
-
     pos, opts, overrides = _split(argv, COMMANDS["solve"])
     if not pos:
         raise InputError("missing DOMAIN (a registered name, a pack folder or a domain file)", source="command line")
@@ -210,12 +211,20 @@ def cmd_solve(argv: list[str]) -> int:
         d = cfg.domain
         _output_path(str(opts["json"]), "--json", (*pos, opts.get("scene"), d.file, d.problem, d.scene))  # type: ignore[arg-type]
 
+    from tampkit.io import write_json
+    from tampkit.plugins.manager import registry
+    from tampkit.from_config import solve
+
     live = sys.stderr.isatty() and not cfg.verbose and not opts.get("quiet")
 
     def progress(ev: dict) -> None:
         if cfg.verbose:
-            print(f"  plan {ev['plans_tried']:4d} (horizon {ev['horizon']}): {ev['failed']} infeasible: "
-                  f"{ev['reason']}", file=sys.stderr)
+            if ev.get("failed") is not None:
+                print(f"  plan {ev['plans_tried']:4d} (horizon {ev['horizon']}): {ev['failed']} infeasible: "
+                      f"{ev['reason']}", file=sys.stderr)
+            elif ev.get("outcome") == "refused":
+                print(f"  plan {ev['plans_tried']:4d} (horizon {ev['horizon']}): every step feasible, refused "
+                      f"by the final check: {ev['reason']}", file=sys.stderr)
         elif live:
             print(f"\r  plans tried {ev['plans_tried']}, horizon {ev['horizon']}, solver calls "
                   f"{ev['solver_calls']} ... ", end="", file=sys.stderr, flush=True)
@@ -233,18 +242,22 @@ def cmd_solve(argv: list[str]) -> int:
 
 
 def cmd_check(argv: list[str]) -> int:
-    """tampkit check DOMAIN [PROBLEM] "(action args)" [--scene S] [--json] [SETTINGS]: one query in the initial state."""
+    """tampkit check DOMAIN [PROBLEM] "(action args)"... [--held BODY] [--scene S] [--json] [SETTINGS]: one query.
+
+    The last action is asked; the ones before it (and, with --held, a pick of that body) are first
+    walked from the initial state, each refined, so that a place can be asked with its body in hand.
+    """
+    pos, opts, overrides = _split(argv, COMMANDS["check"])
     import json
 
-    from tampkit.config import plain
+    from tampkit.tamp.settings import plain
     from tampkit.plugins.manager import registry
     from tampkit.tamp.pipeline import build_pipeline
-    from tampkit.tamp.solve import load
+    from tampkit.from_config import load
 
-    pos, opts, overrides = _split(argv, COMMANDS["check"])
     actions = [p for p in pos if p.strip().startswith("(")]
     files = [p for p in pos if not p.strip().startswith("(")]
-    if len(actions) != 1 or not 1 <= len(files) <= 2:
+    if not actions or not 1 <= len(files) <= 2:
         raise InputError(f'usage: tampkit {COMMANDS["check"].synopsis} (the action in parentheses, '
                          'e.g. "(pick-up red region1_0_0 pz)")', source="command line")
     problem_arg = files[1] if len(files) > 1 else opts.get("problem")
@@ -253,39 +266,67 @@ def cmd_check(argv: list[str]) -> int:
     if problem.interface is None:
         raise InputError(f"domain {problem.name!r} has no scene: nothing geometric to check (give --scene)",
                          source="DOMAIN")
-    try:
-        action = problem.task.action(actions[0])
-    except KeyError:
-        import difflib
+    ground = []
+    for text in actions:
+        try:
+            ground.append(problem.task.action(text))
+        except KeyError:
+            import difflib
 
-        names = [str(a) for a in problem.task.actions]
-        close = difflib.get_close_matches(actions[0], names, n=3, cutoff=0.5)
-        hint = f"did you mean {', '.join(close)}?" if close else \
-            f"e.g. {names[0] if names else 'none'}"
-        raise InputError(f"no ground action {actions[0]} at resolution {cfg.resolution} (pruned as unreachable, "
-                         f"or misspelt; {hint})", source="ACTION") from None
+            names = [str(a) for a in problem.task.actions]
+            close = difflib.get_close_matches(text, names, n=3, cutoff=0.5)
+            hint = f"did you mean {', '.join(close)}?" if close else \
+                f"e.g. {names[0] if names else 'none'}"
+            raise InputError(f"no ground action {text} at resolution {cfg.resolution} (pruned as unreachable, "
+                             f"or misspelt; {hint})", source="ACTION") from None
+    *before, action = ground
     iface = problem.interface
-    state = iface.initial_state()
-    if not problem.task.applicable(action, problem.task.init):
-        raise InputError(f"{action} is not applicable in the initial state", source="ACTION")
-    query = iface.query(action, state)
-    if query is None:
-        print(f"{action}: no geometry (kind 'other'): feasible")
-        return 0
+    held = opts.get("held")
+    if held is not None and str(held) not in {b.name for b in problem.scene.movable}:
+        raise InputError(f"no movable body {held!r} (movable: {', '.join(b.name for b in problem.scene.movable)})",
+                         source="--held")
+    if not before and held is None:
+        state = iface.initial_state()
+        if not problem.task.applicable(action, problem.task.init):
+            raise InputError(f"{action} is not applicable in the initial state", source="ACTION")
+        query = iface.query(action, state)
+        if query is None:
+            print(f"{action}: no geometry (kind 'other'): feasible")
+            return 0
     pipeline, _ = build_pipeline(list(plain(cfg.feasibility.pipeline)), registry(), problem.scene,
                                  plain(cfg.checkers) or {}, int(cfg.seed))
     try:
+        walked = []
+        if before or held is not None:
+            done = _walk_before(problem, pipeline, before, str(held) if held is not None else None, action)
+            if isinstance(done, str):        # a step before the asked one was refused
+                print(done)
+                return 1
+            walked, atoms, state = done
+            if not problem.task.applicable(action, atoms):
+                raise InputError(f"{action} is not applicable after {', '.join(str(a) for a in walked)}",
+                                 source="ACTION")
+            query = iface.query(action, state)
+            if query is None:
+                print(f"{action}: no geometry (kind 'other'): feasible")
+                return 0
         answers = pipeline.answers(query)
     finally:
         pipeline.close()
     final = answers[-1]
     if opts.get("json"):
-        print(json.dumps({"action": str(action), "kind": query.kind, "body": query.body,
-                          "direction": query.direction, "feasible": final.feasible,
-                          "answers": [{"checker": r.checker, "feasible": r.feasible, "probability": r.probability,
-                                       "culprits": list(r.culprits), "reason": r.reason, "time": r.time,
-                                       "waypoints": len(r.trajectory or [])} for r in answers]}, indent=2))
+        doc = {"action": str(action), "kind": query.kind, "body": query.body,
+               "direction": query.direction, "feasible": final.feasible,
+               "answers": [{"checker": r.checker, "feasible": r.feasible, "probability": r.probability,
+                            "culprits": list(r.culprits), "reason": r.reason, "time": r.time,
+                            "waypoints": len(r.trajectory or [])} for r in answers]}
+        if walked:
+            doc["after"] = [str(a) for a in walked]
+            doc["held"] = query.state.held
+        print(json.dumps(doc, indent=2))
     else:
+        for a in walked:
+            print(f"after {a}")
         for r in answers:
             verdict = "feasible" if r.feasible else "infeasible"
             extra = f", culprits: {', '.join(r.culprits)}" if r.culprits else ""
@@ -294,6 +335,38 @@ def cmd_check(argv: list[str]) -> int:
             print(f"{action} [{query.kind} {query.body} {query.direction}] {r.checker}: {verdict}"
                   f"{prob}{extra}{wp} ({r.time * 1000:.0f} ms){' - ' + r.reason if r.reason else ''}")
     return 0 if final.feasible else 1
+
+
+def _walk_before(problem, pipeline, before: list, held: str | None, action):
+    """The steps before the asked one, refined from the initial state: (steps, atoms, state), or the
+    line that says which step the refiner refused. With held, a pick of that body comes first (the
+    first applicable one the refiner accepts, in the asked step's grasp direction when there is one)."""
+    from tampkit.tamp.walk import picks_of, walk
+
+    steps = []
+    if held is not None:
+        direction = problem.interface.describe(action)[2]
+        picks = picks_of(problem, held, problem.task.init)
+        picks.sort(key=lambda a: problem.interface.describe(a)[2] != direction)
+        if not picks:
+            raise InputError(f"no pick of {held!r} is applicable in the initial state", source="--held")
+        refused = None
+        for pick in picks:
+            w = walk(problem, pipeline, [pick, *before])
+            if w.failed is None or w.failed[0] is not pick:
+                break
+            refused = w.failed
+        else:
+            a, r = refused  # type: ignore[misc]
+            return f"--held {held}: no pick of it is feasible ({len(picks)} tried; the last, {a}: {r.reason})"
+    else:
+        w = walk(problem, pipeline, before)
+    steps = [a for a, _, _ in w.steps]
+    if w.failed is not None:
+        a, r = w.failed
+        return (f"{a} (a step before {action}) [{r.checker}]: infeasible{' - ' + r.reason if r.reason else ''}; "
+                f"{action} was not asked")
+    return steps, w.atoms, w.state
 
 
 def _size_option(text: str) -> tuple[int, int]:
@@ -337,10 +410,10 @@ def _time_limit_note(exc: BaseException, limit: float) -> str:
 
 def cmd_replay(argv: list[str]) -> int:
     """tampkit replay PLAN.json [--gif OUT] [--size WxH] [--fps N] [--gui] [--quiet] [--time-limit S]."""
-    from tampkit import limits
+    pos, opts, _ = _split(argv, COMMANDS["replay"])
+    from tampkit.core import limits
     from tampkit.world.replay import check_plan_document, open_plan_document, render_gif, show_gui
 
-    pos, opts, _ = _split(argv, COMMANDS["replay"])
     if len(pos) != 1:
         raise InputError(f"usage: tampkit {COMMANDS['replay'].synopsis}", source="command line")
     time_limit, max_waypoints = _document_bounds(opts)
@@ -387,11 +460,11 @@ def cmd_replay(argv: list[str]) -> int:
 
 def cmd_view(argv: list[str]) -> int:
     """tampkit view PLAN.json [--port N] [--host H] [--time-limit S]: the plan as a 3-D page in a browser."""
-    from tampkit import limits
+    pos, opts, _ = _split(argv, COMMANDS["view"])
+    from tampkit.core import limits
     from tampkit.world.replay import open_plan_document
     from tampkit.world.viewer import PlanViewer, build_timeline, check_listen, serve
 
-    pos, opts, _ = _split(argv, COMMANDS["view"])
     if len(pos) != 1:
         raise InputError(f"usage: tampkit {COMMANDS['view'].synopsis}", source="command line")
     port = 8080
@@ -420,10 +493,10 @@ def cmd_view(argv: list[str]) -> int:
 
 def cmd_plugins(argv: list[str]) -> int:
     """tampkit plugins: every registered name, the distribution that registered it, and its settings."""
+    _split(argv, COMMANDS["plugins"])
     from tampkit.config import group_options
     from tampkit.plugins.manager import KINDS, registry
 
-    _split(argv, COMMANDS["plugins"])
     reg = registry()
     width = 100
     for kind in KINDS:
@@ -452,6 +525,12 @@ def cmd_plugins(argv: list[str]) -> int:
     print("experiment configs (+experiment=NAME, conf/experiment/):")
     for name in group_options("experiment", reg):
         print(f"  {name}")
+    if reg.broken:
+        print("broken plugins (left out; every command that needs none of their names still works):")
+        for b in reg.broken.values():
+            print(f"  {b.plugin}  ({b.distribution}) [broken]")
+            print(textwrap.fill(b.error, width, initial_indent="      ", subsequent_indent="      ",
+                                break_on_hyphens=False, break_long_words=False))
     return 0
 
 
@@ -470,19 +549,19 @@ def _show(value) -> str:
 
 def cmd_run(argv: list[str]) -> int:
     """tampkit run [SETTINGS]: Hydra main over conf/config.yaml."""
-    from tampkit.experiments.runner import main_with_hydra
-
     if any(a in ("-h", "--help") for a in argv):
         raise _Help()
+    from tampkit.hydra_run import main_with_hydra
+
     return main_with_hydra(argv)
 
 
 def cmd_report(argv: list[str]) -> int:
     """tampkit report RUN_DIR."""
+    pos, _, _ = _split(argv, COMMANDS["report"])
     from tampkit.experiments.report import rebuild_run
     from tampkit.plugins.manager import registry
 
-    pos, _, _ = _split(argv, COMMANDS["report"])
     if len(pos) != 1:
         raise InputError(f"usage: tampkit {COMMANDS['report'].synopsis}", source="command line")
     for p in rebuild_run(pos[0], registry()):
@@ -492,10 +571,10 @@ def cmd_report(argv: list[str]) -> int:
 
 def cmd_dataset(argv: list[str]) -> int:
     """tampkit dataset info|verify|show DIR ..."""
-    from tampkit.feasibility import dataset as ds
-
     if argv and argv[0] in ("-h", "--help"):
         raise _Help()
+    from tampkit.feasibility import dataset as ds
+
     sub = argv[0] if argv else ""
     if sub not in ("info", "verify", "show"):
         raise InputError(f"usage: tampkit {COMMANDS['dataset'].synopsis}", source="command line")
@@ -667,14 +746,19 @@ _COMMAND_LIST = [
              "tampkit solve my/domain.pddl my/problem.pddl --scene my/scene.yaml",
              "tampkit solve blocksworld p03"),
             overrides=True, run=cmd_solve),
-    Command("check", 'check DOMAIN [PROBLEM] "(ACTION ARGS...)" [--scene SCENE] [--json] [SETTINGS...]',
-            "ask the feasibility pipeline about one action in the initial state",
-            "Ask the feasibility pipeline (screens, then the refiner) about one ground action in the initial "
-            "state and print each checker's answer; exit 0 feasible, 1 infeasible. " + _DOMAIN_HELP,
+    Command("check", 'check DOMAIN [PROBLEM] "(ACTION ARGS...)"... [--held BODY] [--scene SCENE] [--json] [SETTINGS...]',
+            "ask the feasibility pipeline about one action (in the initial state, or after others)",
+            "Ask the feasibility pipeline (screens, then the refiner) about one ground action and print each "
+            "checker's answer; exit 0 feasible, 1 infeasible. The action is asked in the initial state; given "
+            "several actions, the last is asked after the ones before it, each refined first (so a place can be "
+            "asked after its pick); --held BODY first picks BODY up (the first applicable pick the refiner "
+            "accepts). " + _DOMAIN_HELP,
             (Option("scene", "SCENE.yaml", "the scene file"),
              Option("problem", "PROBLEM.pddl", "the problem file (also accepted as a positional argument)"),
+             Option("held", "BODY", "ask with BODY in hand: a pick of it is refined first"),
              Option("json", None, "print the answers as JSON")),
             ('tampkit check unpack "(pick-up red region1_0_-1 pz)" resolution=0.1',
+             'tampkit check unpack "(put-down red region2_0_0 pz)" --held red resolution=0.1',
              'tampkit check path/to/my_pack/ "(pick-up box1 table_0_0 px)" feasibility=nfc'),
             overrides=True, run=cmd_check),
     Command("run", "run [SETTINGS...] [-m] [+experiment=NAME]",
@@ -739,8 +823,8 @@ _COMMAND_LIST = [
             "every command then takes as DOMAIN: the way to start a pack of your own from a shipped one.",
             (), ("tampkit export unpack my_pack", "tampkit solve my_pack/"), run=cmd_export),
     Command("plugins", "plugins",
-            "list the registered strategies, checkers, location generators, domains, experiments",
-            "List every registered strategy, feasibility checker, location generator, domain and experiment, the "
+            "list the registered strategies, checkers, placement generators, domains, experiments",
+            "List every registered strategy, feasibility checker, placement generator, domain and experiment, the "
             "distribution (package) that registered it, and its settings with their defaults.",
             (), ("tampkit plugins",), run=cmd_plugins),
     Command("help", "help [COMMAND]", "the global usage, or a command's options and examples",
@@ -844,7 +928,7 @@ def _run(cmd: Command, argv: list[str]) -> int:
         return 0
     except OSError as exc:
         if exc.errno not in _STORAGE_ERRORS:
-            raise
+            return internal_error(exc)
         # a full disk or a failing device where nothing names the file (standard output, a
         # library's own write): the environment, not the input, and no traceback
         try:
@@ -852,6 +936,25 @@ def _run(cmd: Command, argv: list[str]) -> int:
         except OSError:
             pass
         return 2
+    except Exception as exc:          # noqa: BLE001 - a bug, ours or a plugin's: said so, with its traceback
+        return internal_error(exc)
+
+
+def internal_error(exc: BaseException) -> int:
+    """Report an unexpected exception (its traceback, then one line naming it) and return its exit status."""
+    import traceback
+
+    try:
+        traceback.print_exception(type(exc), exc, exc.__traceback__, file=sys.stderr)
+        remote = getattr(exc, "remote_traceback", None)
+        if remote:
+            print(f"in the child process:\n{remote}", end="" if remote.endswith("\n") else "\n", file=sys.stderr)
+        # a plugin's bug names the plugin and its distribution: whom to report it to
+        what = str(exc) if isinstance(exc, PluginError) else f"{type(exc).__name__}: {exc}"
+        print(f"tampkit: internal error (a bug, please report): {what}", file=sys.stderr)
+    except OSError:                   # stderr gone: the status still says it
+        pass
+    return EXIT_INTERNAL_ERROR
 
 
 _STORAGE_ERRORS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO, errno.EFBIG}

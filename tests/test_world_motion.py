@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from tampkit.errors import InputError, TampkitError
-from tampkit.feasibility.motion import SPEC, MotionChecker, query_seed
+from tampkit.feasibility.motion import MotionChecker, query_seed
 from tampkit.feasibility.protocol import CheckerContext, FeasibilityQuery, WorldState
 from tampkit.motion.grasps import grasp_candidates
 from tampkit.motion.ik import pose_error, solve_ik
@@ -233,7 +233,11 @@ def test_grasp_candidates_geometry(scene):
 
 
 def test_settings_are_validated(scene):
-    assert SPEC.name == "motion" and SPEC.refines and SPEC.defaults["planner"] == "RRTConnect"
+    from tampkit.plugins.manager import registry
+
+    spec = registry().get("checkers", "motion")         # the built-ins' specs live in tampkit.plugins.builtins
+    assert spec.name == "motion" and spec.refines and spec.defaults["planner"] == "RRTConnect"
+    assert spec.factory.load() is MotionChecker
     with pytest.raises(InputError, match="planner"):
         MotionChecker(CheckerContext(scene, {"planner": "NoSuchPlanner"}, 0))
     with pytest.raises(InputError, match="planning_tme"):
@@ -358,10 +362,10 @@ def test_reach_bound_never_rejects_a_reachable_pose(scene):
 
 def test_failure_kinds(scene, initial, checker):
     green = checker.check(pick(scene, initial, "green"))
-    assert green.details["failure"] == "collision" and {"blue", "red"} <= set(green.details["collisions"])
+    assert green.failure.kind == "collision" and {"blue", "red"} <= set(green.failure.collisions)
     far = WorldState({**initial.poses, "red": Pose((1.8, 0.0, 0.7))}, initial.configuration)
     r = checker.check(FeasibilityQuery("pick", "red", "+z", far.poses["red"], far))
-    assert not r.feasible and r.details["failure"] == "reach" and "reach" in r.reason
+    assert not r.feasible and r.failure.kind == "reach" and "reach" in r.reason
 
 
 def test_path_budget_is_counted_in_checks():

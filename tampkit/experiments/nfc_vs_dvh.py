@@ -35,8 +35,8 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from tampkit.config import plain
-from tampkit.errors import InputError
-from tampkit.experiments import ExperimentSpec, RunContext
+from tampkit.core.errors import InputError
+from tampkit.experiments import RunContext
 from tampkit.io import write_atomic
 
 MODELS = ("nfc", "dvh", "dvh_wide")
@@ -669,8 +669,3 @@ def rebuild(run_dir: str | Path) -> list[Path]:
     written = [write_atomic(run_dir / "summary.md", summary_markdown(rows, run_dir))]
     written.append(figure(rows, run_dir, run_dir / "nfc_vs_dvh.png"))
     return written
-
-
-SPECS = [ExperimentSpec("nfc_vs_dvh", run_nfc_vs_dvh,
-                        "the paper's Table I: NFC and both DVH sizes trained and evaluated on the same data",
-                        report=rebuild, varies=("experiment.models", "experiment.shipped"))]

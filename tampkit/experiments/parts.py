@@ -14,7 +14,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Sequence, TypeVar
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 
 T = TypeVar("T")
 PART_KEYS = ("experiment.part", "experiment.parts")

@@ -20,7 +20,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 from tampkit.io import write_atomic
 
 # The Unpack arrangement relative to region1's centre, in metres (domains/unpack/scene.yaml):

@@ -25,8 +25,8 @@ from omegaconf import DictConfig
 
 from tampkit import interrupts
 from tampkit.config import plain
-from tampkit.errors import InputError, TampkitError
-from tampkit.experiments import ExperimentSpec, RunContext
+from tampkit.core.errors import InputError, TampkitError
+from tampkit.experiments import RunContext
 from tampkit.experiments.parts import my_share, part_of
 from tampkit.experiments.random_scenes import generate, ranges_from, write_pack
 from tampkit.experiments.results import result_row, write_rows
@@ -90,8 +90,8 @@ def run_random_unpack(ctx: RunContext) -> int:
     from rich.console import Console
 
     from tampkit.experiments.sweep import _base_overrides, _resume_rows, _warm, solve_isolated
-    from tampkit.limits import LimitReached, TimeLimitOverrun
-    from tampkit.tamp.solve import load
+    from tampkit.core.limits import LimitReached, TimeLimitOverrun
+    from tampkit.from_config import load
 
     cfg, out = ctx.cfg, ctx.out_dir
     s = _settings(cfg)
@@ -309,9 +309,3 @@ def rebuild(run_dir: str | Path, sample: int = 10) -> list[Path]:
 
         written.append(plot_scenes(packs, run_dir / "scenes.png"))
     return written
-
-
-SPECS = [ExperimentSpec("random_unpack", run_random_unpack,
-                        "IDTMP and IDTMP-NFC on random Unpack scenes (the paper's Fig. 6)", report=rebuild,
-                        # more scenes, or quick=true, only choose which rows to make
-                        varies=("quick", "experiment.scenes", "experiment.quick"))]

@@ -29,14 +29,14 @@ import time
 from omegaconf import DictConfig
 
 from tampkit import interrupts
-from tampkit.config import plain
-from tampkit.errors import InputError
-from tampkit.experiments import ExperimentSpec, RunContext
+from tampkit.tamp.settings import plain
+from tampkit.core.errors import InputError
+from tampkit.experiments import RunContext
 from tampkit.experiments.parts import my_share, part_of
 from tampkit.experiments.results import load_results, result_row, write_rows
 from tampkit.io import write_json
-from tampkit.limits import Deadline, LimitReached, TimeLimitOverrun, solving
-from tampkit.tamp.result import SolveResult
+from tampkit.core.limits import Deadline, LimitReached, TimeLimitOverrun, solving
+from tampkit.core.plan import SolveResult
 
 def _base_overrides() -> list[str]:
     from hydra.core.hydra_config import HydraConfig
@@ -78,7 +78,7 @@ def run_sweep(ctx: RunContext) -> int:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from tampkit.experiments.report import rebuild
-    from tampkit.tamp.solve import load
+    from tampkit.from_config import load
 
     cfg, out = ctx.cfg, ctx.out_dir
     name = str(cfg.experiment.get("name", "sweep"))
@@ -198,7 +198,7 @@ def solve_isolated(cfg: DictConfig, registry, problem) -> SolveResult:
     isolation costs milliseconds. Where fork does not exist, the run happens in this process.
     """
     from tampkit.forked import can_fork, run_forked
-    from tampkit.tamp.solve import solve
+    from tampkit.from_config import solve
 
     if not can_fork():
         return solve(cfg, registry, problem=problem)
@@ -209,7 +209,7 @@ def solve_isolated(cfg: DictConfig, registry, problem) -> SolveResult:
 def run_single(ctx: RunContext) -> int:
     """`tampkit run` without an experiment: solve the configured problem once."""
     from tampkit.experiments.report import rebuild
-    from tampkit.tamp.solve import solve
+    from tampkit.from_config import solve
 
     out = ctx.out_dir
     result = solve(ctx.cfg, ctx.registry)
@@ -219,11 +219,3 @@ def run_single(ctx: RunContext) -> int:
     for p in rebuild(out):
         print(f"wrote {p}", file=sys.stderr)
     return 0 if result.solved else 1
-
-
-SPECS = [ExperimentSpec("sweep", run_sweep,
-                        "solve over resolutions x seeds x variants (unpack_sweep, ...)",
-                        # a row records its resolution and seed; quick=true and longer lists of
-                        # resolutions or seeds only choose which rows to make
-                        varies=("resolution", "seed", "quick", "experiment.resolutions",
-                                "experiment.seeds", "experiment.quick"), solves=True)]

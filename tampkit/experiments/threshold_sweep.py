@@ -23,8 +23,8 @@ from omegaconf import DictConfig
 
 from tampkit import interrupts
 from tampkit.config import plain
-from tampkit.errors import InputError
-from tampkit.experiments import ExperimentSpec, RunContext
+from tampkit.core.errors import InputError
+from tampkit.experiments import RunContext
 from tampkit.experiments.parts import my_share, part_of
 from tampkit.experiments.results import result_row, write_rows
 from tampkit.io import read_json, write_atomic, write_json
@@ -68,7 +68,7 @@ def run_threshold_sweep(ctx: RunContext) -> int:
 
     from tampkit.experiments.random_scenes import generate, ranges_from, write_pack
     from tampkit.experiments.sweep import _base_overrides, _resume_rows, solve_isolated
-    from tampkit.tamp.solve import load
+    from tampkit.from_config import load
 
     cfg, out = ctx.cfg, ctx.out_dir
     s = _settings(cfg)
@@ -273,8 +273,3 @@ def rebuild(run_dir: str | Path) -> list[Path]:
         w.writerows(classification["rates"])
         written.append(write_atomic(run_dir / "classification.csv", buf.getvalue()))
     return written
-
-
-SPECS = [ExperimentSpec("threshold_sweep", run_threshold_sweep,
-                        "the learned screen's threshold beta: held-out rates and solves per beta", report=rebuild,
-                        varies=("quick", "experiment.quick", "experiment.betas", "experiment.random_scenes"))]

@@ -29,22 +29,17 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from tampkit.errors import InputError
+from tampkit.core.errors import InputError
 from tampkit.feasibility import images, symmetry
 from tampkit.feasibility.sampler import NEIGHBOUR
-from tampkit.feasibility.protocol import CheckerContext, CheckerSpec, FeasibilityQuery, FeasibilityResult
+from tampkit.core.feasibility import CheckerContext, FeasibilityQuery, FeasibilityResult
+from tampkit.feasibility.settings import LEARNED
 from tampkit.world.scene import DIRECTIONS
 
 CHECKPOINTS = Path(__file__).resolve().parent / "checkpoints"
 # the DVH: Table I's 0.8 x 0.6 m baseline (checkpoints/dvh.md); dvh_wide.safetensors beside it is the 1.6 x 1.2 m one
 SHIPPED = {"nfc": CHECKPOINTS / "nfc.safetensors", "dvh": CHECKPOINTS / "dvh.safetensors"}
-DEFAULTS: dict[str, Any] = {
-    "checkpoint": "",          # a .safetensors file; empty: the shipped one
-    "beta": 0.5,               # feasible when the predicted probability exceeds beta
-    "threads": 1,              # BLAS threads for the forward pass
-    "abstain": True,           # queries outside the card's trained ranges go to the refiner unscreened
-    "allow_degenerate": False,  # use a checkpoint whose card marks it degenerate
-}
+DEFAULTS = LEARNED
 MAX_THREADS = 64
 CENTRES = {"nfc": "target", "dvh": "support"}
 
@@ -256,13 +251,3 @@ def dvh_factory(context: CheckerContext) -> LearnedChecker:
     """The DVH baseline checker."""
     return LearnedChecker("dvh", context)
 
-
-NFC_SPEC = CheckerSpec(
-    name="nfc", factory=nfc_factory, refines=False,
-    description="neural feasibility classifier on the object-centred depth image (the paper's NFC); "
-                "screens steps in one batched forward pass",
-    defaults=dict(DEFAULTS))
-DVH_SPEC = CheckerSpec(
-    name="dvh", factory=dvh_factory, refines=False,
-    description="deep visual heuristic baseline on the desktop depth image (default: the shipped 0.8 x 0.6 m DVH)",
-    defaults=dict(DEFAULTS))

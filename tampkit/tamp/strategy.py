@@ -6,13 +6,24 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Protocol
 
 
+class _Stop:
+    """The type of STOP."""
+
+    def __repr__(self) -> str:
+        return "STOP"
+
+
+STOP = _Stop()
+"""What a progress callback returns to end a solve at its next candidate plan (IDTMP honours it)."""
+
+
 class Strategy(Protocol):
     """Solves one TampProblem with a feasibility pipeline within a deadline."""
 
     name: str
 
     def solve(self, problem, pipeline, deadline: float, progress=None):
-        """Return a tampkit.tamp.result.SolveResult."""
+        """Return a tampkit.core.plan.SolveResult (the framework checks its plan: tampkit.tamp.verify)."""
         ...
 
 
@@ -21,7 +32,7 @@ class StrategySpec:
     """A registered strategy: name, factory(settings: Mapping, seed: int) -> Strategy, defaults."""
 
     name: str
-    factory: Callable[[Mapping[str, Any], int], Strategy]
+    factory: Callable[[Mapping[str, Any], int], Strategy] | str   # or "module:attr", imported on first use
     description: str = ""
     defaults: Mapping[str, Any] = field(default_factory=dict)
     needs_scene: bool = False     # False: also solves purely symbolic problems
