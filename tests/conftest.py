@@ -86,6 +86,37 @@ def _in_process(args: list[str], cwd, timeout: float, env: dict | None) -> Compl
     return Completed(int(code), out.getvalue(), err.getvalue())
 
 
+def as_from_a_terminal() -> None:
+    """preexec_fn for a child that must start as one started from a shell would: SIGINT and SIGTERM
+    at their defaults and unblocked, whatever this worker's own dispositions and mask are (both are
+    inherited across exec, and xdist workers and the code under test may have changed them)."""
+    import signal
+
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+
+
+@pytest.fixture(autouse=True)
+def _signal_dispositions_restored():
+    """Each test leaves SIGINT and SIGTERM as it found them.
+
+    A test that calls tampkit's main() in this process (directly, not through run_tampkit) ends
+    with the CLI ignoring both signals once the outcome is known (cli._exit). An ignored SIGINT
+    is inherited by every process this worker starts later, and a Python child keeps it ignored,
+    so a later test's Ctrl-C would never reach its tampkit (the interrupted-sweep tests).
+    """
+    import signal
+
+    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, set())
+    yield
+    for s, h in saved.items():
+        if h is not None:
+            signal.signal(s, h)
+    signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+
+
 @pytest.fixture
 def tampkit_cli(tmp_path):
     """Run the CLI from a temporary directory (not the checkout); in this process unless it must not be."""

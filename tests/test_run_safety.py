@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import run_tampkit
+from conftest import as_from_a_terminal, run_tampkit
 
 # A small sweep over the classical gripper pack: 4 variants x 1 resolution x 1 seed, a second each.
 SWEEP = ("run", "+experiment=unpack_sweep", "domain=gripper", "experiment.resolutions=[0.1]",
@@ -69,6 +69,7 @@ def test_an_interrupted_sweep_run_writes_no_row(tmp_path, how):
            '+experiment.variants={fast:["domain=gripper"],slow:["generalisation=plan"]}',
            "time_limit=300", f"hydra.run.dir={run}"]
     p = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=as_from_a_terminal,
                          start_new_session=True, env={**os.environ, "TMPDIR": str(tmp)})
     deadline = time.time() + 120
     while time.time() < deadline and p.poll() is None:
