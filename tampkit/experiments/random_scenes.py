@@ -200,19 +200,13 @@ def write_pack(scene: RandomScene, folder: str | Path) -> Path:
 
 def plot_scenes(packs: list[Path], path: Path, columns: int = 5, size: tuple[int, int] = (320, 240)) -> Path:
     """A grid of renders (pybullet's TinyRenderer, no display) of the scenes in packs, like the paper's Fig. 6."""
-    import io
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    from tampkit.experiments.report import pyplot, save_png
     from tampkit.world.replay import render_still, scene_document
     from tampkit.world.scene import load_scene
 
     columns = max(1, min(columns, len(packs)))
     rows = max(1, math.ceil(len(packs) / columns))
-    fig, axes = plt.subplots(rows, columns, figsize=(2.6 * columns, 2.1 * rows), squeeze=False)
+    fig, axes = pyplot().subplots(rows, columns, figsize=(2.6 * columns, 2.1 * rows), squeeze=False)
     for ax in axes.flat:
         ax.axis("off")
     for ax, pack in zip(axes.flat, packs):
@@ -220,7 +214,4 @@ def plot_scenes(packs: list[Path], path: Path, columns: int = 5, size: tuple[int
         ax.imshow(render_still(doc, size))
         ax.set_title(pack.name.replace("_", " "), fontsize=8)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100)
-    plt.close(fig)
-    return write_atomic(path, buf.getvalue())
+    return save_png(fig, path, dpi=100)

@@ -29,6 +29,8 @@ from tampkit.core.errors import InputError, TampkitError
 from tampkit.experiments import RunContext
 from tampkit.experiments.parts import my_share, part_of
 from tampkit.experiments.random_scenes import generate, ranges_from, write_pack
+from tampkit.experiments.report import median, pyplot, read_results, save_png
+from tampkit.experiments.sweep import check_variants, quick_variants
 from tampkit.experiments.results import result_row, write_rows
 from tampkit.io import write_atomic, write_json
 
@@ -42,9 +44,7 @@ def _settings(cfg: DictConfig) -> dict:
     variants = exp.get("variants") or {}
     if not isinstance(variants, dict) or not variants:
         raise InputError("expected a mapping of variant names to lists of overrides", source="experiment.variants")
-    for label, ovs in variants.items():
-        if not isinstance(ovs, list) or not all(isinstance(o, str) for o in ovs):
-            raise InputError("expected a list of overrides like [feasibility=nfc]", source=f"experiment.variants.{label}")
+    check_variants(variants, "[feasibility=nfc]")
     keep = exp.get("keep") or {}
     keep_variant = keep.get("variant", next(iter(variants)))
     if keep_variant not in variants:
@@ -56,15 +56,9 @@ def _settings(cfg: DictConfig) -> dict:
     if cfg.quick:
         q = exp.get("quick") or {}
         scenes = q.get("scenes", 2)
-        chosen = q.get("variants")
-        if chosen is not None:
-            unknown = [v for v in chosen if v not in variants]
-            if unknown:
-                raise InputError(f"unknown variant(s) {unknown} (variants: {', '.join(variants)})",
-                                 source="experiment.quick.variants")
-            if keep_variant not in chosen:
-                raise InputError(f"must include the keep variant {keep_variant!r}", source="experiment.quick.variants")
-            variants = {k: variants[k] for k in chosen}
+        variants = quick_variants(variants, q.get("variants"))
+        if keep_variant not in variants:
+            raise InputError(f"must include the keep variant {keep_variant!r}", source="experiment.quick.variants")
     if isinstance(scenes, bool) or not isinstance(scenes, int) or scenes < 1:
         raise InputError(f"expected a whole number >= 1, got {scenes!r}", source="experiment.scenes")
     seed = exp.get("scene_seed", 0)
@@ -169,11 +163,6 @@ def _rejected_row(s: dict, variant: str, name: str, cfg: DictConfig, why: str) -
 
 # --- the report --------------------------------------------------------------------------------
 
-def _median(rows: list[dict], key: str) -> float | None:
-    vals = [float(r[key]) for r in rows if r.get(key) not in ("", None)]
-    return statistics.median(vals) if vals else None
-
-
 def kept_scenes(rows: list[dict]) -> tuple[list[str], list[dict], str | None]:
     """(kept scene names, the rows of rejected scenes, the keep variant) of a random_unpack table.
 
@@ -202,7 +191,7 @@ def summary_markdown(rows: list[dict], title: str) -> str:
         cells = [v, f"{len(ok)}/{len(rs)}" + (f" ({100 * len(ok) / len(rs):.0f} %)" if rs else "")]
         for key, fmt in (("plan_length", "{:.0f}"), ("plans_refined", "{:.0f}"), ("motion_calls", "{:.0f}"),
                          ("motion_time", "{:.2f}"), ("total_time", "{:.2f}"), ("cpu_time", "{:.2f}")):
-            m = _median(rs, key)
+            m = median(rs, key)
             cells.append(fmt.format(m) if m is not None else "-")
         lines.append("| " + " | ".join(cells) + " |")
     pairs = [(v[4:], v) for v in variants if v.startswith(("nfc_", "dvh_")) and v[4:] in variants]
@@ -225,10 +214,10 @@ def summary_markdown(rows: list[dict], title: str) -> str:
             cpu = [float(b[n]["cpu_time"]) / max(float(a[n]["cpu_time"]), 1e-9) for n in both
                    if a[n].get("cpu_time") not in ("", None) and b[n].get("cpu_time") not in ("", None)]
             same = sum(1 for n in both if a[n]["plan_length"] == b[n]["plan_length"])
-            lines.append(f"| {base} | {screened[:3]} | {_median([a[n] for n in both], 'plans_refined'):.0f} / "
-                         f"{_median([b[n] for n in both], 'plans_refined'):.0f} | "
-                         f"{_median([a[n] for n in both], 'motion_calls'):.0f} / "
-                         f"{_median([b[n] for n in both], 'motion_calls'):.0f} | "
+            lines.append(f"| {base} | {screened[:3]} | {median([a[n] for n in both], 'plans_refined'):.0f} / "
+                         f"{median([b[n] for n in both], 'plans_refined'):.0f} | "
+                         f"{median([a[n] for n in both], 'motion_calls'):.0f} / "
+                         f"{median([b[n] for n in both], 'motion_calls'):.0f} | "
                          f"{100 * (1 - mb / ma):.1f} % | {statistics.median(ratios):.2f}x | "
                          f"{f'{statistics.median(cpu):.2f}x' if cpu else '-'} | {same}/{len(both)} |"
                          if ma > 0 else f"| {base} | {screened[:3]} | - | - | - | - | - | - |")
@@ -248,14 +237,8 @@ def summary_markdown(rows: list[dict], title: str) -> str:
 
 def plot_distributions(rows: list[dict], path: Path, title: str) -> Path:
     """Box plots per variant of the kept scenes' plans refined, motion time and total time."""
-    import io
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     kept, _, _ = kept_scenes(rows)
+    plt = pyplot()
     variants = list(dict.fromkeys(str(r["variant"]) for r in rows))
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
     for ax, (key, label, log) in zip(axes, [("plans_refined", "plans refined per scene", False),
@@ -271,10 +254,7 @@ def plot_distributions(rows: list[dict], path: Path, title: str) -> Path:
         ax.grid(True, axis="y", alpha=0.3)
     fig.suptitle(f"{title}: {len(kept)} kept scenes")
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    return write_atomic(path, buf.getvalue())
+    return save_png(fig, path)
 
 
 def _packs(run_dir: Path, names: list[str]) -> list[Path]:
@@ -290,12 +270,8 @@ def _packs(run_dir: Path, names: list[str]) -> list[Path]:
 
 def rebuild(run_dir: str | Path, sample: int = 10) -> list[Path]:
     """summary.md, distributions.png and scenes.png (a sample of kept scenes) from run_dir's results.csv."""
-    from tampkit.experiments.results import read_rows
-
     run_dir = Path(run_dir)
-    rows = read_rows(run_dir / "results.csv")
-    if not rows:
-        raise InputError("results.csv has no rows", source=str(run_dir / "results.csv"))
+    rows = read_results(run_dir)
     if any("problem" not in r or r["problem"] in ("", None) for r in rows):
         raise InputError("a row without its scene (column 'problem'): not a random_unpack results table",
                          source=str(run_dir / "results.csv"))

@@ -14,7 +14,8 @@ COLUMNS = [("solver_calls", "solver calls", "{:.1f}"), ("motion_calls", "motion 
            ("motion_time", "motion s", "{:.2f}"), ("total_time", "total s", "{:.2f}")]
 
 
-def _median(rows: list[dict], key: str) -> float | None:
+def median(rows: list[dict], key: str) -> float | None:
+    """The median of a column over rows that have a value in it (None when none has)."""
     vals = [float(r[key]) for r in rows if r.get(key) not in ("", None)]
     return statistics.median(vals) if vals else None
 
@@ -38,9 +39,9 @@ def summary_markdown(rows: list[dict], title: str) -> str:
     for (variant, res), rs in groups(rows).items():
         ok = [r for r in rs if r["solved"]] or rs
         cells = [variant, f"{res:g}", str(rs[0].get("locations", "")), f"{sum(1 for r in rs if r['solved'])}/{len(rs)}",
-                 f"{_median(ok, 'plan_length'):.0f}" if _median(ok, "plan_length") is not None else "-"]
+                 f"{median(ok, 'plan_length'):.0f}" if median(ok, "plan_length") is not None else "-"]
         for key, _, fmt in COLUMNS:
-            m = _median(ok, key)
+            m = median(ok, key)
             cells.append(fmt.format(m) if m is not None else "-")
         lines.append("| " + " | ".join(cells) + " |")
     resolutions = sorted({float(r["resolution"] or 0) for r in rows}, reverse=True)
@@ -60,7 +61,7 @@ def summary_markdown(rows: list[dict], title: str) -> str:
             if not ours:
                 continue
             ok = [r for r in ours if r["solved"]] or ours
-            sc, mc, tt = (_median(ok, k) for k in ("solver_calls", "motion_calls", "total_time"))
+            sc, mc, tt = (median(ok, k) for k in ("solver_calls", "motion_calls", "total_time"))
             lines.append(f"| {res:g} | {calls / sc:.1f}x | {mp / mc:.1f}x | {total / tt:.1f}x |"
                          if sc and mc and tt else f"| {res:g} | - | - | - |")
     pairs = sorted({v for v, _ in groups(rows)} & {v[4:] for v, _ in groups(rows) if v.startswith("nfc_")})
@@ -78,10 +79,10 @@ def summary_markdown(rows: list[dict], title: str) -> str:
                 b = [r for r in b if r["solved"]] or b
                 cells = []
                 for key, fmt in (("plans_refined", "{:.0f}"), ("motion_calls", "{:.0f}"), ("motion_time", "{:.2f}")):
-                    cells.append(f"{fmt.format(_median(a, key))} / {fmt.format(_median(b, key))}")
-                ma, mb = _median(a, "motion_time"), _median(b, "motion_time")
+                    cells.append(f"{fmt.format(median(a, key))} / {fmt.format(median(b, key))}")
+                ma, mb = median(a, "motion_time"), median(b, "motion_time")
                 cells.append(f"{ma / mb:.1f}x" if mb else "-")
-                cells.append(f"{_median(a, 'total_time'):.2f} / {_median(b, 'total_time'):.2f}")
+                cells.append(f"{median(a, 'total_time'):.2f} / {median(b, 'total_time'):.2f}")
                 lines.append(f"| {base} | {res:g} | " + " | ".join(cells) + " |")
     unsolved = [r for r in rows if not r["solved"]]
     if unsolved:
@@ -93,18 +94,14 @@ def summary_markdown(rows: list[dict], title: str) -> str:
 
 def plot_sweep(rows: list[dict], path: Path, title: str) -> Path:
     """Task, motion and total time (median) against resolution, log scale, one line per variant."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(13, 4), sharey=True)
     g = groups(rows)
     variants = sorted({v for v, _ in g})
     for ax, (key, label) in zip(axes, [("task_time", "task time"), ("motion_time", "motion time"),
                                        ("total_time", "total time")]):
         for v in variants:
-            pts = sorted((res, _median([r for r in rs if r["solved"]] or rs, key))
+            pts = sorted((res, median([r for r in rs if r["solved"]] or rs, key))
                          for (var, res), rs in g.items() if var == v)
             xs = [p[0] for p in pts if p[1] is not None]
             ys = [max(p[1], 1e-3) for p in pts if p[1] is not None]
@@ -121,25 +118,47 @@ def plot_sweep(rows: list[dict], path: Path, title: str) -> Path:
     axes[-1].legend(fontsize=8)
     fig.suptitle(title)
     fig.tight_layout()
+    return save_png(fig, path)
+
+
+def pyplot():
+    """matplotlib's pyplot on the Agg backend (no display)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_png(fig, path: Path, dpi: int = 110) -> Path:
+    """Write fig as a PNG atomically and close it; returns path."""
     import io
 
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
+    fig.savefig(buf, format="png", dpi=dpi)
+    pyplot().close(fig)
     return write_atomic(path, buf.getvalue())
 
 
-def rebuild(run_dir: str | Path) -> list[Path]:
-    """Write summary.md (and sweep.png when several resolutions were run) from results.csv."""
+def read_results(run_dir: Path) -> list[dict]:
+    """The rows of run_dir/results.csv; InputError when there is none or it has no rows."""
     from tampkit.experiments.results import read_rows
 
-    run_dir = Path(run_dir)
     results = run_dir / "results.csv"
     if not results.is_file():
         raise InputError("no results.csv here", source=str(run_dir))
     rows = read_rows(results)
     if not rows:
         raise InputError("results.csv has no rows", source=str(results))
+    return rows
+
+
+def rebuild(run_dir: str | Path) -> list[Path]:
+    """Write summary.md (and sweep.png when several resolutions were run) from results.csv."""
+    run_dir = Path(run_dir)
+    results = run_dir / "results.csv"
+    rows = read_results(run_dir)
     for i, r in enumerate(rows, start=2):
         for k in ("variant", "resolution", "seed", "solved"):
             if k not in r:

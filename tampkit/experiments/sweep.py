@@ -58,18 +58,27 @@ def _grid(cfg: DictConfig) -> tuple[list[float], list[int], dict[str, list[str]]
         q = exp.get("quick") or {}
         resolutions = q.get("resolutions", resolutions[:1])
         seeds = q.get("seeds", seeds[:1])
-        keep = q.get("variants")
-        if keep is not None:
-            unknown = [v for v in keep if v not in variants]
-            if unknown:
-                raise InputError(f"unknown variant(s) {unknown} (variants: {', '.join(variants)})",
-                                 source="experiment.quick.variants")
-            variants = {k: variants[k] for k in keep}
+        variants = quick_variants(variants, q.get("variants"))
+    check_variants(variants, "[generalisation=state]")
+    return [float(r) for r in resolutions], [int(s) for s in seeds], variants
+
+
+def quick_variants(variants: dict[str, list[str]], chosen: list[str] | None) -> dict[str, list[str]]:
+    """The variants experiment.quick.variants keeps (all when it names none); InputError for an unknown one."""
+    if chosen is None:
+        return variants
+    unknown = [v for v in chosen if v not in variants]
+    if unknown:
+        raise InputError(f"unknown variant(s) {unknown} (variants: {', '.join(variants)})",
+                         source="experiment.quick.variants")
+    return {k: variants[k] for k in chosen}
+
+
+def check_variants(variants: dict, example: str) -> None:
+    """InputError naming experiment.variants.LABEL unless every variant is a list of override strings."""
     for label, ovs in variants.items():
         if not isinstance(ovs, list) or not all(isinstance(o, str) for o in ovs):
-            raise InputError("expected a list of overrides like [generalisation=state]",
-                             source=f"experiment.variants.{label}")
-    return [float(r) for r in resolutions], [int(s) for s in seeds], variants
+            raise InputError(f"expected a list of overrides like {example}", source=f"experiment.variants.{label}")
 
 
 def run_sweep(ctx: RunContext) -> int:

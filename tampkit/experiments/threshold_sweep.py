@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import csv
 import io
-import statistics
 import time
 from pathlib import Path
 
@@ -26,6 +25,7 @@ from tampkit.config import plain
 from tampkit.core.errors import InputError
 from tampkit.experiments import RunContext
 from tampkit.experiments.parts import my_share, part_of
+from tampkit.experiments.report import median, pyplot, read_results, save_png
 from tampkit.experiments.results import result_row, write_rows
 from tampkit.io import read_json, write_atomic, write_json
 
@@ -122,7 +122,7 @@ def _classify(ctx: RunContext, s: dict, console) -> None:
     from the same dataset and checkpoint)."""
     from tampkit.experiments.learning import open_dataset
     from tampkit.feasibility.checkpoint import load_checkpoint
-    from tampkit.feasibility.evaluation import confusion, predict, roc_auc
+    from tampkit.feasibility.evaluation import predict, roc_auc, sweep
     from tampkit.feasibility.learned import checker_settings, resolve_checkpoint
 
     import numpy as np
@@ -140,19 +140,13 @@ def _classify(ctx: RunContext, s: dict, console) -> None:
     ckpt = load_checkpoint(path, key=f"checkers.{name}.checkpoint")
     probs = predict(ckpt.model, data, np.arange(len(data)), ckpt.arch)
     labels = data.arrays["feasible"]
-    rows = [{"beta": b, **{k: v for k, v in confusion(probs, labels, b).items()
-                           if k.endswith("rate") or k == "accuracy"}} for b in s["betas"]]
+    rows = [{"beta": r.pop("threshold"), **r} for r in sweep(probs, labels, s["betas"])]
     write_json(target, {**key, "dataset": str(data.path), "scenes": len(data),
                         "roc_auc": float(roc_auc(probs.ravel(), labels.ravel())), "rates": rows})
     console.print(f"classified {len(data)} held-out scenes x 5 directions at {len(rows)} thresholds", soft_wrap=True)
 
 
 # --- the report --------------------------------------------------------------------------------
-
-def _median(rows: list[dict], key: str) -> float | None:
-    vals = [float(r[key]) for r in rows if r.get(key) not in ("", None)]
-    return statistics.median(vals) if vals else None
-
 
 def _by(rows: list[dict]) -> tuple[list[str], dict[str, dict[str, list[dict]]]]:
     """Variants in beta order (plain first) and rows per variant, per problem group (unpack, random)."""
@@ -190,11 +184,11 @@ def summary_markdown(rows: list[dict], classification: dict | None, title: str) 
         for g in groups:
             rs = by[v].get(g, [])
             ok = [r for r in rs if r["solved"]]
-            t = _median(rs, "total_time")
+            t = median(rs, "total_time")
             if v != PLAIN and t is not None and len(ok) == len(rs) and (g not in best or t < best[g][0]):
                 best[g] = (t, v)
-            cells.append(f"{len(ok)}/{len(rs)}, {_fmt(_median(ok, 'plan_length'), '{:.0f}')}, "
-                         f"{_fmt(_median(rs, 'plans_refined'), '{:.0f}')}, {_fmt(_median(rs, 'motion_calls'), '{:.0f}')}, "
+            cells.append(f"{len(ok)}/{len(rs)}, {_fmt(median(ok, 'plan_length'), '{:.0f}')}, "
+                         f"{_fmt(median(rs, 'plans_refined'), '{:.0f}')}, {_fmt(median(rs, 'motion_calls'), '{:.0f}')}, "
                          f"{_fmt(t, '{:.2f}')}")
         lines.append("| " + " | ".join(cells) + " |")
     if best:
@@ -209,12 +203,7 @@ def _fmt(v: float | None, fmt: str) -> str:
 
 def plot_threshold(rows: list[dict], classification: dict | None, path: Path, title: str) -> Path:
     """Held-out false feasible / false infeasible against beta, and plans refined and total time per beta."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    fig, axes = pyplot().subplots(1, 3, figsize=(14, 4))
     if classification:
         b = [r["beta"] for r in classification["rates"]]
         axes[0].plot(b, [100 * r["false_feasible_rate"] for r in classification["rates"]], "o-", label="false feasible")
@@ -231,10 +220,10 @@ def plot_threshold(rows: list[dict], classification: dict | None, path: Path, ti
     for ax, key, label in ((axes[1], "plans_refined", "plans refined (median)"),
                            (axes[2], "total_time", "total time, s (median)")):
         for g, style in (("unpack", "o-"), ("random", "s-")):
-            ys = [_median(by[v].get(g, []), key) for v in screened]
+            ys = [median(by[v].get(g, []), key) for v in screened]
             if any(y is not None for y in ys):
                 line, = ax.plot(xs, [float("nan") if y is None else y for y in ys], style, label=f"IDTMP-NFC, {g}")
-                p = _median(by.get(PLAIN, {}).get(g, []), key)
+                p = median(by.get(PLAIN, {}).get(g, []), key)
                 if p is not None:
                     ax.axhline(p, color=line.get_color(), linestyle=":", label=f"plain IDTMP, {g}")
         ax.set_title(label)
@@ -244,20 +233,13 @@ def plot_threshold(rows: list[dict], classification: dict | None, path: Path, ti
     axes[0].grid(True, alpha=0.3)
     fig.suptitle(title)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    return write_atomic(path, buf.getvalue())
+    return save_png(fig, path)
 
 
 def rebuild(run_dir: str | Path) -> list[Path]:
     """summary.md, threshold.png and classification.csv from run_dir's results.csv and classification.json."""
-    from tampkit.experiments.results import read_rows
-
     run_dir = Path(run_dir)
-    rows = read_rows(run_dir / "results.csv")
-    if not rows:
-        raise InputError("results.csv has no rows", source=str(run_dir / "results.csv"))
+    rows = read_results(run_dir)
     cls_path = next((p for p in [run_dir / "classification.json", *sorted(run_dir.glob("*/classification.json"))]
                      if p.is_file()), None)
     classification = read_json(cls_path, "classification record") if cls_path else None
