@@ -191,6 +191,32 @@ def register_resolvers() -> None:
 register_resolvers()
 
 
+def _store_nodes(reg) -> dict[tuple[str | None, str], Any]:
+    """The schema and the plugins' group options (of registry reg): {(group or None, name): node}."""
+    schema = OmegaConf.structured(TampkitConfig)
+    # Every registered checker's settings, so checkers.NAME.KEY=VALUE needs no "+".
+    schema.checkers = {name: dict(r.spec.defaults) for name, r in sorted(reg.checkers.items())}
+    # Every placement generator's settings, null meaning "the scene's value, else the default",
+    # so that a scene's `locations:` section is overridden only by what the command line sets.
+    schema.locations = {"name": None, **{name: {k: None for k in r.spec.defaults}
+                                         for name, r in sorted(reg.locations.items())}}
+    nodes: dict[tuple[str | None, str], Any] = {(None, "tampkit_schema"): schema,
+                                                ("locations", "scene"): {"name": None}}
+    for name in reg.locations:
+        nodes["locations", name] = {"name": name}
+    for name, r in reg.strategies.items():
+        if not _has_yaml("strategy", name):
+            nodes["strategy", name] = {"name": name, **dict(r.spec.defaults)}
+    for name, r in reg.checkers.items():
+        if not _has_yaml("feasibility", name):
+            pipe = [name] if r.spec.refines else [name, "motion"]
+            nodes["feasibility", name] = {"name": name, "pipeline": pipe}
+    for name in reg.domains:
+        if not _has_yaml("domain", name):
+            nodes["domain", name] = {"name": name}
+    return nodes
+
+
 def prepare_config_store(reg) -> None:
     """Register the schema and the plugins' group options (of registry reg) with Hydra's ConfigStore (once)."""
     global _prepared
@@ -199,28 +225,46 @@ def prepare_config_store(reg) -> None:
     from hydra.core.config_store import ConfigStore
 
     cs = ConfigStore.instance()
-    schema = OmegaConf.structured(TampkitConfig)
-    # Every registered checker's settings, so checkers.NAME.KEY=VALUE needs no "+".
-    schema.checkers = {name: dict(r.spec.defaults) for name, r in sorted(reg.checkers.items())}
-    # Every placement generator's settings, null meaning "the scene's value, else the default",
-    # so that a scene's `locations:` section is overridden only by what the command line sets.
-    schema.locations = {"name": None, **{name: {k: None for k in r.spec.defaults}
-                                         for name, r in sorted(reg.locations.items())}}
-    cs.store(name="tampkit_schema", node=schema)
-    cs.store(group="locations", name="scene", node={"name": None})
-    for name in reg.locations:
-        cs.store(group="locations", name=name, node={"name": name})
-    for name, r in reg.strategies.items():
-        if not _has_yaml("strategy", name):
-            cs.store(group="strategy", name=name, node={"name": name, **dict(r.spec.defaults)})
-    for name, r in reg.checkers.items():
-        if not _has_yaml("feasibility", name):
-            pipe = [name] if r.spec.refines else [name, "motion"]
-            cs.store(group="feasibility", name=name, node={"name": name, "pipeline": pipe})
-    for name in reg.domains:
-        if not _has_yaml("domain", name):
-            cs.store(group="domain", name=name, node={"name": name})
+    for (group, name), node in _store_nodes(reg).items():
+        cs.store(group=group, name=name, node=node)
     _prepared = True
+
+
+_plain_nodes: dict[int, dict] = {}
+
+
+def _plain_compose(overrides: list[str], reg) -> DictConfig | None:
+    """conf/config.yaml composed without Hydra (tampkit.composition), or None where Hydra must."""
+    from tampkit.composition import compose_plain
+
+    key = id(reg)
+    if key not in _plain_nodes:
+        _plain_nodes[key] = {"primary": OmegaConf.load(_conf_file("config.yaml")), "nodes": _store_nodes(reg)}
+    held = _plain_nodes[key]
+
+    def node(group: str, option: str) -> DictConfig | None:
+        path = _conf_file(group, f"{option}.yaml")
+        if path is not None:
+            if "@package" in path.read_text(encoding="utf-8"):
+                return None
+            return OmegaConf.load(path)
+        found = held["nodes"].get((group, option))
+        return None if found is None else OmegaConf.create(found)
+
+    def schema(name: str) -> DictConfig | None:
+        found = held["nodes"].get((None, name))
+        return None if found is None else found.copy()
+
+    return compose_plain(held["primary"], overrides, node, schema)
+
+
+def _conf_file(*parts: str):
+    """A file of conf/ (the tampkit.conf package), or None."""
+    try:
+        path = resources.files(CONFIG_MODULE).joinpath(*parts)
+        return path if path.is_file() else None
+    except (ModuleNotFoundError, FileNotFoundError):
+        return None
 
 
 def known_keys(reg) -> list[str]:
@@ -314,10 +358,15 @@ def compose(overrides: list[str], reg, domain: dict[str, Any] | None = None) -> 
     quoting), and validate the result against the plugins of registry reg."""
     from tampkit.domain_pack import expand_domain_overrides
 
-    prepare_config_store(reg)
     overrides = expand_domain_overrides(list(overrides), reg.domains)      # domain=PATH names a pack's files
     try:
-        cfg = _hydra_compose(overrides)
+        cfg = _plain_compose(overrides, reg)
+    except Exception:   # noqa: BLE001 - Hydra composes it again and words the error
+        cfg = None
+    try:
+        if cfg is None:
+            prepare_config_store(reg)
+            cfg = _hydra_compose(overrides)
     except InputError:
         raise
     except Exception as exc:  # hydra and omegaconf raise several kinds for bad overrides

@@ -21,7 +21,7 @@ DYNAMIC = {"tampkit.plugins.manager": {"tampkit.plugins.builtins"}}
 # belong to core.
 ORDER: list[set[str]] = [
     {"core"},                                  # errors, limits, poses, boxes, state, feasibility types, plan types
-    {"interrupts", "forked", "io"},            # signals, forked calls, atomic files
+    {"interrupts", "forked", "io", "composition"},   # signals, forked calls, atomic files, plain composition
     {"safe_yaml"},                             # bounded YAML (in a forked child)
     {"pddl", "world", "domain_pack"},          # the front end; scenes and pybullet worlds; shipped packs
     {"planning", "motion"},                    # task planners; IK and OMPL

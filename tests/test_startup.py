@@ -29,7 +29,9 @@ runpy.run_module("tampkit", run_name="__main__")
 """
 
 GEOMETRY = {"pybullet", "ompl", "numpy"}
-SOLVING = {"hydra", "omegaconf", "z3", "pysmt", "unified_planning", "numpy"}
+# a solve or a check composes its settings without Hydra (tampkit.composition); bad input may ask Hydra
+# for the wording of the error
+SOLVING = {"omegaconf", "z3", "pysmt", "unified_planning", "numpy"}
 CASES = [
     # (what kind of command, its arguments, the heavy packages it may import, its exit status)
     ("usage", ["--help"], set(), 0),
