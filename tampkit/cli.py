@@ -316,23 +316,27 @@ def cmd_check(argv: list[str]) -> int:
     final = answers[-1]
     if opts.get("json"):
         doc = {"action": str(action), "kind": query.kind, "body": query.body,
-               "direction": query.direction, "feasible": final.feasible,
+               "direction": query.direction, "location": query.location, "region": query.region,
+               "held": query.held, "feasible": final.feasible,
                "answers": [{"checker": r.checker, "feasible": r.feasible, "probability": r.probability,
                             "culprits": list(r.culprits), "reason": r.reason, "time": r.time,
                             "waypoints": len(r.trajectory or [])} for r in answers]}
         if walked:
             doc["after"] = [str(a) for a in walked]
-            doc["held"] = query.state.held
         print(json.dumps(doc, indent=2))
     else:
         for a in walked:
             print(f"after {a}")
+        where = ""
+        if query.location is not None:
+            where = f" {'from' if query.kind == 'pick' else 'at'} {query.location}" + \
+                (f" ({query.region})" if query.region is not None else "")
         for r in answers:
             verdict = "feasible" if r.feasible else "infeasible"
             extra = f", culprits: {', '.join(r.culprits)}" if r.culprits else ""
             prob = f", p={r.probability:.3f}" if r.probability is not None else ""
             wp = f", {len(r.trajectory)} waypoints" if r.trajectory else ""
-            print(f"{action} [{query.kind} {query.body} {query.direction}] {r.checker}: {verdict}"
+            print(f"{action} [{query.kind} {query.body} {query.direction}{where}] {r.checker}: {verdict}"
                   f"{prob}{extra}{wp} ({r.time * 1000:.0f} ms){' - ' + r.reason if r.reason else ''}")
     return 0 if final.feasible else 1
 

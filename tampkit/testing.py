@@ -17,6 +17,7 @@ from picks the motion checker refined. docs/plugins.md documents these helpers.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -100,7 +101,8 @@ def tiny_pack(folder: str | Path, boxes: int = 1) -> Path:
 
 def sample_queries(problem, *, places: bool = True, limit: int = 12, seed: int = 0) -> list[FeasibilityQuery]:
     """Queries of problem's actions: picks applicable in the initial state, and with places, places of
-    the first body whose pick the motion checker refines, asked after that pick (at most limit in all)."""
+    the first body whose pick the motion checker refines, asked after that pick, taken from each region
+    in turn (at most limit in all). Each has its typed fields (location, region, held, action_args) filled."""
     from tampkit.tamp.pipeline import build_pipeline
     from tampkit.tamp.walk import walk
 
@@ -119,11 +121,17 @@ def sample_queries(problem, *, places: bool = True, limit: int = 12, seed: int =
             if w.failed is not None:
                 continue
             body = iface.describe(pick)[1]
+            by_region: dict[str | None, list[FeasibilityQuery]] = {}
             for a in task.actions:
                 if iface.describe(a)[:2] == ("place", body) and task.applicable(a, w.atoms):
-                    out.append(iface.query(a, w.state))
-                    if len(out) >= limit:
-                        return out
+                    q = iface.query(a, w.state)
+                    by_region.setdefault(q.region, []).append(q)
+            # every region in turn, so that a screen that reads the region meets each of them
+            rows = list(by_region.values())
+            for k in range(max(map(len, rows), default=0)):
+                for row in rows:
+                    if k < len(row) and len(out) < limit:
+                        out.append(row[k])
             break
     finally:
         pipeline.close()
@@ -189,7 +197,8 @@ def check_checker(spec: CheckerSpec, *, problem=None, queries: Sequence[Feasibil
     (a FeasibilityResult of this checker, probability within 0 to 1, culprits among the movable
     bodies, a typed failure (blocking sets of movable bodies) only on infeasible answers, a screen without trajectories, a refiner's trajectory starting at the
     state's configuration in steps of at most 0.25 rad, with a grasp for a pick), check_batch
-    agreeing with check, and a second checker of the same seed giving the same answers."""
+    agreeing with check, and a second checker of the same seed giving the same answers, with the
+    query's action text and without it (the text is for messages; a checker reads the typed fields)."""
     from tampkit.plugins.lazy import load
 
     problem = problem if problem is not None else tiny_problem()
@@ -231,10 +240,18 @@ def check_checker(spec: CheckerSpec, *, problem=None, queries: Sequence[Feasibil
     try:
         for q, r in zip(queries, answers):
             r2 = again.check(q)
-            if isinstance(r, FeasibilityResult) and isinstance(r2, FeasibilityResult) and (
-                    r.feasible, tuple(r.culprits)) != (r2.feasible, tuple(r2.culprits)):
+            if not (isinstance(r, FeasibilityResult) and isinstance(r2, FeasibilityResult)):
+                continue
+            if (r.feasible, tuple(r.culprits)) != (r2.feasible, tuple(r2.culprits)):
                 breaches.append(f"{q.action}: a second checker of seed {seed} answered otherwise "
                                 f"({r.feasible}, {list(r.culprits)} then {r2.feasible}, {list(r2.culprits)})")
+                continue
+            # the action's text is for messages: what a checker decides by is in the typed fields
+            r3 = again.check(replace(q, action=""))
+            if isinstance(r3, FeasibilityResult) and (r.feasible, tuple(r.culprits)) != (r3.feasible, tuple(r3.culprits)):
+                breaches.append(f"{q.action}: the same query without its action text answered otherwise "
+                                f"({r.feasible}, {list(r.culprits)} then {r3.feasible}, {list(r3.culprits)}): "
+                                "query.action is for messages; read location, region, held, action_args")
     finally:
         again.close()
     if breaches:

@@ -215,7 +215,7 @@ def test_cli_check_asks_a_place_after_its_pick_or_with_the_body_held(tampkit_cli
     assert ans["feasible"] is True and ans["answers"][-1]["waypoints"] > 2
     r = tampkit_cli("check", "unpack", place, "--held", "red", "resolution=0.1")
     assert r.returncode == 0, r.stderr
-    assert "after (pick-up red region1_0_-1 pz)" in r.stdout and "[place red +z] motion: feasible" in r.stdout
+    assert "after (pick-up red region1_0_-1 pz)" in r.stdout and "[place red +z at region2_0_0 (region2)] motion: feasible" in r.stdout
     # a step before the asked one that the refiner refuses: exit 1, and the asked step is not asked
     r = tampkit_cli("check", "unpack", "(pick-up green region1_0_0 pz)", "(put-down green region2_0_0 pz)",
                     "resolution=0.1")

@@ -26,7 +26,14 @@ _LEGACY_KEYS = {"stage": "stage", "failure": "kind", "blocking": "blocking", "co
 
 @dataclass(frozen=True)
 class FeasibilityQuery:
-    """One step to check: a pick of a body, or a place of the held body at a target pose."""
+    """One step to check: a pick of a body, or a place of the held body at a target pose.
+
+    Everything a checker may need is a typed field, so that no checker parses `action` (text for
+    messages). The fields after `action` are filled by the task-motion interface from the ground
+    action's parameters and the scene's bindings; a query made by hand may leave them out (held
+    is then the state's). A place of a body that is not in hand, or a held body that is not the
+    state's, is a ValueError naming the step.
+    """
 
     kind: str                  # "pick" | "place"
     body: str                  # the target body
@@ -34,6 +41,34 @@ class FeasibilityQuery:
     target_pose: Pose          # pick: the body's pose now; place: the pose it is put at
     state: WorldState          # before the step
     action: str = ""           # the ground action, for messages: "(pick-up green region1_0_0 pz)"
+    location: str | None = None     # place: the location put at; pick: the one picked from (None: not known)
+    region: str | None = None       # the region that location lies in ("region1"; None: not known)
+    held: str | None = None         # the body in hand before the step (a place: the body placed); default: state.held
+    action_name: str = ""           # the ground action's PDDL name ("pick-up"; "": not known)
+    action_args: tuple[str, ...] = ()   # its PDDL arguments, in order (("green", "region1_0_0", "pz"))
+
+    def __post_init__(self) -> None:
+        at = self.action or f"{self.kind} {self.body}"
+        for name in ("location", "region", "held"):
+            v = getattr(self, name)
+            if v is not None and not isinstance(v, str):
+                raise TypeError(f"FeasibilityQuery.{name} ({at}): expected a name or None, got {type(v).__name__}")
+        if not isinstance(self.action_name, str):
+            raise TypeError(f"FeasibilityQuery.action_name ({at}): expected a string, "
+                            f"got {type(self.action_name).__name__}")
+        args = tuple(self.action_args)
+        if not all(isinstance(a, str) for a in args):
+            raise TypeError(f"FeasibilityQuery.action_args ({at}): expected PDDL object names, got {args!r}")
+        object.__setattr__(self, "action_args", args)
+        in_hand = getattr(self.state, "held", None)
+        if self.held is None:
+            object.__setattr__(self, "held", in_hand)
+        elif self.held != in_hand:
+            raise ValueError(f"FeasibilityQuery.held ({at}): {self.held!r}, but the state holds "
+                             f"{in_hand or 'nothing'}")
+        if self.kind == "place" and self.held != self.body:
+            raise ValueError(f"FeasibilityQuery ({at}): a place of {self.body!r} needs it in hand; "
+                             f"the state holds {self.held or 'nothing'}")
 
 
 @dataclass

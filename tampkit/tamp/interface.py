@@ -109,20 +109,26 @@ class TaskMotionInterface:
         kind, bi, li, di = p
         body = self.bindings.body_of(action.args[bi])
         direction = self._direction(action, di)
+        loc = action.args[li] if li is not None else None
         if kind == "pick":
             if body not in state.poses:
                 raise InputError(f"{action}: body {body!r} is not a movable body of the scene standing "
                                  "on a support", source=self.scene.path)
             target = state.poses[body]
         else:
-            loc = action.args[li]
             if loc not in self.disc.locations:
                 raise InputError(f"{action}: {loc!r} is not a grid location of the scene's regions",
                                  source=self.scene.path)
             held_pose = state.held_pose or self.scene.body(body).pose
             target = self.disc.placed_pose(self.scene, body, loc, held_pose.orientation,
                                            self._support_pose(loc, state))
-        return FeasibilityQuery(kind, body, direction, target, state, str(action))
+        if kind == "place" and state.held != body:
+            raise InputError(f"{action}: a place of {body!r} asked while the hand holds "
+                             f"{state.held or 'nothing'}", source=self.scene.path)
+        where = self.disc.locations.get(loc) if loc is not None else None
+        return FeasibilityQuery(kind, body, direction, target, state, str(action),
+                                location=loc, region=where.region if where is not None else None,
+                                held=state.held, action_name=action.name, action_args=tuple(action.args))
 
     def support_of(self, location: str) -> str | None:
         """The movable body a location lies on (stacking), or None for a location on a static support."""
