@@ -49,13 +49,15 @@ def _queries(scene, n: int, rng):
         at = dict(zip(("green", "blue", "red"), rng.choice(len(locs), 3, replace=False)))
         poses = {b: disc.placed_pose(scene, b, locs[i], (0, 0, 0, 1)) for b, i in at.items()}
         body = ("green", "blue", "red")[k % 3]
+        loc = locs[at[body]]
+        where = {"location": loc, "region": disc.locations[loc].region}
         if k % 2 == 0:
             st = WorldState(poses, scene.robot.initial_configuration)
-            out.append(FeasibilityQuery("pick", body, "+z", poses[body], st))
+            out.append(FeasibilityQuery("pick", body, "+z", poses[body], st, **where))
         else:
             st = WorldState({b: p for b, p in poses.items() if b != body}, scene.robot.initial_configuration,
                             body, None, scene.body(body).pose)
-            out.append(FeasibilityQuery("place", body, "+z", poses[body], st))
+            out.append(FeasibilityQuery("place", body, "+z", poses[body], st, **where))
     return out
 
 

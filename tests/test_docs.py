@@ -123,6 +123,8 @@ def test_code_in_the_guides_is_the_tested_example():
     assert strategy in (DOCS / "writing-a-strategy.md").read_text()
     refiner = (ROOT / "examples/keep_out_refiner/keep_out.py").read_text().rstrip()
     assert refiner in (DOCS / "writing-a-checker.md").read_text()
+    screen = (ROOT / "examples/keep_out_regions/tampkit_keep_out_regions/__init__.py").read_text().rstrip()
+    assert screen in (DOCS / "writing-a-checker.md").read_text()
 
 
 def test_plan_document_page_names_every_schema_field():

@@ -83,8 +83,11 @@ class Labeller:
             n = len(DIRECTIONS)
             return SceneLabels((False,) * n, (FAILURES.index("occupied"),) * n, (mask,) * n, False)
         for d in DIRECTIONS:
+            # the query `tampkit check` asks of the exported pack (tampkit.feasibility.export)
+            args = ("target", "spot_0_0", _object(d))
             res = checker.check(FeasibilityQuery("pick", "target", d, target.pose, state,
-                                                 f"(pick-up target spot_0_0 {_object(d)})"))
+                                                 f"(pick-up {' '.join(args)})", location="spot_0_0", region="spot",
+                                                 action_name="pick-up", action_args=args))
             failure = res.failure
             kind = ("feasible" if res.feasible else
                     failure.kind.value if failure is not None and failure.kind is not None else "other")
