@@ -200,6 +200,7 @@ def test_cli_check(tampkit_cli):
     assert r.returncode == 0, r.stderr
     ans = json.loads(r.stdout)
     assert ans["feasible"] is True and ans["answers"][-1]["waypoints"] > 2
+    assert (ans["location"], ans["region"], ans["held"]) == ("region1_0_-1", "region1", None)
     r = tampkit_cli("check", "unpack", "(pick-up red nowhere pz)", "resolution=0.1")
     assert r.returncode == 2 and "nowhere" in r.stderr
 
@@ -212,6 +213,7 @@ def test_cli_check_asks_a_place_after_its_pick_or_with_the_body_held(tampkit_cli
     assert r.returncode == 0, r.stderr
     ans = json.loads(r.stdout)
     assert ans["kind"] == "place" and ans["held"] == "red" and ans["after"] == ["(pick-up red region1_0_-1 pz)"]
+    assert (ans["location"], ans["region"]) == ("region2_0_0", "region2")
     assert ans["feasible"] is True and ans["answers"][-1]["waypoints"] > 2
     r = tampkit_cli("check", "unpack", place, "--held", "red", "resolution=0.1")
     assert r.returncode == 0, r.stderr
