@@ -760,7 +760,8 @@ _COMMAND_LIST = [
             (Option("scene", "SCENE.yaml", "the scene file"),
              Option("problem", "PROBLEM.pddl", "the problem file (also accepted as a positional argument)"),
              Option("held", "BODY", "ask with BODY in hand: a pick of it is refined first"),
-             Option("json", None, "print the query (kind, body, direction, location, region, held) and the answers as JSON")),
+             Option("json", None, "print the query (kind, body, direction, location, region, held) and the "
+                    "answers as JSON")),
             ('tampkit check unpack "(pick-up red region1_0_-1 pz)" resolution=0.1',
              'tampkit check unpack "(put-down red region2_0_0 pz)" --held red resolution=0.1',
              'tampkit check path/to/my_pack/ "(pick-up box1 table_0_0 px)" feasibility=nfc'),

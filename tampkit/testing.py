@@ -248,7 +248,8 @@ def check_checker(spec: CheckerSpec, *, problem=None, queries: Sequence[Feasibil
                 continue
             # the action's text is for messages: what a checker decides by is in the typed fields
             r3 = again.check(replace(q, action=""))
-            if isinstance(r3, FeasibilityResult) and (r.feasible, tuple(r.culprits)) != (r3.feasible, tuple(r3.culprits)):
+            if isinstance(r3, FeasibilityResult) and \
+                    (r.feasible, tuple(r.culprits)) != (r3.feasible, tuple(r3.culprits)):
                 breaches.append(f"{q.action}: the same query without its action text answered otherwise "
                                 f"({r.feasible}, {list(r.culprits)} then {r3.feasible}, {list(r3.culprits)}): "
                                 "query.action is for messages; read location, region, held, action_args")
