@@ -65,6 +65,8 @@ def test_a_query_is_checked_where_it_is_made():
         FeasibilityQuery("pick", "red", "+z", pose, empty, region=2)
     with pytest.raises(TypeError, match="FeasibilityQuery.action_args"):
         FeasibilityQuery("pick", "red", "+z", pose, empty, action_args=("red", 3))
+    with pytest.raises(TypeError, match="FeasibilityQuery.action_args"):
+        FeasibilityQuery("pick", "red", "+z", pose, empty, action_args="red region1_0_-1 pz")
     q = FeasibilityQuery("pick", "red", "+z", pose, empty, action_args=["red", "region1_0_-1", "pz"])
     assert q.action_args == ("red", "region1_0_-1", "pz")          # a tuple, so the query stays hashable
     with pytest.raises(AttributeError):

@@ -56,8 +56,8 @@ class FeasibilityQuery:
         if not isinstance(self.action_name, str):
             raise TypeError(f"FeasibilityQuery.action_name ({at}): expected a string, "
                             f"got {type(self.action_name).__name__}")
-        args = tuple(self.action_args)
-        if not all(isinstance(a, str) for a in args):
+        args = (self.action_args,) if isinstance(self.action_args, str) else tuple(self.action_args)
+        if isinstance(self.action_args, str) or not all(isinstance(a, str) for a in args):
             raise TypeError(f"FeasibilityQuery.action_args ({at}): expected PDDL object names, got {args!r}")
         object.__setattr__(self, "action_args", args)
         in_hand = getattr(self.state, "held", None)
