@@ -3,7 +3,7 @@ action and the bindings, checked where made, and enough for a placement screen i
 
 from __future__ import annotations
 
-import sys
+import importlib.util
 
 import pytest
 
@@ -14,8 +14,18 @@ from tampkit.core.pose import Pose
 from tampkit.core.state import WorldState
 from tampkit.testing import ContractError, check_checker, sample_queries, tiny_problem
 
-sys.path.insert(0, str(ROOT / "examples" / "keep_out_regions"))
-from tampkit_keep_out_regions import SPEC as KEEP_OUT  # noqa: E402
+
+def _example_spec():
+    """The example screen's spec, loaded from its file: its folder stays off sys.path, so that metadata
+    a `pip install -e` may have left there registers nothing in this process."""
+    path = ROOT / "examples" / "keep_out_regions" / "tampkit_keep_out_regions" / "__init__.py"
+    spec = importlib.util.spec_from_file_location("tampkit_keep_out_regions_under_test", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.SPEC
+
+
+KEEP_OUT = _example_spec()
 
 
 @pytest.fixture(scope="module")
