@@ -2,10 +2,15 @@
 
 conf/config.yaml composes the groups strategy/, feasibility/, domain/ and (with +experiment=NAME)
 experiment/. The schema below types the top-level keys, so a wrong key or type is an error that
-names the key; the settings of strategies and checkers are checked against the defaults their
-plugins declare. Strategies, checkers and domains registered by plugins without a YAML file of
-their own become group options through Hydra's ConfigStore, so `feasibility=their_name` works
-with no change to tampkit.
+names the key. Each strategy, checker and placement generator declares a settings dataclass
+(tampkit.core.settings): stored in Hydra's ConfigStore under its group (strategy/NAME, and in the
+schema under checkers.NAME and locations.NAME), so OmegaConf checks the types as the settings are
+composed and the dataclass's __post_init__ checks the ranges. Strategies, checkers and domains
+registered by plugins without a YAML file of their own become group options, so
+`feasibility=their_name` works with no change to tampkit.
+
+The settings only experiments read (dataset.*, train.*) are not in the root schema: an experiment
+that uses them pulls their schema into its defaults list (`- /schema/dataset@dataset`).
 
 This module does not load plugins: the functions that need them take the registry as an argument
 (`tampkit.plugins.manager.registry()`), so that plugins, which import this module, never import the
@@ -24,14 +29,14 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from tampkit.core.errors import InputError
+from tampkit.core.settings import field_types
 from tampkit.strategies.settings import Generalisation
-from tampkit.tamp.settings import check_settings
-from tampkit.tamp.settings import check_settings as _check_settings
+from tampkit.tamp.settings import check_settings, settings_object
 from tampkit.tamp.settings import choose_locations, did_you_mean, location_choice, plain
 
-__all__ = ["Generalisation", "TampkitConfig", "check_settings", "choose_locations", "compose", "did_you_mean",
-           "group_options", "known_keys", "location_choice", "plain", "prepare_config_store", "register_resolvers",
-           "validate"]
+__all__ = ["EXPERIMENT_SECTIONS", "Generalisation", "SHORTCUTS", "TampkitConfig", "apply_shortcuts",
+           "check_settings", "choose_locations", "compose", "did_you_mean", "group_options", "known_keys",
+           "location_choice", "plain", "prepare_config_store", "register_resolvers", "strategy_settings", "validate"]
 
 CONFIG_MODULE = "tampkit.conf"
 
@@ -60,53 +65,53 @@ class RobotSetupConfig:
 
     urdf: str = "iiwa_gripper"                   # a shipped robot by name, or a URDF path
     base_position: List[float] = field(default_factory=lambda: [0.0, 0.0, 0.6])   # metres, world frame
-    mount_size: List[float] = field(default_factory=lambda: [0.2, 0.2, 0.6])   # static box under the base; [] for none
+    mount_size: List[float] = field(default_factory=lambda: [0.2, 0.2, 0.6])   # a static box under the base, standing on the floor; [] for none
 
 
 @dataclass
 class SamplerConfig:
     """Ranges of the scene sampler (metres; [low, high] ranges are sampled uniformly)."""
 
-    target_xy: List[float] = field(default_factory=lambda: [-0.85, 0.85])
-    support_height: List[float] = field(default_factory=lambda: [-0.45, 0.4])
-    support_size: List[float] = field(default_factory=lambda: [0.5, 1.2])
-    target_size: List[float] = field(default_factory=lambda: [0.03, 0.055])
-    target_height: List[float] = field(default_factory=lambda: [0.05, 0.2])
-    neighbour_weights: List[float] = field(default_factory=lambda: [0.12, 0.12, 0.12, 0.11, 0.11, 0.1, 0.1, 0.1, 0.12])
-    neighbour_size: List[float] = field(default_factory=lambda: [0.01, 0.15])
-    neighbour_height: List[float] = field(default_factory=lambda: [0.03, 0.3])
-    close_fraction: float = 0.6
-    close_gap: List[float] = field(default_factory=lambda: [0.002, 0.03])
-    far_gap: List[float] = field(default_factory=lambda: [0.03, 0.2])
-    block_fraction: float = 0.3
-    overlap_fraction: float = 0.03
-    shelf_fraction: float = 0.15
-    shelf_size: List[float] = field(default_factory=lambda: [0.2, 0.6])
-    shelf_thickness: List[float] = field(default_factory=lambda: [0.01, 0.04])
-    shelf_drop: List[float] = field(default_factory=lambda: [0.1, 0.4])
-    stack_fraction: float = 0.12
-    stack_height: List[float] = field(default_factory=lambda: [0.03, 0.15])
-    overhead_fraction: float = 0.12
-    overhead_gap: List[float] = field(default_factory=lambda: [0.01, 0.2])
-    window: float = 0.5
-    desk_window: List[float] = field(default_factory=lambda: [0.8, 0.6])
-    mount_clearance: float = 0.02
-    max_tries: int = 50
+    target_xy: List[float] = field(default_factory=lambda: [-0.85, 0.85])    # the target's x and y: the robot's whole workspace and beyond
+    support_height: List[float] = field(default_factory=lambda: [-0.45, 0.4])   # the table top's height
+    support_size: List[float] = field(default_factory=lambda: [0.5, 1.2])       # each side of the table top
+    target_size: List[float] = field(default_factory=lambda: [0.03, 0.055])     # each side of the target's footprint (the fingers open 6 cm)
+    target_height: List[float] = field(default_factory=lambda: [0.05, 0.2])     # the target's height
+    neighbour_weights: List[float] = field(default_factory=lambda: [0.12, 0.12, 0.12, 0.11, 0.11, 0.1, 0.1, 0.1, 0.12])   # relative frequency of 0 ... 8 neighbours
+    neighbour_size: List[float] = field(default_factory=lambda: [0.01, 0.15])   # each side of a neighbour's footprint (1 cm: walls)
+    neighbour_height: List[float] = field(default_factory=lambda: [0.03, 0.3])  # a neighbour's height
+    close_fraction: float = 0.6            # share of neighbours placed close to the target ...
+    close_gap: List[float] = field(default_factory=lambda: [0.002, 0.03])       # ... with this gap between the footprints; the others with far_gap
+    far_gap: List[float] = field(default_factory=lambda: [0.03, 0.2])           # the gap of the other neighbours
+    block_fraction: float = 0.3            # share of scenes whose neighbours fill cells of a 3 x 3 block around the target
+    overlap_fraction: float = 0.03         # share of (scattered) neighbours that overlap the target's footprint
+    shelf_fraction: float = 0.15           # share of scenes whose support is a board (a shelf) ...
+    shelf_size: List[float] = field(default_factory=lambda: [0.2, 0.6])         # ... this wide, each side (also the overhead boards')
+    shelf_thickness: List[float] = field(default_factory=lambda: [0.01, 0.04])  # a board's thickness
+    shelf_drop: List[float] = field(default_factory=lambda: [0.1, 0.4])         # ... over a table this far below the board's bottom
+    stack_fraction: float = 0.12           # share of scenes whose target stands on a box ...
+    stack_height: List[float] = field(default_factory=lambda: [0.03, 0.15])     # ... this tall
+    overhead_fraction: float = 0.12        # share of scenes with a board above the target ...
+    overhead_gap: List[float] = field(default_factory=lambda: [0.01, 0.2])      # ... this far above the target's top
+    window: float = 0.5                    # neighbours lie inside this target-centred square (the NFC image)
+    desk_window: List[float] = field(default_factory=lambda: [0.8, 0.6])        # the target lies inside this table-centred window (the small DVH image)
+    mount_clearance: float = 0.02          # the table keeps this far from the robot's mount
+    max_tries: int = 50                    # placement tries per body before it is left out
 
 
 @dataclass
 class DatasetConfig:
     """A feasibility dataset: where, how big, which seed, how it is split into shards and jobs."""
 
-    path: Optional[str] = None
-    size: int = 1000
-    seed: int = 0
-    shard_size: int = 250
-    workers: int = 0
-    part: int = 0
+    path: Optional[str] = None       # the dataset folder (default: dataset/ in the run directory)
+    size: int = 1000                 # scenes; each is labelled in the 5 grasp directions
+    seed: int = 0                    # same seed, same scenes, same labels, byte-identical shards
+    shard_size: int = 250            # scenes per shard file (the unit of parallel work and of resuming)
+    workers: int = 0                 # local processes (0: one per core)
+    part: int = 0                    # cluster jobs: this job makes the shards with index % parts == part
     parts: int = 1                   # cluster jobs: how many jobs share the shards
-    robot: RobotSetupConfig = field(default_factory=RobotSetupConfig)
-    sampler: SamplerConfig = field(default_factory=SamplerConfig)
+    robot: RobotSetupConfig = field(default_factory=RobotSetupConfig)   # the robot set-up every scene shares
+    sampler: SamplerConfig = field(default_factory=SamplerConfig)       # how the scenes are sampled
 
 
 @dataclass
@@ -153,8 +158,8 @@ class TampkitConfig:
     time_limit: float = 300.0
     max_locations: int = 100_000
     max_ground_actions: int = 1_000_000
-    generalisation: Generalisation = Generalisation.relevant
-    max_horizon: int = 100
+    generalisation: Optional[Generalisation] = None   # a shortcut: sets strategy.generalisation (null: the strategy's)
+    max_horizon: Optional[int] = None   # a shortcut: sets strategy.max_horizon (null: the strategy's)
     quick: bool = False
     verbose: bool = False
     strategy: Dict[str, Any] = field(default_factory=lambda: {"name": "idtmp"})   # the strategy group: name and settings
@@ -162,9 +167,16 @@ class TampkitConfig:
     domain: DomainConfig = field(default_factory=DomainConfig)
     checkers: Dict[str, Any] = field(default_factory=dict)   # checkers.NAME.KEY: every registered checker's settings
     locations: Dict[str, Any] = field(default_factory=lambda: {"name": None})   # placement generator: name (null: the scene's) and locations.NAME.KEY
-    dataset: DatasetConfig = field(default_factory=DatasetConfig)
-    train: TrainConfig = field(default_factory=TrainConfig)
     experiment: Optional[Dict[str, Any]] = None   # set by +experiment=NAME (conf/experiment/)
+
+
+# Top-level keys that set a strategy's setting of the same name (`generalisation=state`): kept as
+# documented shortcuts; the default is the strategy's own (its settings dataclass).
+SHORTCUTS = ("generalisation", "max_horizon")
+
+# Sections only experiments read: not in the root schema; an experiment that reads one pulls its
+# schema in (`- /schema/NAME@NAME` in its defaults list).
+EXPERIMENT_SECTIONS: Dict[str, type] = {"dataset": DatasetConfig, "train": TrainConfig}
 
 
 def _has_yaml(group: str, name: str) -> bool:
@@ -191,28 +203,61 @@ def register_resolvers() -> None:
 register_resolvers()
 
 
+def _root_schema() -> DictConfig:
+    """TampkitConfig as an open mapping of typed nodes: each key keeps its type (a wrong type is an
+    error naming it), and an experiment may add the sections it reads (dataset, train)."""
+    typed = OmegaConf.structured(TampkitConfig)
+    root = OmegaConf.create({})
+    for key in typed.keys():
+        root[key] = typed._get_node(key)
+    return root
+
+
+def _optional_twin(cls: type) -> type:
+    """cls with every field Optional and None by default: the command line's locations.NAME.KEY, typed,
+    null meaning "not set here" (the scene's value, else the generator's default)."""
+    import dataclasses
+
+    hints = field_types(cls)
+    return dataclasses.make_dataclass(f"{cls.__name__}Given", [(f.name, Optional[hints[f.name]], None)
+                                                               for f in dataclasses.fields(cls)])
+
+
+def _strategy_node(name: str, cls: type) -> DictConfig:
+    """strategy/NAME: the settings dataclass, typed, with the strategy's name."""
+    from omegaconf import open_dict
+
+    node = OmegaConf.structured(cls)
+    OmegaConf.set_readonly(node, False)
+    with open_dict(node):
+        node["name"] = name
+    return node
+
+
 def prepare_config_store(reg) -> None:
-    """Register the schema and the plugins' group options (of registry reg) with Hydra's ConfigStore (once)."""
+    """Register the schema and the plugins' settings (of registry reg) with Hydra's ConfigStore (once)."""
     global _prepared
     if _prepared:
         return
     from hydra.core.config_store import ConfigStore
 
     cs = ConfigStore.instance()
-    schema = OmegaConf.structured(TampkitConfig)
-    # Every registered checker's settings, so checkers.NAME.KEY=VALUE needs no "+".
-    schema.checkers = {name: dict(r.spec.defaults) for name, r in sorted(reg.checkers.items())}
-    # Every placement generator's settings, null meaning "the scene's value, else the default",
+    schema = _root_schema()
+    # Every registered checker's settings, typed, so checkers.NAME.KEY=VALUE needs no "+".
+    schema.checkers = {name: OmegaConf.structured(r.spec.settings) for name, r in sorted(reg.checkers.items())}
+    # Every placement generator's settings, typed, null meaning "the scene's value, else the default",
     # so that a scene's `locations:` section is overridden only by what the command line sets.
-    schema.locations = {"name": None, **{name: {k: None for k in r.spec.defaults}
+    schema.locations = {"name": None, **{name: OmegaConf.structured(_optional_twin(r.spec.settings))
                                          for name, r in sorted(reg.locations.items())}}
     cs.store(name="tampkit_schema", node=schema)
+    for section, cls in EXPERIMENT_SECTIONS.items():
+        cs.store(group="schema", name=section, node=cls)
     cs.store(group="locations", name="scene", node={"name": None})
     for name in reg.locations:
         cs.store(group="locations", name=name, node={"name": name})
     for name, r in reg.strategies.items():
         if not _has_yaml("strategy", name):
-            cs.store(group="strategy", name=name, node={"name": name, **dict(r.spec.defaults)})
+            cs.store(group="strategy", name=name, node=_strategy_node(name, r.spec.settings))
     for name, r in reg.checkers.items():
         if not _has_yaml("feasibility", name):
             pipe = [name] if r.spec.refines else [name, "motion"]
@@ -223,20 +268,25 @@ def prepare_config_store(reg) -> None:
     _prepared = True
 
 
+def _section_keys(cls: type, prefix: str) -> list[str]:
+    import dataclasses
+
+    out = []
+    for f in dataclasses.fields(cls):
+        out.append(f"{prefix}{f.name}")
+        t = field_types(cls).get(f.name)
+        if dataclasses.is_dataclass(t):
+            out.extend(_section_keys(t, f"{prefix}{f.name}."))
+    return out
+
+
 def known_keys(reg) -> list[str]:
-    """Every settable dotted key of the schema with the plugins of registry reg (for "did you mean")."""
-    schema = OmegaConf.structured(TampkitConfig)
-    keys: list[str] = []
-
-    def walk(node, prefix: str) -> None:
-        for k in node.keys():
-            full = f"{prefix}{k}"
-            child = node._get_node(k)
-            keys.append(full)
-            if isinstance(child, DictConfig) and not child._is_none():
-                walk(child, full + ".")
-
-    walk(schema, "")
+    """Every settable dotted key of the schema with the plugins of registry reg (for "did you mean");
+    the experiment-only sections' keys included."""
+    keys = _section_keys(TampkitConfig, "")
+    for section, cls in EXPERIMENT_SECTIONS.items():
+        keys += [section] + _section_keys(cls, f"{section}.")
+    keys.append("strategy.name")
     for name, r in reg.checkers.items():
         keys.append(f"checkers.{name}")
         keys.extend(f"checkers.{name}.{k}" for k in r.spec.defaults)
@@ -245,6 +295,30 @@ def known_keys(reg) -> list[str]:
     for name, r in getattr(reg, "locations", {}).items():
         keys.extend(f"locations.{name}.{k}" for k in r.spec.defaults)
     return sorted(set(keys))
+
+
+def experiments_with(section: str) -> list[str]:
+    """The shipped experiments (conf/experiment/*.yaml) that pull in an experiment-only section."""
+    out = []
+    try:
+        files = sorted(resources.files(CONFIG_MODULE).joinpath("experiment").iterdir(), key=lambda f: f.name)
+    except (FileNotFoundError, NotADirectoryError):
+        return out
+    for f in files:
+        if f.name.endswith(".yaml") and re.search(rf"^\s*-\s*/schema/{section}@{section}\b", f.read_text(), re.M):
+            out.append(f.name[:-5])
+    return out
+
+
+def _experiment_only(key: str) -> InputError | None:
+    """The error for an experiment-only key (dataset.*, train.*) set where no experiment reads it."""
+    head = key.split(".")[0]
+    if head not in EXPERIMENT_SECTIONS:
+        return None
+    users = experiments_with(head)
+    return InputError(f"{head}.* settings belong to the experiments that read them; add one with "
+                      f"+experiment=NAME ({', '.join(users) or 'none ships'}) before setting them",
+                      source=key)
 
 
 def _override_key(text: str) -> str:
@@ -286,7 +360,9 @@ def _explain(exc: BaseException, reg, overrides: list[str] = ()) -> InputError:
         # the override as the user wrote it: the one whose key starts with the failing key
         written = next((_override_key(o) for o in overrides
                         if key and (_override_key(o) == key or _override_key(o).startswith(f"{key}."))), key or msg)
-        wrong = _wrong_section(str(written), reg)
+        # the section itself missing (no experiment pulled it in), not a key inside it
+        wrong = _wrong_section(str(written), reg) or (_experiment_only(str(written)) if key in EXPERIMENT_SECTIONS
+                                                       else None)
         if wrong is not None:
             return wrong
         hint = did_you_mean(str(written), known_keys(reg))
@@ -335,6 +411,7 @@ def compose(overrides: list[str], reg, domain: dict[str, Any] | None = None) -> 
         # every interpolation resolved now (`time_limit=${oops}`), not where a solve first reads it
         OmegaConf.to_container(cfg, resolve=True)
         validate(cfg, reg)
+        apply_shortcuts(cfg)
     except InputError:
         raise
     except OmegaConfBaseException as exc:
@@ -364,14 +441,55 @@ def _culprit(overrides: list[str]) -> str | None:
     return None
 
 
+def strategy_settings(cfg: DictConfig, reg) -> Any:
+    """The strategy's settings object: strategy.* with the top-level shortcuts set over it
+    (InputError names the key: OmegaConf checks the types, the dataclass the ranges)."""
+    values = plain(cfg.strategy)
+    if not isinstance(values, dict):
+        raise InputError("expected a mapping of settings", source="strategy")
+    spec = reg.get("strategies", values.get("name", ""), key="strategy")
+    given = []
+    for key in SHORTCUTS:
+        value = plain(cfg.get(key))
+        if value is None:
+            continue
+        if key not in spec.settings.__dataclass_fields__:
+            raise InputError(f"is a shortcut for strategy.{key}, and strategy {spec.name!r} has no such setting",
+                             source=key)
+        values[key] = value
+        given.append(key)
+    try:
+        return settings_object(spec.settings, values, "strategy")
+    except InputError as exc:
+        short = (exc.source or "").removeprefix("strategy.")
+        if short in given:
+            raise InputError(exc.detail, source=short) from None     # the key as the user wrote it
+        raise
+
+
+def apply_shortcuts(cfg: DictConfig) -> None:
+    """Set the top-level shortcuts that are set (generalisation=..., max_horizon=...) on strategy.* (validated first)."""
+    for key in SHORTCUTS:
+        value = cfg.get(key)
+        if value is not None and key in cfg.strategy:
+            cfg.strategy[key] = value
+
+
 def validate(cfg: DictConfig, reg) -> None:
     """Check the composed settings against the plugins of registry reg; InputError names the key."""
     for f in TampkitConfig.__dataclass_fields__:
         if f not in cfg:
             raise InputError("this setting cannot be removed", source=f)
+    for key in cfg.keys():
+        if key in EXPERIMENT_SECTIONS:
+            if cfg.experiment is None:
+                raise _experiment_only(str(key))       # type: ignore[misc]
+            if OmegaConf.get_type(cfg, key) is not EXPERIMENT_SECTIONS[key]:
+                raise InputError(f"an experiment that sets {key}.* must pull in its schema: add "
+                                 f"`- /schema/{key}@{key}` to the experiment's defaults list", source=str(key))
     for section, schema in ((cfg, TampkitConfig), (cfg.domain, DomainConfig),
                             (cfg.feasibility, FeasibilityConfig)):
-        known = set(schema.__dataclass_fields__)
+        known = set(schema.__dataclass_fields__) | (set(EXPERIMENT_SECTIONS) if section is cfg else set())
         for key in section.keys():
             if key not in known:
                 prefix = "" if section is cfg else ("domain." if schema is DomainConfig else "feasibility.")
@@ -385,14 +503,10 @@ def validate(cfg: DictConfig, reg) -> None:
         if not math.isfinite(value) or value <= 0:
             raise InputError(f"must be a positive finite number of {'metres' if key == 'resolution' else 'seconds'}, "
                              f"got {cfg[key]}", source=key)
-    if cfg.max_horizon < 0:
-        raise InputError(f"must be >= 0, got {cfg.max_horizon}", source="max_horizon")
     for key in ("max_locations", "max_ground_actions"):
         if cfg[key] < 1:
             raise InputError(f"must be a positive number, got {cfg[key]}", source=key)
-    strat = plain(cfg.strategy)
-    spec = reg.get("strategies", strat.get("name", ""), key="strategy")
-    _check_settings(strat, dict(spec.defaults), "strategy")
+    strategy_settings(cfg, reg)
     pipeline = list(plain(cfg.feasibility.pipeline))
     if not pipeline:
         raise InputError("empty pipeline", source="feasibility.pipeline")
@@ -403,7 +517,7 @@ def validate(cfg: DictConfig, reg) -> None:
         cspec = reg.get("checkers", n, key=f"checkers.{n}")
         if not isinstance(values, dict):
             raise InputError("expected a mapping of settings", source=f"checkers.{n}")
-        _check_settings(values, dict(cspec.defaults), f"checkers.{n}")
+        settings_object(cspec.settings, values, f"checkers.{n}")
     locations = plain(cfg.locations) or {}
     if locations.get("name") is not None:
         reg.get("locations", locations["name"], key="locations")
@@ -413,6 +527,7 @@ def validate(cfg: DictConfig, reg) -> None:
         lspec = reg.get("locations", n, key=f"locations.{n}")
         if not isinstance(values, dict):
             raise InputError("expected a mapping of settings", source=f"locations.{n}")
-        _check_settings(values, dict(lspec.defaults), f"locations.{n}")
+        # what the command line sets, over the defaults (the scene's values are checked as it is loaded)
+        settings_object(lspec.settings, {k: v for k, v in values.items() if v is not None}, f"locations.{n}")
     if cfg.domain.file is None:
         reg.get("domains", cfg.domain.name, key="domain")

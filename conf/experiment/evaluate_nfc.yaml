@@ -3,6 +3,9 @@
 # dataset at threshold checkers.nfc.beta and swept; writes metrics.json, evaluation.png and summary.md.
 #   tampkit run +experiment=evaluate_nfc dataset.path=data/test
 #   tampkit run +experiment=evaluate_nfc dataset.path=data/test dataset.size=5000 dataset.seed=99  (generated first if absent)
+defaults:
+  - /schema/dataset@dataset   # the dataset.* settings (docs/configuration.md)
+
 experiment:
   name: evaluate_nfc
   runner: evaluate

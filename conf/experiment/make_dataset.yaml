@@ -4,6 +4,9 @@
 #   tampkit run +experiment=make_dataset quick=true             (40 scenes, for smoke tests)
 # The dataset settings (dataset.*) and the motion checker's (checkers.motion.*) are in conf/config.yaml;
 # docs/datasets.md explains each, and how to run the generation as cluster jobs.
+defaults:
+  - /schema/dataset@dataset   # the dataset.* settings (docs/configuration.md)
+
 experiment:
   name: make_dataset
   runner: make_dataset

@@ -6,6 +6,10 @@
 #   tampkit run +experiment=nfc_vs_dvh                       (datasets made in the run folder first)
 #   tampkit run +experiment=nfc_vs_dvh dataset.path=data/train experiment.held_out.path=data/test
 #   tampkit run +experiment=nfc_vs_dvh quick=true            (40 + 20 scenes, 1 epoch: a smoke test)
+defaults:
+  - /schema/dataset@dataset   # the dataset.* settings (docs/configuration.md)
+  - /schema/train@train       # the train.* settings (docs/configuration.md)
+
 dataset:
   size: 2000                # the training set (dataset.path: where; generated there when absent)
   seed: 21

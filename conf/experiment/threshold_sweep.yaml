@@ -7,6 +7,7 @@
 #   tampkit run +experiment=threshold_sweep experiment.checker=dvh checkers.dvh.checkpoint=PATH
 #   tampkit run +experiment=threshold_sweep quick=true                    (smoke tests)
 defaults:
+  - /schema/dataset@dataset   # the dataset.* settings (docs/configuration.md)
   - override /domain: unpack
 
 time_limit: 300.0

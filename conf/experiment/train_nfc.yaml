@@ -6,6 +6,10 @@
 # These are the settings of the shipped NFC (tampkit/feasibility/checkpoints/nfc.md). The paper's own:
 #   train.pos_weight=balance 'train.model.hidden=[50,50,50,50]' train.augment=none
 # docs/learned.md explains every train.* and train.model.* setting and what each choice measured.
+defaults:
+  - /schema/dataset@dataset   # the dataset.* settings (docs/configuration.md)
+  - /schema/train@train       # the train.* settings (docs/configuration.md)
+
 train:
   pos_weight: 1.5           # the paper weighs feasible labels by negatives/positives (~14 on our data): at
                             # beta 0.5 that gave 5.8 % false feasible; 1.5 balances the two error kinds

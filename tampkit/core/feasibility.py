@@ -110,7 +110,7 @@ class CheckerContext:
     """What a checker factory receives: the scene, the checker's settings and the run's seed."""
 
     scene: Any                  # tampkit.world.scene.Scene
-    settings: Mapping[str, Any]
+    settings: Any               # an instance of the spec's settings dataclass (attribute access)
     seed: int
 
 
@@ -122,4 +122,12 @@ class CheckerSpec:
     factory: Callable[[CheckerContext], FeasibilityChecker] | str   # or "module:attr", imported on first use
     refines: bool
     description: str = ""
-    defaults: Mapping[str, Any] = field(default_factory=dict)   # its settings and their defaults
+    defaults: Mapping[str, Any] = field(default_factory=dict)   # deprecated: a mapping made into settings=
+    settings: type | None = None      # its settings dataclass (tampkit.core.settings); None: no settings
+
+    def __post_init__(self) -> None:
+        from tampkit.core.settings import defaults_of, settings_class
+
+        cls = settings_class(self.name, self.settings, self.defaults, "checker")
+        object.__setattr__(self, "settings", cls)
+        object.__setattr__(self, "defaults", defaults_of(cls))   # read-only view: the dataclass's defaults

@@ -26,6 +26,7 @@ from pysmt.logics import QF_BV
 
 from tampkit import interrupts
 from tampkit.pddl.grounding import GroundAction, GroundTask
+from tampkit.planning.choices import ENCODINGS, OPTIMALITY  # noqa: F401 - their home is light, for the settings
 from tampkit.planning.stats import PlannerStats
 
 
@@ -62,8 +63,6 @@ class _Learned:
     blocks: list[tuple[int, ...]] = field(default_factory=list)
 
 
-ENCODINGS = ("auto", "factored", "ground")
-OPTIMALITY = ("auto", "prove", "bounded")
 AUTO_FACTORED_ACTIONS = 500
 MAX_TIGHTEN = 64
 

@@ -13,18 +13,18 @@ from tampkit.plugins.hookspecs import hookimpl
 @hookimpl
 def tampkit_register_strategies() -> list:
     """IDTMP, and its loop on a classical planner (replan)."""
-    from tampkit.strategies.settings import IDTMP, REPLAN
+    from tampkit.strategies.settings import IdtmpSettings, ReplanSettings
     from tampkit.tamp.strategy import StrategySpec
 
     return [
         StrategySpec("idtmp", "tampkit.strategies.idtmp:Idtmp",
                      description="iteratively deepened TAMP: incremental SMT task planning + feasibility pipeline + "
                                  "learned constraints (plan / state / relevant generalisation)",
-                     defaults=IDTMP),
+                     settings=IdtmpSettings),
         StrategySpec("replan", "tampkit.strategies.replan:Replan",
                      description="IDTMP's loop on a classical planner (Fast Downward via unified-planning): re-plans "
                                  "after each failure with the learned constraints compiled in as preconditions",
-                     defaults=REPLAN),
+                     settings=ReplanSettings),
     ]
 
 
@@ -32,21 +32,21 @@ def tampkit_register_strategies() -> list:
 def tampkit_register_checkers() -> list:
     """The motion-planning checker and the learned screens (NFC, DVH)."""
     from tampkit.core.feasibility import CheckerSpec
-    from tampkit.feasibility.settings import LEARNED, MOTION
+    from tampkit.feasibility.settings import LearnedSettings, MotionSettings
 
     return [
         CheckerSpec("motion", "tampkit.feasibility.motion:MotionChecker", refines=True,
                     description="IK with restarts + OMPL joint-space planning in pybullet: trajectories, or the "
                                 "movable bodies that block the step",
-                    defaults=dict(MOTION)),
+                    settings=MotionSettings),
         CheckerSpec("nfc", "tampkit.feasibility.learned:nfc_factory", refines=False,
                     description="neural feasibility classifier on the object-centred depth image (the paper's NFC); "
                                 "screens steps in one batched forward pass",
-                    defaults=dict(LEARNED)),
+                    settings=LearnedSettings),
         CheckerSpec("dvh", "tampkit.feasibility.learned:dvh_factory", refines=False,
                     description="deep visual heuristic baseline on the desktop depth image (default: the shipped "
                                 "0.8 x 0.6 m DVH)",
-                    defaults=dict(LEARNED)),
+                    settings=LearnedSettings),
     ]
 
 

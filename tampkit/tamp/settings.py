@@ -13,6 +13,7 @@ from typing import Any
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from tampkit.core.errors import InputError
+from tampkit.core.settings import where_of
 
 
 def plain(node) -> Any:
@@ -32,35 +33,38 @@ def did_you_mean(word: str, candidates, n: int = 1) -> str:
     return " (did you mean " + " or ".join(close) + "?)"
 
 
-def check_settings(values: dict, defaults: dict, where: str) -> None:
-    """Check values against a plugin's declared defaults: known keys, the defaults' types, no nan (InputError names where.KEY)."""
-    for key, value in values.items():
-        if key == "name":
-            continue
-        if key not in defaults:
-            raise InputError(f"unknown setting{did_you_mean(key, defaults)} "
-                             f"(known: {', '.join(sorted(defaults)) or 'none'})", source=f"{where}.{key}")
-        d = defaults[key]
-        if d is None or value is None:
-            continue
-        if isinstance(d, bool):
-            ok = isinstance(value, bool)
-        elif isinstance(d, int):
-            ok = isinstance(value, int) and not isinstance(value, bool)
-        elif isinstance(d, float):
-            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        elif isinstance(d, str):
-            ok = isinstance(value, str)
-        elif isinstance(d, (list, tuple)):
-            ok = isinstance(value, (list, tuple))
-        elif isinstance(d, dict):
-            ok = isinstance(value, dict)
-        else:
-            ok = True
-        if not ok:
-            raise InputError(f"expected {type(d).__name__}, got {value!r}", source=f"{where}.{key}")
-        if isinstance(value, float) and math.isnan(value):
-            raise InputError("is not a number (nan)", source=f"{where}.{key}")
+def settings_object(cls: type, values: Any, where: str, *, skip: tuple[str, ...] = ("name",)) -> Any:
+    """An instance of settings dataclass cls from values (a mapping over its defaults, or an instance):
+    OmegaConf checks the keys and types, cls's __post_init__ the ranges; InputError names where.KEY.
+
+    skip: keys of values that are not settings (a strategy's `name`)."""
+    from omegaconf.errors import OmegaConfBaseException
+
+    if isinstance(values, cls):
+        return values
+    given = {k: v for k, v in dict(values or {}).items() if k not in skip}
+    known = list(cls.__dataclass_fields__)
+    unknown = [k for k in given if k not in known]
+    if unknown:
+        raise InputError(f"unknown setting{did_you_mean(str(unknown[0]), known)} "
+                         f"(known: {', '.join(sorted(known)) or 'none'})", source=f"{where}.{unknown[0]}")
+    node = OmegaConf.structured(cls)
+    OmegaConf.set_readonly(node, False)          # a frozen dataclass: its instance stays frozen
+    for key, value in given.items():
+        try:
+            node[key] = value
+        except OmegaConfBaseException as exc:
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise InputError(first, source=f"{where}.{key}") from None
+    try:
+        return OmegaConf.to_object(node)
+    except InputError as exc:
+        raise where_of(exc, cls, where) from None
+
+
+def check_settings(values: dict, settings: type, where: str) -> None:
+    """Check values against a plugin's settings dataclass (InputError names where.KEY)."""
+    settings_object(settings, values, where)
 
 
 def location_choice(cfg: DictConfig, scene_locations: dict, reg) -> tuple[Any, dict]:
@@ -71,16 +75,16 @@ def location_choice(cfg: DictConfig, scene_locations: dict, reg) -> tuple[Any, d
     return choose_locations(name, lambda n: chosen.get(n) or {}, scene_locations, reg)
 
 
-def choose_locations(name: str | None, given, scene_locations: dict, reg) -> tuple[Any, dict]:
-    """(generator spec, settings): generator name (None: the scene's choice, else grid) with
+def choose_locations(name: str | None, given, scene_locations: dict, reg) -> tuple[Any, Any]:
+    """(generator spec, settings object): generator name (None: the scene's choice, else grid) with
     given(name)'s settings over the scene file's `locations:` section, over the generator's defaults."""
     scene_locations = dict(scene_locations or {})
     chosen = name or scene_locations.get("generator") or "grid"
     spec = reg.get("locations", chosen, key="locations" if name else "scene: locations.generator")
-    settings = dict(spec.defaults)
+    values: dict[str, Any] = {}
     if scene_locations.get("generator") == chosen:
         from_scene = {k: v for k, v in scene_locations.items() if k != "generator"}
-        check_settings(from_scene, dict(spec.defaults), "scene: locations")
-        settings.update(from_scene)
-    settings.update({k: v for k, v in (given(chosen) or {}).items() if v is not None})
-    return spec, settings
+        settings_object(spec.settings, from_scene, "scene: locations")      # the scene's own faults, named so
+        values.update(from_scene)
+    values.update({k: v for k, v in (given(chosen) or {}).items() if v is not None})
+    return spec, settings_object(spec.settings, values, f"locations.{chosen}")

@@ -29,10 +29,21 @@ class Strategy(Protocol):
 
 @dataclass(frozen=True)
 class StrategySpec:
-    """A registered strategy: name, factory(settings: Mapping, seed: int) -> Strategy, defaults."""
+    """A registered strategy: name, factory(settings, seed: int) -> Strategy, its settings dataclass.
+
+    The factory receives an instance of `settings` (tampkit.core.settings), read by attribute.
+    """
 
     name: str
-    factory: Callable[[Mapping[str, Any], int], Strategy] | str   # or "module:attr", imported on first use
+    factory: Callable[[Any, int], Strategy] | str   # or "module:attr", imported on first use
     description: str = ""
-    defaults: Mapping[str, Any] = field(default_factory=dict)
+    defaults: Mapping[str, Any] = field(default_factory=dict)   # deprecated: a mapping made into settings=
     needs_scene: bool = False     # False: also solves purely symbolic problems
+    settings: type | None = None  # its settings dataclass; None: no settings
+
+    def __post_init__(self) -> None:
+        from tampkit.core.settings import defaults_of, settings_class
+
+        cls = settings_class(self.name, self.settings, self.defaults, "strategy")
+        object.__setattr__(self, "settings", cls)
+        object.__setattr__(self, "defaults", defaults_of(cls))   # read-only view: the dataclass's defaults

@@ -19,7 +19,7 @@ import hashlib
 import math
 import random
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, List, Mapping, Sequence
 
 from tampkit.core.errors import InputError, brief
 
@@ -42,7 +42,7 @@ class LocationContext:
     region: Any                    # tampkit.world.scene.RegionSpec
     resolution: float
     seed: int
-    settings: Mapping[str, Any]
+    settings: Any                  # an instance of the generator's settings dataclass
 
 
 @dataclass(frozen=True)
@@ -52,11 +52,19 @@ class LocationsSpec:
     name: str
     generate: Callable[[LocationContext], Sequence[Location]] | str   # or "module:attr", imported on first use
     description: str = ""
-    defaults: Mapping[str, Any] = field(default_factory=dict)
-    settings_help: Mapping[str, str] = field(default_factory=dict)   # setting -> one line (docs, `tampkit plugins`)
+    defaults: Mapping[str, Any] = field(default_factory=dict)   # deprecated: a mapping made into settings=
+    settings_help: Mapping[str, str] = field(default_factory=dict)   # with defaults=: setting -> one line (docs)
     # how many locations generate(context) would make, without making them (refuses huge inputs
     # before their memory is spent; None: counted as they are made)
     count: Callable[[LocationContext], float] | None = None
+    settings: type | None = None      # its settings dataclass (tampkit.core.settings); None: no settings
+
+    def __post_init__(self) -> None:
+        from tampkit.core.settings import defaults_of, settings_class
+
+        cls = settings_class(self.name, self.settings, self.defaults, "placement generator")
+        object.__setattr__(self, "settings", cls)
+        object.__setattr__(self, "defaults", defaults_of(cls))   # read-only view: the dataclass's defaults
 
 
 def grid_locations(ctx: LocationContext) -> list[Location]:
@@ -82,11 +90,34 @@ def _stable_seed(*parts: object) -> int:
     return int.from_bytes(hashlib.sha256(repr(parts).encode()).digest()[:8], "little")
 
 
+@dataclass
+class SampledSettings:
+    """The sampled generator's settings (locations.sampled.KEY)."""
+
+    count: int = 12                 # placements sampled per region (seeded by the run's seed and the region's name)
+    yaws: List[float] = field(default_factory=lambda: [0.0])   # degrees about the vertical: one location per
+                                                               # placement and yaw (several: the body is turned to each)
+    margin: float = 0.0             # metres kept free inside the region's edges
+
+    def __post_init__(self) -> None:
+        if self.count < 1:
+            raise InputError(f"expected a positive integer, got {self.count!r}", source="count")
+        if not self.yaws:
+            raise InputError("expected a non-empty list of angles in degrees, got []", source="yaws")
+        # a yaw of inf or NaN is no heading: a body put down there would get a NaN orientation
+        bad = next((k for k, y in enumerate(self.yaws) if not _finite(y)), None)
+        if bad is not None:
+            raise InputError(f"yaws[{bad}]: expected a finite angle in degrees, got {brief(self.yaws[bad])}",
+                             source="yaws")
+        if not _finite(self.margin) or self.margin < 0:
+            raise InputError(f"expected a non-negative number of metres, got {self.margin!r}", source="margin")
+
+
 def sampled_locations(ctx: LocationContext) -> list[Location]:
     """count seeded uniform points per region (margin metres inside its edges), one location per yaw."""
-    s = ctx.settings
-    count, margin = int(s["count"]), float(s["margin"])
-    yaws = [math.radians(float(y)) for y in s["yaws"]]
+    s: SampledSettings = ctx.settings
+    count, margin = int(s.count), float(s.margin)
+    yaws = [math.radians(float(y)) for y in s.yaws]
     region = ctx.region
     hx, hy = region.half_extents[0] - margin, region.half_extents[1] - margin
     if hx < 0 or hy < 0:
@@ -109,40 +140,14 @@ def _finite(value: float) -> bool:
         return False
 
 
-def _check_sampled(settings: Mapping[str, Any]) -> None:
-    if not isinstance(settings["count"], int) or settings["count"] < 1:
-        raise InputError(f"expected a positive integer, got {settings['count']!r}", source="locations.sampled.count")
-    yaws = settings["yaws"]
-    if not isinstance(yaws, (list, tuple)) or not yaws or not all(
-            isinstance(y, (int, float)) and not isinstance(y, bool) for y in yaws):
-        raise InputError(f"expected a non-empty list of angles in degrees, got {brief(yaws)}",
-                         source="locations.sampled.yaws")
-    # a yaw of inf or NaN is no heading: a body put down there would get a NaN orientation
-    bad = next((k for k, y in enumerate(yaws) if not _finite(y)), None)
-    if bad is not None:
-        raise InputError(f"yaws[{bad}]: expected a finite angle in degrees, got {brief(yaws[bad])}",
-                         source="locations.sampled.yaws")
-
-
 def _sampled_count(ctx: LocationContext) -> float:
-    _check_sampled(ctx.settings)
-    return float(ctx.settings["count"]) * len(ctx.settings["yaws"])
-
-
-def _sampled(ctx: LocationContext) -> list[Location]:
-    _check_sampled(ctx.settings)
-    return sampled_locations(ctx)
+    return float(ctx.settings.count) * len(ctx.settings.yaws)
 
 
 GRID = LocationsSpec("grid", grid_locations, "regions cut into a grid at `resolution` metres: <region>_<i>_<j>",
                      count=grid_count)
-SAMPLED = LocationsSpec("sampled", _sampled,
+SAMPLED = LocationsSpec("sampled", sampled_locations,
                         "count seeded random placements per region, each at every yaw in yaws (degrees): "
                         "<region>_s<k>[_y<j>]; resolution is not used",
-                        {"count": 12, "yaws": [0.0], "margin": 0.0},
-                        {"count": "placements sampled per region (seeded by the run's seed and the region's name)",
-                         "yaws": "degrees about the vertical: one location per placement and yaw (several: the "
-                                 "body is turned to each)",
-                         "margin": "metres kept free inside the region's edges"},
-                        count=_sampled_count)
+                        count=_sampled_count, settings=SampledSettings)
 SPECS = [GRID, SAMPLED]

@@ -20,6 +20,7 @@ import yaml
 
 from tampkit.core import limits
 from tampkit.core.errors import InputError, brief
+from tampkit.core.settings import build
 from tampkit.safe_yaml import load_yaml
 from tampkit.world.locations import GRID, Location, LocationContext, LocationsSpec, grid_locations
 from tampkit.core.pose import Pose, quat_from_euler
@@ -180,18 +181,18 @@ def with_yaw(q, yaw: float) -> tuple[float, float, float, float]:
 
 def region_grid(region: RegionSpec, resolution: float) -> list[Location]:
     """Grid locations of a region (the `grid` generator): (2*floor(L/2/s)+1) per side, centred on the region."""
-    return grid_locations(LocationContext(region, resolution, 0, {}))
+    return grid_locations(LocationContext(region, resolution, 0, GRID.settings()))
 
 
 def discretise(scene: Scene, resolution: float, generator: LocationsSpec | None = None,
-               settings: dict[str, Any] | None = None, seed: int = 0) -> Discretisation:
+               settings: Any = None, seed: int = 0) -> Discretisation:
     """Cut every region into locations with a placement generator (default: the grid at resolution);
     each movable body starts at the location nearest to it (and nearest to its yaw)."""
     if not (isinstance(resolution, (int, float)) and resolution > 0):
         raise InputError(f"resolution must be a positive number of metres, got {resolution!r}",
                          source="resolution")
     gen = generator or GRID
-    merged = {**dict(gen.defaults), **(settings or {})}
+    merged = build(gen.settings, settings, f"locations.{gen.name}")
     contexts = [LocationContext(region, float(resolution), int(seed), merged) for region in scene.regions]
     why = f"resolution={resolution:g} m over {len(contexts)} region(s)" if gen is GRID else f"generator {gen.name!r}"
     if gen.count is not None:
