@@ -63,7 +63,7 @@ def _mapping(value: Any, key: str) -> dict:
 def _source(domain: str | Path, problem: str | Path | None, scene: str | Path | None, resolution: float, seed: int,
             locations: str | None, location_settings: Mapping[str, Any] | None, reg) -> ProblemSource:
     """What load_problem loads: a registered domain (by name) or a pack folder or domain file."""
-    from tampkit.tamp.settings import check_settings, choose_locations
+    from tampkit.tamp.settings import choose_locations, settings_object
     from tampkit.domain_pack import is_registered_name, looks_like_path, pack_files, resolve_problem_file
 
     if not isinstance(domain, (str, Path)) or not str(domain):
@@ -73,7 +73,7 @@ def _source(domain: str | Path, problem: str | Path | None, scene: str | Path | 
     given = _mapping(location_settings, "location_settings")
     if locations is not None:
         spec = reg.get("locations", locations, key="locations")
-        check_settings(given, dict(spec.defaults), f"locations.{locations}")
+        settings_object(spec.settings, given, f"locations.{locations}")
     elif given:
         raise InputError("settings for which generator? give locations=NAME too", source="location_settings")
     text = str(domain)
@@ -119,7 +119,7 @@ def load_problem(domain: str | Path, problem: str | Path | None = None, scene: s
 
 
 def solve(problem: TampProblem | str | Path, *, strategy: str | StrategySpec = "idtmp", checkers: Sequence[str] = ("motion",),
-          settings: Mapping[str, Any] | None = None, checker_settings: Mapping[str, Mapping[str, Any]] | None = None,
+          settings: Any = None, checker_settings: Mapping[str, Any] | None = None,
           time_limit: float = DEFAULT_TIME_LIMIT, seed: int = 0, progress: Callable[[dict], Any] | None = None,
           feasibility: str | None = None, registry=None) -> SolveResult:
     """Solve a problem with a strategy and a feasibility pipeline; the result's plan passed the final check.
@@ -127,14 +127,15 @@ def solve(problem: TampProblem | str | Path, *, strategy: str | StrategySpec = "
     problem: what load_problem returned, or a domain as load_problem takes it (then loaded here,
     with its defaults, within time_limit). strategy: a registered strategy's name, or a
     StrategySpec (a strategy tried without registering it); settings its
-    settings (over its defaults, as `strategy.KEY=VALUE`). checkers: the feasibility pipeline, screens
+    settings: a mapping over its defaults (as `strategy.KEY=VALUE`) or an instance of its settings
+    dataclass (`IdtmpSettings(max_horizon=8)`). checkers: the feasibility pipeline, screens
     first, a refiner last (the motion checker is appended where none is); checker_settings:
-    {checker: {key: value}}. progress: called with an event per candidate plan (docs/python-api.md);
+    {checker: {key: value} or a settings instance}. progress: called with an event per candidate plan (docs/python-api.md);
     returning STOP ends the solve with no plan. feasibility: the pipeline's name in the plan
     document (default: the checkers joined by "+"). No plan within the limits is a result with
     solved False and a reason, not an exception.
     """
-    from tampkit.tamp.settings import check_settings
+    from tampkit.tamp.settings import settings_object
     from tampkit.tamp.solve import solve_problem
 
     reg = _registry(registry)
@@ -146,17 +147,18 @@ def solve(problem: TampProblem | str | Path, *, strategy: str | StrategySpec = "
         spec = reg.get("strategies", strategy, key="strategy")
     else:
         raise InputError(f"expected a strategy's name or a StrategySpec, got {strategy!r}", source="strategy")
-    given = _mapping(settings, "settings")
-    check_settings(given, dict(spec.defaults), "strategy")
+    given = settings_object(spec.settings, settings if isinstance(settings, spec.settings)
+                            else _mapping(settings, "settings"), "strategy")
     if isinstance(checkers, str) or not isinstance(checkers, Sequence) or not checkers:
         raise InputError(f"expected a non-empty list of checker names, got {checkers!r}", source="checkers")
     for n in checkers:
         reg.get("checkers", n, key="checkers")
     per_checker = _mapping(checker_settings, "checker_settings")
+    filled = {}
     for n, values in per_checker.items():
         cspec = reg.get("checkers", n, key=f"checker_settings.{n}")
-        check_settings(_mapping(values, f"checker_settings.{n}"), dict(cspec.defaults), f"checkers.{n}")
-    filled = {n: {**dict(r.spec.defaults), **dict(per_checker.get(n) or {})} for n, r in reg.checkers.items()}
+        filled[n] = settings_object(cspec.settings, values if isinstance(values, cspec.settings)
+                                    else _mapping(values, f"checker_settings.{n}"), f"checkers.{n}")
     if progress is not None and not callable(progress):
         raise InputError(f"expected a function, got {progress!r}", source="progress")
     if isinstance(problem, (str, Path)):

@@ -12,7 +12,7 @@ from typing import Any, Callable
 
 from omegaconf import DictConfig
 
-from tampkit.config import location_choice, plain
+from tampkit.config import location_choice, plain, settings_object, strategy_settings
 from tampkit.domain_pack import DomainSpec, resolve_problem_file
 from tampkit.core.errors import InputError
 from tampkit.core.limits import SizeLimits
@@ -61,12 +61,16 @@ def load(cfg: DictConfig, reg) -> TampProblem:
     return load_source(source(cfg, reg), float(cfg.time_limit), size_limits(cfg))
 
 
-def solve_arguments(cfg: DictConfig) -> dict[str, Any]:
-    """The keyword arguments of tampkit.tamp.solve.solve_problem that the settings give."""
-    strategy = plain(cfg.strategy)
-    name = strategy.pop("name")
-    return {"strategy": name, "settings": strategy, "checkers": list(plain(cfg.feasibility.pipeline)),
-            "checker_settings": plain(cfg.checkers) or {}, "feasibility": str(cfg.feasibility.name),
+def solve_arguments(cfg: DictConfig, reg) -> dict[str, Any]:
+    """The keyword arguments of tampkit.tamp.solve.solve_problem that the settings give: the strategy's
+    and the checkers' settings as objects of their dataclasses (the top-level shortcuts applied)."""
+    name = str(cfg.strategy.name)
+    pipeline = list(plain(cfg.feasibility.pipeline))
+    asked = set(pipeline) | {"motion"}            # the motion checker: the refiner a pipeline without one gets
+    checkers = {n: settings_object(reg.get("checkers", n, key=f"checkers.{n}").settings, values, f"checkers.{n}")
+                for n, values in (plain(cfg.checkers) or {}).items() if n in asked}
+    return {"strategy": name, "settings": strategy_settings(cfg, reg), "checkers": pipeline,
+            "checker_settings": checkers, "feasibility": str(cfg.feasibility.name),
             "time_limit": float(cfg.time_limit), "seed": int(cfg.seed), "size_limits": size_limits(cfg)}
 
 
@@ -78,4 +82,4 @@ def solve(cfg: DictConfig, reg, progress: Callable[[dict], Any] | None = None,
     phase, loading included.
     """
     return solve_problem(problem if problem is not None else source(cfg, reg), reg, progress=progress,
-                         started=started, **solve_arguments(cfg))
+                         started=started, **solve_arguments(cfg, reg))

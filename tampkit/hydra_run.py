@@ -18,7 +18,7 @@ from hydra.errors import HydraException
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-from tampkit.config import compose, prepare_config_store, validate
+from tampkit.config import apply_shortcuts, compose, prepare_config_store, validate
 from tampkit.core.errors import InputError, TampkitError
 from tampkit.experiments import RunContext
 from tampkit.experiments import settings as run_settings
@@ -123,6 +123,8 @@ def run_job(cfg: DictConfig) -> int:
         runner = cfg.experiment.get("runner") or cfg.experiment.get("name")
         spec = reg.get("experiments", runner, key="experiment.runner")
     varies = spec.varies if spec is not None else ()
+    validate(cfg, reg)
+    apply_shortcuts(cfg)              # the config recorded and solved has strategy.* as the shortcuts set them
     lock = hold_folder(out)
     try:
         current = run_settings.of_config(cfg, varies)

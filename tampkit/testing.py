@@ -183,7 +183,7 @@ def _breaches_of(result: Any, query: FeasibilityQuery, spec: CheckerSpec, scene,
 
 
 def check_checker(spec: CheckerSpec, *, problem=None, queries: Sequence[FeasibilityQuery] | None = None,
-                  settings: Mapping[str, Any] | None = None, seed: int = 0) -> list[FeasibilityResult]:
+                  settings: Any = None, seed: int = 0) -> list[FeasibilityResult]:
     """Assert a checker's contract (docs/plugins.md) on queries (default: sample_queries(tiny_problem()));
     the answers, one per query. Checked: what the factory makes (name, check, close), each answer
     (a FeasibilityResult of this checker, probability within 0 to 1, culprits among the movable
@@ -199,8 +199,12 @@ def check_checker(spec: CheckerSpec, *, problem=None, queries: Sequence[Feasibil
     joints = len(scene.robot.joints)
     breaches: list[str] = []
 
+    from tampkit.tamp.settings import settings_object
+
+    values = settings_object(spec.settings, settings, f"checkers.{spec.name}")   # an instance, or a mapping
+
     def make():
-        return factory(CheckerContext(scene, dict(settings or {}), seed))
+        return factory(CheckerContext(scene, values, seed))
 
     checker = make()
     for attr in ("check", "close"):
@@ -249,7 +253,7 @@ def _lazy(target: str):
 
 
 def check_strategy(spec: StrategySpec, *, domains: Sequence[tuple[str | Path, str | None, float]] | None = None,
-                   settings: Mapping[str, Any] | None = None, seed: int = 0, time_limit: float = 120.0,
+                   settings: Any = None, seed: int = 0, time_limit: float = 120.0,
                    pack_folder: str | Path | None = None) -> list:
     """Assert a strategy's contract on small problems (default: blocksworld p01, and tiny_pack(1) in
     pack_folder, or a temporary folder): it returns a SolveResult; a solved one's plan is valid
@@ -257,6 +261,7 @@ def check_strategy(spec: StrategySpec, *, domains: Sequence[tuple[str | Path, st
     the same seed gives the same plan. Each problem must be solved (pass domains= to give others:
     (domain or pack folder, problem or None, resolution)). A plan the framework's final check refuses
 (tampkit.tamp.verify) is a breach too. The results, one per problem."""
+    import dataclasses
     import tempfile
 
     from omegaconf import open_dict
@@ -279,7 +284,8 @@ def check_strategy(spec: StrategySpec, *, domains: Sequence[tuple[str | Path, st
             for _ in range(2):
                 cfg = _compose(domain, problem_name, resolution, seed, [f"time_limit={time_limit}"], reg)
                 with open_dict(cfg):
-                    cfg.strategy = {"name": spec.name, **dict(spec.defaults), **dict(settings or {})}
+                    given = dataclasses.asdict(settings) if dataclasses.is_dataclass(settings) else dict(settings or {})
+                    cfg.strategy = {"name": spec.name, **dict(spec.defaults), **given}
                 try:
                     result = solve(cfg, reg)
                 except PluginError as exc:      # the framework's final check refused what it returned

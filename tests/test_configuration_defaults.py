@@ -40,7 +40,26 @@ def test_every_documented_default_is_what_a_composition_gives():
             continue              # filled by the plugins: their keys are checked below
         assert _show(plain(node)) == doc, (key, doc, plain(node))
         checked.append(key)
-    assert "max_horizon" in checked and "dataset.size" in checked and "train.lr" in checked
+    assert "max_horizon" in checked and "seed" in checked
+    # the experiment-only sections: each documented default is what an experiment that pulls the
+    # section in and does not set the key composes, and each experiment's own value what it composes
+    sets = {}
+    for experiment, key, doc in sections["What each experiment sets"]:
+        cfg = config.compose([f"+experiment={experiment.strip('`')}"], reg)
+        assert _show(plain(OmegaConf.select(cfg, key))) == doc, (experiment, key, doc)
+        sets.setdefault(key, set()).add(experiment.strip("`"))
+        checked.append(f"{experiment}:{key}")
+    for section in config.EXPERIMENT_SECTIONS:
+        users = config.experiments_with(section)
+        heading = next(h for h in sections if h.startswith(f"`{section}.*` ("))
+        composed = {e: config.compose([f"+experiment={e}"], reg) for e in users}
+        for key, kind, doc in sections[heading]:
+            plain_users = [e for e in users if e not in sets.get(key, set())]
+            assert plain_users, key
+            for e in plain_users:
+                assert _show(plain(OmegaConf.select(composed[e], key))) == doc, (e, key, doc)
+            checked.append(key)
+    assert "dataset.size" in checked and "train.lr" in checked and "train_nfc:train.epochs" in checked
     for name in sorted(reg.strategies):
         cfg = config.compose([f"strategy={name}"], reg)
         rows = sections[f"`strategy={name}` ({reg.strategies[name].distribution})"]
@@ -65,7 +84,12 @@ def test_every_documented_default_is_what_a_composition_gives():
 
 
 def test_the_run_gets_the_documented_max_horizon():
-    """The bug this page had: the schema said 30, conf/config.yaml (and so every run) 100."""
+    """The bug this page had: the schema said 30, conf/config.yaml (and so every run) 100. Now the
+    default has one home, the strategy's settings dataclass; the top-level key is a shortcut."""
+    from tampkit.strategies.settings import IdtmpSettings
+
     cfg = config.compose([], registry())
-    assert cfg.max_horizon == cfg.strategy.max_horizon == 100
-    assert "| `max_horizon` | int | `100` |" in (ROOT / "docs" / "configuration.md").read_text()
+    assert cfg.strategy.max_horizon == IdtmpSettings().max_horizon == 100 and cfg.max_horizon is None
+    text = (ROOT / "docs" / "configuration.md").read_text()
+    assert "| `strategy.max_horizon` | int | `100` |" in text and "| `max_horizon` | int or null | `null` |" in text
+    assert config.compose(["max_horizon=7"], registry()).strategy.max_horizon == 7

@@ -314,7 +314,7 @@ def run_evaluate(ctx: RunContext) -> int:
     name = str(cfg.experiment.get("checker", "nfc"))
     settings = checker_settings(name, (plain(cfg.checkers) or {}).get(name, {}))
     key = f"checkers.{name}.checkpoint"
-    ckpt = load_checkpoint(resolve_checkpoint(name, settings["checkpoint"]), key=key)
+    ckpt = load_checkpoint(resolve_checkpoint(name, settings.checkpoint), key=key)
     data = open_dataset(ctx)
     want = (ckpt.card.get("robot") or {}).get("urdf_sha256")
     if want and urdf_sha256(data.setup.robot.urdf) != want:
@@ -324,7 +324,7 @@ def run_evaluate(ctx: RunContext) -> int:
     index = np.arange(len(data))
     probs = predict(ckpt.model, data, index, ckpt.arch)
     labels = data.arrays["feasible"]
-    beta = float(settings["beta"])
+    beta = float(settings.beta)
     m = metrics(probs, labels, beta)
     bad = degenerate(probs, labels, beta)
     report = {**_flat(m), "sweep": sweep(probs, labels), "dataset": str(data.path), "scenes": len(data),

@@ -129,7 +129,7 @@ def _classify(ctx: RunContext, s: dict, console) -> None:
 
     name = s["checker"]
     settings = checker_settings(name, (plain(ctx.cfg.checkers) or {}).get(name, {}))
-    path = resolve_checkpoint(name, settings["checkpoint"])
+    path = resolve_checkpoint(name, settings.checkpoint)
     data = open_dataset(ctx)
     target = ctx.out_dir / "classification.json"
     key = {"dataset_manifest_sha256": data.checksum(), "checkpoint": str(path), "betas": s["betas"]}

@@ -78,7 +78,9 @@ class GenerationPlan:
 
 def plan_from_settings(dataset: Mapping[str, Any], motion: Mapping[str, Any]) -> GenerationPlan:
     """The plan of the `dataset.*` settings and the `checkers.motion.*` settings (labels use planning's)."""
-    from tampkit.feasibility.motion import DEFAULTS, _validate
+    from dataclasses import asdict
+
+    from tampkit.feasibility.motion import _validate
 
     for key in ("size", "seed", "shard_size", "workers", "part", "parts"):
         v = dataset[key]
@@ -99,8 +101,7 @@ def plan_from_settings(dataset: Mapping[str, Any], motion: Mapping[str, Any]) ->
     sampler = check_sampler(dict(dataset["sampler"]))
     robot = dict(dataset["robot"])
     robot_setup(robot)
-    settings = {**DEFAULTS, **dict(motion or {})}
-    _validate(settings)
+    settings = asdict(_validate(dict(motion or {})))
     settings["culprit_analysis"] = False          # never changes a verdict (see labels.py)
     return GenerationPlan(int(dataset["size"]), int(dataset["seed"]), int(dataset["shard_size"]), robot,
                           {k: list(v) if isinstance(v, tuple) else v for k, v in sampler.items()}, settings)

@@ -33,35 +33,20 @@ from tampkit.core.errors import InputError
 from tampkit.feasibility import images, symmetry
 from tampkit.feasibility.sampler import NEIGHBOUR
 from tampkit.core.feasibility import CheckerContext, FeasibilityQuery, FeasibilityResult
-from tampkit.feasibility.settings import LEARNED
+from tampkit.core.settings import build
+from tampkit.feasibility.settings import MAX_THREADS, LearnedSettings  # noqa: F401 - MAX_THREADS: its old home
 from tampkit.world.scene import DIRECTIONS
 
 CHECKPOINTS = Path(__file__).resolve().parent / "checkpoints"
 # the DVH: Table I's 0.8 x 0.6 m baseline (checkpoints/dvh.md); dvh_wide.safetensors beside it is the 1.6 x 1.2 m one
 SHIPPED = {"nfc": CHECKPOINTS / "nfc.safetensors", "dvh": CHECKPOINTS / "dvh.safetensors"}
-DEFAULTS = LEARNED
-MAX_THREADS = 64
 CENTRES = {"nfc": "target", "dvh": "support"}
 
 
-def checker_settings(name: str, settings: Mapping[str, Any]) -> dict[str, Any]:
-    """The settings of checker name (nfc or dvh) with defaults, each checked (InputError naming checkers.NAME.KEY)."""
-    unknown = sorted(set(settings) - set(DEFAULTS))
-    if unknown:
-        raise InputError(f"unknown setting (expected one of: {', '.join(DEFAULTS)})", source=f"checkers.{name}.{unknown[0]}")
-    s = {**DEFAULTS, **settings}
-    beta = s["beta"]
-    if isinstance(beta, bool) or not isinstance(beta, (int, float)) or not 0.0 <= beta <= 1.0:
-        raise InputError(f"expected a probability from 0 to 1, got {beta!r}", source=f"checkers.{name}.beta")
-    if isinstance(s["threads"], bool) or not isinstance(s["threads"], int) or not 1 <= s["threads"] <= MAX_THREADS:
-        raise InputError(f"expected a whole number from 1 to {MAX_THREADS}, got {s['threads']!r}",
-                         source=f"checkers.{name}.threads")
-    for flag in ("abstain", "allow_degenerate"):
-        if not isinstance(s[flag], bool):
-            raise InputError(f"expected true or false, got {s[flag]!r}", source=f"checkers.{name}.{flag}")
-    if not isinstance(s["checkpoint"], str):
-        raise InputError(f"expected a file path, got {s['checkpoint']!r}", source=f"checkers.{name}.checkpoint")
-    return s
+def checker_settings(name: str, settings: LearnedSettings | Mapping[str, Any] | None) -> LearnedSettings:
+    """The settings of checker name (nfc or dvh): an instance, or a mapping over the defaults, checked
+    (InputError naming checkers.NAME.KEY)."""
+    return build(LearnedSettings, settings, f"checkers.{name}")
 
 
 def resolve_checkpoint(name: str, path: str) -> Path:
@@ -86,28 +71,28 @@ class LearnedChecker:
 
         t0 = time.perf_counter()
         self.name = name
-        self.settings = checker_settings(name, dict(context.settings or {}))
+        self.settings = checker_settings(name, context.settings)
         key = f"checkers.{name}.checkpoint"
-        self.ckpt = read_checkpoint(resolve_checkpoint(name, self.settings["checkpoint"]), key=key)
+        self.ckpt = read_checkpoint(resolve_checkpoint(name, self.settings.checkpoint), key=key)
         want = CENTRES.get(name)
         if want and self.ckpt.arch.image.centre != want:
             raise InputError(f"checkpoint {self.ckpt.path} is a {self.ckpt.arch.name} network on {self.ckpt.arch.image.name} "
                              f"images (centred on the {self.ckpt.arch.image.centre}); {name} needs images centred on "
                              f"the {want}", source=key)
         degenerate = self.ckpt.card.get("degenerate")
-        if degenerate and not self.settings["allow_degenerate"]:
+        if degenerate and not self.settings.allow_degenerate:
             raise InputError(f"checkpoint {self.ckpt.path} is marked degenerate in its card ({degenerate}): it would "
                              f"screen out feasible steps wholesale; set checkers.{name}.allow_degenerate=true to use "
                              "it anyway", source=key)
         self.scene = context.scene
         check_robot(self.ckpt, self.scene, key)
-        self.beta = float(self.settings["beta"])
+        self.beta = float(self.settings.beta)
         self.base = self.scene.robot.base_pose
         self.views = images.ViewBuilder(self.scene)
         self.net = NumpyNet(self.ckpt.arch, self.ckpt.tensors)
         domain = self.ckpt.card.get("trained_domain")
-        self.domain = TrainedDomain.from_json(domain) if domain and self.settings["abstain"] else None
-        self.threads = int(self.settings["threads"])
+        self.domain = TrainedDomain.from_json(domain) if domain and self.settings.abstain else None
+        self.threads = int(self.settings.threads)
         self.abstained = 0
         # the same view gives the same answer: IDTMP asks the same steps again in every plan that shares them
         self._answers: dict[tuple, np.ndarray] = {}

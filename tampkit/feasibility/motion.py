@@ -56,49 +56,20 @@ from tampkit.core.errors import InputError
 from tampkit.core.failure import Failure, FailureKind, Stage
 from tampkit.core.feasibility import CheckerContext, FeasibilityQuery, FeasibilityResult
 from tampkit.core.state import Configuration, Grasp, WorldState
-from tampkit.feasibility.settings import MOTION
+from tampkit.core.settings import build
+from tampkit.feasibility.settings import MotionSettings
 from tampkit.motion.grasps import DIRECTIONS, grasp_candidates, pregrasp
 from tampkit.motion.ik import cartesian_path, solve_ik
 from tampkit.motion.planner import first_invalid, interpolate, plan_path, planner_class
 from tampkit.core.geometry import Box, aabb_arrays, clearance_height, footprints_meet, footprints_meeting, rests_on
 from tampkit.core.pose import Pose
-from tampkit.world.tolerances import MAX_WAYPOINT_STEP, REPLAY_TOLERANCE
+from tampkit.world.tolerances import MAX_WAYPOINT_STEP
 from tampkit.world.world import SELF, World
 
-DEFAULTS = MOTION
-
-
-def _validate(settings: Mapping[str, Any]) -> dict[str, Any]:
-    unknown = sorted(set(settings) - set(DEFAULTS))
-    if unknown:
-        raise InputError(f"unknown setting (expected one of: {', '.join(DEFAULTS)})",
-                         source=f"checkers.motion.{unknown[0]}")
-    s = {**DEFAULTS, **settings}
-    for key, default in DEFAULTS.items():
-        v = s[key]
-        if isinstance(default, bool):
-            if not isinstance(v, bool):
-                raise InputError(f"expected true or false, got {v!r}", source=f"checkers.motion.{key}")
-        elif isinstance(default, (int, float)):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0 or (
-                    v == 0 and key not in ("interpolation", "grasp_offset", "retreat_distance",
-                                           "transfer_margin")):
-                raise InputError(f"expected a positive number, got {v!r}", source=f"checkers.motion.{key}")
-            if isinstance(default, int):
-                if int(v) != v:
-                    raise InputError(f"expected a whole number, got {v!r}", source=f"checkers.motion.{key}")
-                s[key] = int(v)
-    if s["interpolation"] > MAX_WAYPOINT_STEP:
-        raise InputError(f"expected at most {MAX_WAYPOINT_STEP} radians (no plan's waypoints may be further apart: "
-                         f"the replay refuses bigger steps), got {s['interpolation']!r}",
-                         source="checkers.motion.interpolation")
-    if s["collision_tolerance"] >= REPLAY_TOLERANCE:
-        # the final check of a plan would refuse contacts this checker accepts (world/tolerances.py)
-        raise InputError(f"expected less than {REPLAY_TOLERANCE:g} m, the final check's tolerance, got "
-                         f"{s['collision_tolerance']!r}", source="checkers.motion.collision_tolerance")
-    if not isinstance(s["planner"], str):
-        raise InputError(f"expected a planner name, got {s['planner']!r}", source="checkers.motion.planner")
-    planner_class(s["planner"], key="checkers.motion.planner")   # an unknown name fails before any query
+def _validate(settings: MotionSettings | Mapping[str, Any] | None) -> MotionSettings:
+    """The checker's settings, checked (a mapping over the defaults too), and its planner known to OMPL."""
+    s = build(MotionSettings, settings, "checkers.motion")
+    planner_class(s.planner, key="checkers.motion.planner")   # an unknown name fails before any query
     return s
 
 
@@ -241,10 +212,10 @@ class MotionChecker:
     refines = True
 
     def __init__(self, context: CheckerContext):
-        self.settings = _validate(dict(context.settings or {}))
+        self.settings = _validate(context.settings)
         self.seed = int(context.seed)
         self.scene = context.scene
-        self.world = World(context.scene, tolerance=self.settings["collision_tolerance"])
+        self.world = World(context.scene, tolerance=self.settings.collision_tolerance)
         self._statics = None            # (scene, names, boxes, lower, upper) of the static bodies
 
     def close(self) -> None:
@@ -304,10 +275,10 @@ class MotionChecker:
 
         What it hit is None when the line leaves the reachable workspace (no IK along it).
         """
-        path = cartesian_path(self.world, start, target, step=self.settings["cartesian_step"])
+        path = cartesian_path(self.world, start, target, step=self.settings.cartesian_step)
         if path is None:
             return None, None
-        bad = first_invalid(path, valid, self.settings["check_resolution"])
+        bad = first_invalid(path, valid, self.settings.check_resolution)
         if bad is not None:
             return None, valid.hits(bad[1])
         return path, frozenset()
@@ -316,10 +287,10 @@ class MotionChecker:
               rng: np.random.Generator):
         s = self.settings
         lo, hi = self.world.joint_limits
-        res = plan_path(start, goal, valid, lo, hi, planner=s["planner"], time_limit=budget.seconds_left(),
-                        seed=int(rng.integers(1, 2**31 - 1)), simplify=s["simplify"],
-                        max_step=min(s["interpolation"] or MAX_WAYPOINT_STEP, MAX_WAYPOINT_STEP),
-                        check_step=s["check_resolution"],
+        res = plan_path(start, goal, valid, lo, hi, planner=s.planner, time_limit=budget.seconds_left(),
+                        seed=int(rng.integers(1, 2**31 - 1)), simplify=s.simplify,
+                        max_step=min(s.interpolation or MAX_WAYPOINT_STEP, MAX_WAYPOINT_STEP),
+                        check_step=s.check_resolution,
                         max_checks=max(1, budget.checks))
         budget.checks -= res.checks
         return res
@@ -327,8 +298,8 @@ class MotionChecker:
     def _budget(self) -> "_Budget":
         # planning_time per query, and never past the solve's time_limit (a slow RRTstar query
         # would otherwise overrun it by its whole planning_time)
-        end = min(time.perf_counter() + self.settings["planning_time"], time.perf_counter() + limits.remaining())
-        return _Budget(self.settings["planning_checks"], end)
+        end = min(time.perf_counter() + self.settings.planning_time, time.perf_counter() + limits.remaining())
+        return _Budget(self.settings.planning_checks, end)
 
     def _path_blockers(self, start: Configuration, goal: Configuration, attached: str | None,
                        grasp: Grasp | None, keep: Iterable[str], rng: np.random.Generator) -> set[str]:
@@ -338,7 +309,7 @@ class MotionChecker:
         if not res.ok:
             return set()
         blockers: set[str] = set()
-        for q in interpolate(res.path, self.settings["check_resolution"]):
+        for q in interpolate(res.path, self.settings.check_resolution):
             blockers |= self.world.collisions(q, attached=attached, grasp=grasp)
         return blockers - {SELF}
 
@@ -381,10 +352,10 @@ class MotionChecker:
         s = self.settings
         # bodies entirely above the moving thing are overhead, not neighbours: rising to clear
         # them would run into them (a shelf over a box); the straight segment meets them instead
-        beside = [o for o in self._boxes(state, exclude, box, s["transfer_margin"]) if o.bottom < box.top - 1e-6]
-        near = clearance_height(box, beside, s["transfer_margin"])
-        need = near + s["transfer_margin"] - bottom
-        return float(min(max(s["lift_distance"], need), max(s["max_lift"], s["lift_distance"])))
+        beside = [o for o in self._boxes(state, exclude, box, s.transfer_margin) if o.bottom < box.top - 1e-6]
+        near = clearance_height(box, beside, s.transfer_margin)
+        need = near + s.transfer_margin - bottom
+        return float(min(max(s.lift_distance, need), max(s.max_lift, s.lift_distance)))
 
     def _resting_on(self, body: str, pose: Pose, state: WorldState) -> list[str]:
         """The movable bodies that stand on body at pose (they would fall, or come along, if it were picked)."""
@@ -413,32 +384,32 @@ class MotionChecker:
         # back the empty hand out first: after a place it still surrounds the released box, so it
         # rises until its lowest point clears the bodies around it
         prefix = [q0]
-        if s["retreat_distance"] > 0:
+        if s.retreat_distance > 0:
             hand = w.hand_box(q0)
-            rise = max(s["retreat_distance"], self._rise(hand, hand.bottom, st, []))
+            rise = max(s.retreat_distance, self._rise(hand, hand.bottom, st, []))
             out, _ = self._line(q0, Pose((0.0, 0.0, rise)) * w.end_effector_pose(q0)
                                 if self._hand_points_down(q0) else
-                                pregrasp(w.end_effector_pose(q0), s["retreat_distance"]), free)
+                                pregrasp(w.end_effector_pose(q0), s.retreat_distance), free)
             if out is not None:
                 prefix = out
         spec = self.scene.body(query.body)
         box = Box(spec.half_extents, query.target_pose)
-        approach = s["approach_distance"]
+        approach = s.approach_distance
         if query.direction == "+z":
             # the fingertips start above every neighbour of the body
-            tips = box.top - min(s["grasp_depth"], spec.half_extents[2])
+            tips = box.top - min(s.grasp_depth, spec.half_extents[2])
             approach = max(approach, self._rise(box, tips, st, [query.body]))
         lift = self._rise(box, box.bottom, st, [query.body])
         fails = _Failures(w.movable_names, exclude=[query.body])
         budget = self._budget()
-        for cand in grasp_candidates(spec.half_extents, query.direction, depth=s["grasp_depth"],
-                                     offset=s["grasp_offset"], approach=approach):
+        for cand in grasp_candidates(spec.half_extents, query.direction, depth=s.grasp_depth,
+                                     offset=s.grasp_offset, approach=approach):
             tool = cand.tool_pose(query.target_pose)
             if not w.may_reach(tool):
                 fails.out_of_reach += 1
                 continue
             fails.ik_attempted += 1
-            ik = solve_ik(w, tool, rng, seeds=[q0], attempts=s["ik_attempts"])
+            ik = solve_ik(w, tool, rng, seeds=[q0], attempts=s.ik_attempts)
             fails.ik_in_limit += ik.in_limit
             fails.ik_collisions |= ik.blocking
             fails.alternatives.extend(ik.collisions)
@@ -467,7 +438,7 @@ class MotionChecker:
                                               "path_time": res.time, "path_checks": res.checks,
                                               "approach": approach, "lift": lift,
                                               "wall_clock_limited": res.wall_clock_limited})
-        if fails.first_path and s["culprit_analysis"]:
+        if fails.first_path and s.culprit_analysis:
             fails.path_blockers = self._path_blockers(*fails.first_path, None, None, [query.body], rng)
         kind = fails.kind()
         return self._failed(fails, {FailureKind.PATH: Stage.TRANSFER,
@@ -521,7 +492,7 @@ class MotionChecker:
         tool = query.target_pose * grasp.body_in_hand.inverse()
         budget = self._budget()
         seeds = [q0]
-        attempts_left = s["ik_attempts"]
+        attempts_left = s.ik_attempts
         if not w.may_reach(tool):
             fails.out_of_reach += 1
             attempts_left = 0
@@ -554,7 +525,7 @@ class MotionChecker:
                                                            "path_checks": res.checks, "lift": lift,
                                                            "descent": drop,
                                                            "wall_clock_limited": res.wall_clock_limited})
-        if fails.first_path and s["culprit_analysis"]:
+        if fails.first_path and s.culprit_analysis:
             fails.path_blockers = self._path_blockers(*fails.first_path, body, grasp, [], rng)
         if fails.kind() is FailureKind.PATH:
             stage = Stage.TRANSFER if left_slot else Stage.DEPARTURE

@@ -60,13 +60,12 @@ from tampkit.strategies.idtmp_learning import Generalisation, full_premise, less
 from tampkit.strategies.scene_facts import stop_if_scene_forbids
 from tampkit.tamp.pipeline import FeasibilityPipeline
 from tampkit.tamp.problem import TampProblem
-from tampkit.strategies.settings import IDTMP
+from tampkit.core.settings import build
+from tampkit.strategies.settings import IdtmpSettings
 from tampkit.tamp.strategy import STOP
 from tampkit.tamp.verify import verify_plan
 
 GENERALISATIONS = tuple(g.value for g in Generalisation)
-
-DEFAULTS = IDTMP
 
 
 @dataclass
@@ -87,7 +86,7 @@ class _Refined:
 
 
 class Idtmp:
-    """The IDTMP strategy; settings as in DEFAULTS (see conf/strategy/idtmp.yaml).
+    """The IDTMP strategy; its settings: IdtmpSettings (tampkit.strategies.settings).
 
     A class to reuse and extend (docs/writing-a-strategy.md): a subclass overrides the hooks
     make_planner (the task planner), on_plan (called with every candidate plan's event) and
@@ -96,32 +95,11 @@ class Idtmp:
     """
 
     name = "idtmp"
+    settings_class: type = IdtmpSettings
 
-    def __init__(self, settings: Mapping[str, Any], seed: int):
-        s = {**DEFAULTS, **dict(settings)}
-        if s["generalisation"] not in GENERALISATIONS:
-            raise InputError(f"expected one of {', '.join(GENERALISATIONS)}, got {s['generalisation']!r}",
-                             source="strategy.generalisation")
-        if int(s["max_horizon"]) < 0:
-            raise InputError(f"must be >= 0, got {s['max_horizon']}", source="strategy.max_horizon")
-        from tampkit.planning.classical import PLANNERS
-        from tampkit.planning.smt import ENCODINGS, OPTIMALITY
-
-        for key, allowed in (("encoding", ENCODINGS), ("optimality", OPTIMALITY),
-                             ("upper_bound_planner", tuple(PLANNERS))):
-            if s.get(key) not in allowed:
-                raise InputError(f"expected one of {', '.join(allowed)}, got {s.get(key)!r}",
-                                 source=f"strategy.{key}")
-        if not isinstance(s["screen_siblings"], bool):
-            raise InputError(f"expected true or false, got {s['screen_siblings']!r}", source="strategy.screen_siblings")
-        for key in ("screen_audits", "screen_distrust"):
-            v = s[key]
-            if not isinstance(v, int) or isinstance(v, bool) or not 0 <= v <= 1000:
-                raise InputError(f"must be a whole number from 0 to 1000, got {v!r}", source=f"strategy.{key}")
-        for key in ("proof_budget", "tighten_budget"):
-            if not isinstance(s[key], int) or isinstance(s[key], bool) or s[key] <= 0:
-                raise InputError(f"must be a positive integer (z3 resource units), got {s[key]!r}",
-                                 source=f"strategy.{key}")
+    def __init__(self, settings: IdtmpSettings | Mapping[str, Any] | None = None, seed: int = 0):
+        # the framework passes an IdtmpSettings (checked as composed); a mapping is checked here
+        s = build(type(self).settings_class, settings, "strategy")
         self.settings = s
         self.seed = seed
         self._stopped = False
@@ -135,13 +113,13 @@ class Idtmp:
         proven_shortest, timed_out and stats, as tampkit.planning.smt.SmtPlanner does.
         """
         s = self.settings
-        return SmtPlanner(task, max_horizon=int(s["max_horizon"]), seed=self.seed,
-                          clear_at_last_horizon=bool(s["clear_at_last_horizon"]),
-                          encoding=s["encoding"], optimality=s["optimality"],
-                          proof_budget=int(s["proof_budget"]), tighten_budget=int(s["tighten_budget"]),
-                          upper_bound_planner=s["upper_bound_planner"],
-                          recheck_screened=bool(s["recheck_screened"]),
-                          pause_on_soft=int(s["screen_audits"]) > 0)
+        return SmtPlanner(task, max_horizon=int(s.max_horizon), seed=self.seed,
+                          clear_at_last_horizon=bool(s.clear_at_last_horizon),
+                          encoding=s.encoding, optimality=s.optimality,
+                          proof_budget=int(s.proof_budget), tighten_budget=int(s.tighten_budget),
+                          upper_bound_planner=s.upper_bound_planner,
+                          recheck_screened=bool(s.recheck_screened),
+                          pause_on_soft=int(s.screen_audits) > 0)
 
     def on_plan(self, event: dict) -> Any:
         """Called with every candidate plan the task planner proposes, once it is decided (see
@@ -410,7 +388,7 @@ class Idtmp:
             verdict = "falsified"
         self._audits[verdict] += 1
         a = self._audits
-        distrust = int(self.settings["screen_distrust"])
+        distrust = int(self.settings.screen_distrust)
         if (self._screens_on and verdict == "falsified" and distrust and a["falsified"] >= distrust
                 and a["falsified"] >= a["confirmed"]):
             self._screens_on = False
@@ -433,7 +411,7 @@ class Idtmp:
         falsified = False
         if pipeline is not None and self._screens_on:
             here.sort(key=lambda pf: -(pf[1].result.probability or 0.0))
-            for plan, screened in here[: int(self.settings["screen_audits"])]:
+            for plan, screened in here[: int(self.settings.screen_audits)]:
                 outcome = self._audit_plan(problem, pipeline, plan, screened, cache, stats, deadline, notes)
                 if outcome is None:
                     return None
@@ -495,7 +473,7 @@ class Idtmp:
         stats.plans_refined += 1
         state = iface.initial_state()
         steps = []
-        reuse = bool(self.settings["reuse_prefixes"])
+        reuse = bool(self.settings.reuse_prefixes)
         for i, a in enumerate(plan):
             key = tuple(x.index for x in plan[: i + 1])
             entry = cache.get(key) if reuse else None
@@ -526,7 +504,7 @@ class Idtmp:
 
     def _key(self, plan: list[GroundAction], failure: _Failure, iface) -> tuple:
         """What a failure teaches, by generalisation mode: a blocked prefix, or (action, premise)."""
-        mode = self.settings["generalisation"]
+        mode = self.settings.generalisation
         if mode == "plan":
             return ("plan", tuple(a.index for a in plan[: failure.index + 1]))
         if mode == "state":
@@ -547,7 +525,7 @@ class Idtmp:
 
     def _learn_constraints(self, planner: SmtPlanner, plan: list[GroundAction], failure: _Failure, iface) -> None:
         key = self._key(plan, failure, iface)
-        if key[0] == "forbid" and not failure.screened and self.settings["generalisation"] == "relevant":
+        if key[0] == "forbid" and not failure.screened and self.settings.generalisation == "relevant":
             # the refiner said which part of the step failed: learn by cause (idtmp_learning.lessons)
             for action, premise in lessons(iface, plan, failure.index, failure.trace, failure.query,
                                            failure.result):
@@ -573,8 +551,8 @@ class Idtmp:
         does not propose them one plan at a time. Places' siblings are scored from the second
         rejection of the body's places in that direction on, until a batch finds most accepted.
         """
-        if (self.settings["generalisation"] == "plan" or iface is None or not pipeline.screens
-                or not self.settings["screen_siblings"]):
+        if (self.settings.generalisation == "plan" or iface is None or not pipeline.screens
+                or not self.settings.screen_siblings):
             return
         t0 = time.perf_counter()
         learn0, screen0 = self._learn_time, sum(st.time for st in pipeline.stats.values())

@@ -10,47 +10,31 @@ the default LAMA search no promise of shortest plans (`planner: fast-downward-op
 
 from __future__ import annotations
 
-from typing import Any, Mapping
-
 from tampkit.core.errors import InputError
 from tampkit.planning.classical import PLANNERS, ClassicalError, ClassicalTaskPlanner, unsupported_features
-from tampkit.strategies.idtmp import DEFAULTS as IDTMP_DEFAULTS
 from tampkit.strategies.idtmp import Idtmp
-from tampkit.strategies.settings import REPLAN
-
-DEFAULTS = REPLAN
+from tampkit.strategies.settings import ReplanSettings
 
 
 class Replan(Idtmp):
-    """IDTMP's loop with a classical planner that re-plans per failure (settings as in DEFAULTS)."""
+    """IDTMP's loop with a classical planner that re-plans per failure; its settings: ReplanSettings."""
 
     name = "replan"
-
-    def __init__(self, settings: Mapping[str, Any], seed: int):
-        s = {**DEFAULTS, **dict(settings)}
-        if s["generalisation"] == "plan":
-            raise InputError("a blocked plan prefix cannot be compiled into a PDDL precondition; "
-                             "use state or relevant", source="strategy.generalisation")
-        if s["planner"] not in PLANNERS:
-            raise InputError(f"expected one of {', '.join(PLANNERS)}, got {s['planner']!r}",
-                             source="strategy.planner")
-        planner = s.pop("planner")
-        super().__init__({**IDTMP_DEFAULTS, **s}, seed)
-        self.settings["planner"] = planner
+    settings_class: type = ReplanSettings
 
     def make_planner(self, task):
         # asked before the search: a planner that cannot read the domain would otherwise fail at
         # its first call, deep in the loop
         try:
-            missing = unsupported_features(task, self.settings["planner"])
+            missing = unsupported_features(task, self.settings.planner)
         except ClassicalError as exc:
             raise InputError(str(exc), source="strategy.planner") from None
         if missing:
-            others = [p for p in PLANNERS if p != self.settings["planner"]]
-            raise InputError(f"{self.settings['planner']} cannot plan for this domain: it does not support "
+            others = [p for p in PLANNERS if p != self.settings.planner]
+            raise InputError(f"{self.settings.planner} cannot plan for this domain: it does not support "
                              f"{', '.join(f.lower() for f in missing)}; use strategy.planner="
                              f"{' or '.join(others)}", source="strategy.planner")
-        return ClassicalTaskPlanner(task, planner=self.settings["planner"],
-                                    max_horizon=int(self.settings["max_horizon"]),
-                                    clear_at_last_horizon=bool(self.settings["clear_at_last_horizon"]))
+        return ClassicalTaskPlanner(task, planner=self.settings.planner,
+                                    max_horizon=int(self.settings.max_horizon),
+                                    clear_at_last_horizon=bool(self.settings.clear_at_last_horizon))
 

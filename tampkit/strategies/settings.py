@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+from typing import ClassVar
 
 from tampkit.core.errors import InputError
 from tampkit.planning.choices import ENCODINGS, OPTIMALITY, PLANNERS
@@ -91,6 +92,11 @@ class ReplanSettings:
     clear_at_last_horizon: bool = True  # completeness: at the last horizon, retry what was rejected
     reuse_prefixes: bool = True         # a refined plan prefix is not motion-planned again
     planner: str = "fast-downward"      # fast-downward (LAMA, first plan) | fast-downward-opt (optimal) | pyperplan
+
+    # what IDTMP's loop also reads, fixed at IDTMP's defaults here (not settings of replan)
+    screen_audits: ClassVar[int] = IdtmpSettings.screen_audits
+    screen_distrust: ClassVar[int] = IdtmpSettings.screen_distrust
+    screen_siblings: ClassVar[bool] = IdtmpSettings.screen_siblings
 
     def __post_init__(self) -> None:
         if self.generalisation == Generalisation.plan:

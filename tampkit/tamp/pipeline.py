@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Any, Mapping
 
 from tampkit.core.errors import InputError, PluginError, TampkitError, blame
+from tampkit.core.settings import build
 from tampkit.core.feasibility import (CheckerContext, FeasibilityChecker, FeasibilityQuery,
                                           FeasibilityResult, check_all)
 
@@ -117,8 +119,11 @@ class FeasibilityPipeline:
                 pass
 
 
-def build_pipeline(names: list[str], registry, scene, settings: dict, seed: int) -> tuple[FeasibilityPipeline, list[str]]:
-    """Instantiate the named checkers; a pipeline without a refiner gets the motion checker appended."""
+def build_pipeline(names: list[str], registry, scene, settings: Mapping[str, Any], seed: int
+                   ) -> tuple[FeasibilityPipeline, list[str]]:
+    """Instantiate the named checkers, each with its settings object (settings[name]: an instance of
+    its settings dataclass, or a mapping over its defaults); a pipeline without a refiner gets the
+    motion checker appended."""
     notes = []
     names = list(names)
     specs = [registry.get("checkers", n, key="feasibility.pipeline") for n in names]
@@ -133,7 +138,7 @@ def build_pipeline(names: list[str], registry, scene, settings: dict, seed: int)
     checkers = []
     try:
         for s in specs:
-            ctx = CheckerContext(scene, dict(settings.get(s.name, {}) or {}), seed)
+            ctx = CheckerContext(scene, build(s.settings, settings.get(s.name), f"checkers.{s.name}"), seed)
             with blame("checker", s.name, dists[s.name], "being built"):
                 checkers.append(s.factory(ctx))
     except BaseException:

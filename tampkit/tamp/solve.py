@@ -18,6 +18,7 @@ from typing import Any, Callable, Mapping, Sequence
 from tampkit.core.errors import InputError, PluginError, blame
 from tampkit.core.limits import Deadline, LimitReached, SizeLimits, TimeLimitOverrun, current, solving
 from tampkit.core.plan import SolveResult, SolveStats
+from tampkit.core.settings import build
 from tampkit.domain_pack import pddl_domain_name
 from tampkit.tamp import verify
 from tampkit.tamp.pipeline import FeasibilityPipeline, build_pipeline
@@ -38,15 +39,16 @@ def load_source(source: ProblemSource, time_limit: float, size_limits: SizeLimit
 
 
 def solve_problem(problem: TampProblem | ProblemSource, registry, *, strategy: str | StrategySpec = "idtmp",
-                  settings: Mapping[str, Any] | None = None, checkers: Sequence[str] = ("motion",),
-                  checker_settings: Mapping[str, Mapping[str, Any]] | None = None, feasibility: str | None = None,
+                  settings: Any = None, checkers: Sequence[str] = ("motion",),
+                  checker_settings: Mapping[str, Any] | None = None, feasibility: str | None = None,
                   time_limit: float = 300.0, seed: int = 0, size_limits: SizeLimits | None = None,
                   progress: Callable[[dict], Any] | None = None, started: float | None = None) -> SolveResult:
     """Solve problem (loaded, or a source loaded here within the time limit) with a strategy of registry.
 
     strategy is a registered strategy's name or a StrategySpec (not registered: a strategy tried
-    from Python); settings are its settings (over its defaults), checkers the feasibility pipeline (a refiner is
-    appended where it has none), checker_settings each checker's by name; feasibility names the
+    from Python); settings its settings (an instance of its settings dataclass, or a mapping over its
+    defaults), checkers the feasibility pipeline (a refiner is appended where it has none),
+    checker_settings each checker's by name (instances or mappings); feasibility names the
     pipeline in the plan document. time_limit counts from started (a time.perf_counter() value;
     default: now) and bounds every phase: loading, checker set-up, search, motion and the final
     check. A phase it cuts short, or an input that grows past a size limit, gives an unsolved
@@ -58,7 +60,7 @@ def solve_problem(problem: TampProblem | ProblemSource, registry, *, strategy: s
     seed = int(seed)
     random.seed(seed)
     strat_spec = strategy if isinstance(strategy, StrategySpec) else registry.get("strategies", strategy, key="strategy")
-    strat_settings = {**dict(strat_spec.defaults), **dict(settings or {})}
+    strat_settings = build(strat_spec.settings, settings, "strategy")
     dist = distribution(registry, "strategies", strat_spec)
     source = problem if isinstance(problem, ProblemSource) else None
     loaded: TampProblem | None = None if source is not None else problem   # type: ignore[assignment]
@@ -162,7 +164,7 @@ def _cut_short(exc: BaseException, problem: TampProblem | None) -> tuple[SolveRe
 
 
 def _problem_section(problem: TampProblem | None, source: ProblemSource | None, seed: int, strategy: str,
-                     strat_settings: dict, pipeline: FeasibilityPipeline | None, checkers: Sequence[str],
+                     strat_settings: Any, pipeline: FeasibilityPipeline | None, checkers: Sequence[str],
                      feasibility: str | None) -> dict:
     """The plan document's `problem` section (from the source where loading was cut short)."""
     label = feasibility if feasibility is not None else "+".join(checkers)
@@ -173,7 +175,7 @@ def _problem_section(problem: TampProblem | None, source: ProblemSource | None, 
                 "domain_file": source.domain_file, "problem_file": source.problem_file,
                 "resolution": float(source.resolution) if scene else None, "locations": None, "seed": seed,
                 "strategy": strategy, "feasibility": label if scene else None,
-                "pipeline": list(checkers) if scene else [], "generalisation": strat_settings.get("generalisation")}
+                "pipeline": list(checkers) if scene else [], "generalisation": _generalisation(strat_settings)}
     return {
         "domain": problem.name,
         "pddl_domain": pddl_domain_name(problem.pddl.domain_file),
@@ -185,5 +187,11 @@ def _problem_section(problem: TampProblem | None, source: ProblemSource | None, 
         "strategy": strategy,
         "feasibility": label if problem.scene is not None else None,
         "pipeline": pipeline.names if pipeline is not None else [],
-        "generalisation": strat_settings.get("generalisation"),
+        "generalisation": _generalisation(strat_settings),
     }
+
+
+def _generalisation(settings: Any) -> str | None:
+    """The strategy's generalisation setting as the plan document records it (None where it has none)."""
+    value = getattr(settings, "generalisation", None)
+    return None if value is None else str(getattr(value, "value", value))
