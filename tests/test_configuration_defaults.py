@@ -13,6 +13,7 @@ from tampkit.reference import _show
 from tampkit.tamp.settings import location_choice, plain
 
 ROW = re.compile(r"^\| `([^`]+)` \| (.*?) \| `(.*)` \| .*\|$")
+SETS = re.compile(r"^\| `([^`]+)` \| `([^`]+)` \| `(.*)` \|$")     # experiment | key | value
 
 
 def _sections() -> dict[str, list[tuple[str, str, str]]]:
@@ -23,7 +24,7 @@ def _sections() -> dict[str, list[tuple[str, str, str]]]:
         if line.startswith("#"):
             heading = line.lstrip("# ").strip()
             continue
-        m = ROW.match(line)
+        m = ROW.match(line) or SETS.match(line)
         if m:
             out.setdefault(heading, []).append((m.group(1), m.group(2), m.group(3).replace("\\|", "|")))
     return out
@@ -78,7 +79,7 @@ def test_every_documented_default_is_what_a_composition_gives():
         _, settings = location_choice(base, {"generator": name}, reg)
         heading = next((h for h in sections if h.startswith(f"`{name}` (")), None)   # none: no settings
         for key, _, doc in sections.get(heading, []):
-            assert _show(settings[key.rsplit(".", 1)[1]]) == doc, (key, doc)
+            assert _show(getattr(settings, key.rsplit(".", 1)[1])) == doc, (key, doc)
             checked.append(key)
     assert len(checked) > 80 and any(k.startswith("locations.sampled.") for k in checked)
 

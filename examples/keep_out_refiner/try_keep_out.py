@@ -9,7 +9,7 @@ from tampkit.tamp.problem import build_problem
 problem = build_problem("unpack", "domains/unpack/domain.pddl", "domains/unpack/problem.pddl",
                         "domains/unpack/scene.yaml", resolution=0.1)
 task, iface = problem.task, problem.interface
-checker = SPEC.factory(CheckerContext(problem.scene, SPEC.defaults, seed=0))
+checker = SPEC.factory(CheckerContext(problem.scene, SPEC.settings(), seed=0))     # the default settings
 try:
     pick = next(a for a in task.actions if a.name == "pick-up" and a.args[0] == "red" and task.applicable(a, task.init))
     place = next(a for a in task.actions if a.name == "put-down" and a.args[:2] == ("red", "region2_0_0"))

@@ -33,7 +33,7 @@ from tampkit.core.errors import InputError
 from tampkit.feasibility import images, symmetry
 from tampkit.feasibility.sampler import NEIGHBOUR
 from tampkit.core.feasibility import CheckerContext, FeasibilityQuery, FeasibilityResult
-from tampkit.core.settings import build
+from tampkit.core.settings import build, defaults_of
 from tampkit.feasibility.settings import MAX_THREADS, LearnedSettings  # noqa: F401 - MAX_THREADS: its old home
 from tampkit.world.scene import DIRECTIONS
 
@@ -41,6 +41,9 @@ CHECKPOINTS = Path(__file__).resolve().parent / "checkpoints"
 # the DVH: Table I's 0.8 x 0.6 m baseline (checkpoints/dvh.md); dvh_wide.safetensors beside it is the 1.6 x 1.2 m one
 SHIPPED = {"nfc": CHECKPOINTS / "nfc.safetensors", "dvh": CHECKPOINTS / "dvh.safetensors"}
 CENTRES = {"nfc": "target", "dvh": "support"}
+
+
+DEFAULTS = defaults_of(LearnedSettings)   # deprecated: LearnedSettings holds the defaults (kept for older code)
 
 
 def checker_settings(name: str, settings: LearnedSettings | Mapping[str, Any] | None) -> LearnedSettings:

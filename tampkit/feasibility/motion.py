@@ -56,7 +56,7 @@ from tampkit.core.errors import InputError
 from tampkit.core.failure import Failure, FailureKind, Stage
 from tampkit.core.feasibility import CheckerContext, FeasibilityQuery, FeasibilityResult
 from tampkit.core.state import Configuration, Grasp, WorldState
-from tampkit.core.settings import build
+from tampkit.core.settings import build, defaults_of
 from tampkit.feasibility.settings import MotionSettings
 from tampkit.motion.grasps import DIRECTIONS, grasp_candidates, pregrasp
 from tampkit.motion.ik import cartesian_path, solve_ik
@@ -65,6 +65,9 @@ from tampkit.core.geometry import Box, aabb_arrays, clearance_height, footprints
 from tampkit.core.pose import Pose
 from tampkit.world.tolerances import MAX_WAYPOINT_STEP
 from tampkit.world.world import SELF, World
+
+DEFAULTS = defaults_of(MotionSettings)   # deprecated: MotionSettings holds the defaults (kept for older code)
+
 
 def _validate(settings: MotionSettings | Mapping[str, Any] | None) -> MotionSettings:
     """The checker's settings, checked (a mapping over the defaults too), and its planner known to OMPL."""

@@ -60,12 +60,14 @@ from tampkit.strategies.idtmp_learning import Generalisation, full_premise, less
 from tampkit.strategies.scene_facts import stop_if_scene_forbids
 from tampkit.tamp.pipeline import FeasibilityPipeline
 from tampkit.tamp.problem import TampProblem
-from tampkit.core.settings import build
+from tampkit.core.settings import build, defaults_of
 from tampkit.strategies.settings import IdtmpSettings
 from tampkit.tamp.strategy import STOP
 from tampkit.tamp.verify import verify_plan
 
 GENERALISATIONS = tuple(g.value for g in Generalisation)
+
+DEFAULTS = defaults_of(IdtmpSettings)   # deprecated: IdtmpSettings holds the defaults (kept for older plugins)
 
 
 @dataclass

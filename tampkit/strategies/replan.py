@@ -11,9 +11,12 @@ the default LAMA search no promise of shortest plans (`planner: fast-downward-op
 from __future__ import annotations
 
 from tampkit.core.errors import InputError
+from tampkit.core.settings import defaults_of
 from tampkit.planning.classical import PLANNERS, ClassicalError, ClassicalTaskPlanner, unsupported_features
 from tampkit.strategies.idtmp import Idtmp
 from tampkit.strategies.settings import ReplanSettings
+
+DEFAULTS = defaults_of(ReplanSettings)   # deprecated: ReplanSettings holds the defaults (kept for older plugins)
 
 
 class Replan(Idtmp):

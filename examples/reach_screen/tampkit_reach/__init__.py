@@ -3,12 +3,23 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from tampkit.core.errors import InputError
 from tampkit.core.feasibility import CheckerContext, CheckerSpec, FeasibilityQuery, FeasibilityResult
 from tampkit.plugins import hookimpl
 
-DEFAULTS = {"max_reach": 1.0, "shoulder_height": 0.36}
+
+@dataclass
+class ReachSettings:
+    """checkers.reach.KEY: OmegaConf checks the types, __post_init__ the ranges."""
+
+    max_reach: float = 1.0          # metres from the shoulder to the farthest reachable target
+    shoulder_height: float = 0.36   # metres from the robot's base up to its shoulder
+
+    def __post_init__(self):
+        if not 0 < self.max_reach < 10:
+            raise InputError(f"expected metres from 0 to 10, got {self.max_reach}", source="max_reach")
 
 
 class ReachScreen:
@@ -18,13 +29,10 @@ class ReachScreen:
     refines = False
 
     def __init__(self, context: CheckerContext):
-        unknown = set(context.settings) - set(DEFAULTS)
-        if unknown:
-            raise InputError("unknown setting", source=f"checkers.reach.{sorted(unknown)[0]}")
-        s = {**DEFAULTS, **context.settings}
+        s: ReachSettings = context.settings           # checked as composed: read by attribute
         base = context.scene.robot.base_pose.position
-        self.shoulder = (base[0], base[1], base[2] + float(s["shoulder_height"]))
-        self.max_reach = float(s["max_reach"])
+        self.shoulder = (base[0], base[1], base[2] + s.shoulder_height)
+        self.max_reach = s.max_reach
 
     def check(self, query: FeasibilityQuery) -> FeasibilityResult:
         d = math.dist(self.shoulder, query.target_pose.position)
@@ -40,7 +48,7 @@ class ReachScreen:
 
 SPEC = CheckerSpec(name="reach", factory=ReachScreen, refines=False,
                    description="example plugin: rejects targets out of the arm's reach",
-                   defaults=DEFAULTS)
+                   settings=ReachSettings)
 
 
 @hookimpl

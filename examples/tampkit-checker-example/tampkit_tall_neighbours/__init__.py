@@ -1,15 +1,26 @@
 """A minimal tampkit checker: a top grasp fails when a taller box stands within `gap` metres."""
 import math
+from dataclasses import dataclass
 
+from tampkit.core.errors import InputError
 from tampkit.core.feasibility import CheckerContext, CheckerSpec, FeasibilityQuery, FeasibilityResult
 from tampkit.plugins import hookimpl
+
+
+@dataclass
+class TallNeighboursSettings:
+    gap: float = 0.08        # metres: a taller box nearer than this to the target blocks a top grasp
+
+    def __post_init__(self):
+        if not self.gap > 0:
+            raise InputError(f"expected a positive number of metres, got {self.gap}", source="gap")
 
 
 class TallNeighbours:
     name, refines = "tall_neighbours", False              # a screen: it only prunes
 
     def __init__(self, context: CheckerContext):
-        self.scene, self.gap = context.scene, float(context.settings["gap"])
+        self.scene, self.gap = context.scene, context.settings.gap     # a TallNeighboursSettings
 
     def check(self, query: FeasibilityQuery) -> FeasibilityResult:
         top = lambda body, pose: pose.position[2] + self.scene.body(body).half_extents[2]
@@ -25,5 +36,5 @@ class TallNeighbours:
 
 @hookimpl
 def tampkit_register_checkers():
-    return [CheckerSpec("tall_neighbours", TallNeighbours, refines=False, defaults={"gap": 0.08},
+    return [CheckerSpec("tall_neighbours", TallNeighbours, refines=False, settings=TallNeighboursSettings,
                         description="example: a top grasp fails beside a taller box")]

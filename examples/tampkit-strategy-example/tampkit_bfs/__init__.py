@@ -10,17 +10,23 @@ from __future__ import annotations
 
 import time
 from collections import deque
+from dataclasses import dataclass
 
 from tampkit.plugins import hookimpl
 from tampkit.core.plan import PlanStep, SolveResult, SolveStats
 from tampkit.tamp.strategy import StrategySpec
 
 
+@dataclass
+class BfsSettings:
+    max_states: int = 20000     # give up after expanding this many symbolic states
+
+
 class BreadthFirst:
     name = "bfs"
 
-    def __init__(self, settings, seed: int):
-        self.max_states = int(settings["max_states"])
+    def __init__(self, settings: BfsSettings, seed: int):
+        self.max_states = settings.max_states
 
     def solve(self, problem, pipeline, deadline: float, progress=None) -> SolveResult:
         task, iface, stats = problem.task, problem.interface, SolveStats()
@@ -57,4 +63,4 @@ class BreadthFirst:
 @hookimpl
 def tampkit_register_strategies():
     return [StrategySpec("bfs", BreadthFirst, description="example: breadth-first search, checking steps as it goes",
-                         defaults={"max_states": 20000}, needs_scene=False)]
+                         settings=BfsSettings, needs_scene=False)]
