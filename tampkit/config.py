@@ -223,12 +223,18 @@ def _optional_twin(cls: type) -> type:
                                                                for f in dataclasses.fields(cls)])
 
 
+def _typed(cls: type) -> DictConfig:
+    """A settings dataclass as a typed config node that overrides may set (a frozen one too)."""
+    node = OmegaConf.structured(cls)
+    OmegaConf.set_readonly(node, False)
+    return node
+
+
 def _strategy_node(name: str, cls: type) -> DictConfig:
     """strategy/NAME: the settings dataclass, typed, with the strategy's name."""
     from omegaconf import open_dict
 
-    node = OmegaConf.structured(cls)
-    OmegaConf.set_readonly(node, False)
+    node = _typed(cls)
     with open_dict(node):
         node["name"] = name
     return node
@@ -244,10 +250,10 @@ def prepare_config_store(reg) -> None:
     cs = ConfigStore.instance()
     schema = _root_schema()
     # Every registered checker's settings, typed, so checkers.NAME.KEY=VALUE needs no "+".
-    schema.checkers = {name: OmegaConf.structured(r.spec.settings) for name, r in sorted(reg.checkers.items())}
+    schema.checkers = {name: _typed(r.spec.settings) for name, r in sorted(reg.checkers.items())}
     # Every placement generator's settings, typed, null meaning "the scene's value, else the default",
     # so that a scene's `locations:` section is overridden only by what the command line sets.
-    schema.locations = {"name": None, **{name: OmegaConf.structured(_optional_twin(r.spec.settings))
+    schema.locations = {"name": None, **{name: _typed(_optional_twin(r.spec.settings))
                                          for name, r in sorted(reg.locations.items())}}
     cs.store(name="tampkit_schema", node=schema)
     for section, cls in EXPERIMENT_SECTIONS.items():

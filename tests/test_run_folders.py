@@ -238,16 +238,18 @@ def test_replan_with_a_planner_that_cannot_read_the_domain_is_exit_2(tmp_path):
 
 @pytest.mark.parametrize("yaws", ["[inf]", "[0,nan]", "[0,-inf]"])
 def test_sampled_yaws_must_be_finite(yaws):
-    from tampkit.world.locations import LocationContext, SAMPLED
+    """Refused by the settings dataclass, naming the key, from the command line's values or a scene's."""
+    from tampkit.core.settings import build
+    from tampkit.tamp.settings import settings_object
+    from tampkit.world.locations import SAMPLED
 
-    region = type("Region", (), {"name": "r", "half_extents": (0.1, 0.1, 0.0), "center": (0.0, 0.0, 0.5)})()
     values = [float(v) for v in yaws.strip("[]").split(",")]
-    ctx = LocationContext(region, 0.1, 0, {"count": 2, "yaws": values, "margin": 0.0})
     with pytest.raises(InputError, match=r"locations.sampled.yaws: yaws\[\d\]: expected a finite angle"):
-        SAMPLED.count(ctx)
-    ctx = LocationContext(region, 0.1, 0, {"count": 2, "yaws": [10 ** 400], "margin": 0.0})
-    with pytest.raises(InputError, match="finite angle"):
-        SAMPLED.generate(ctx)
+        settings_object(SAMPLED.settings, {"count": 2, "yaws": values, "margin": 0.0}, "locations.sampled")
+    with pytest.raises(InputError, match=r"scene: locations.yaws: yaws\[\d\]: expected a finite angle"):
+        settings_object(SAMPLED.settings, {"yaws": values}, "scene: locations")
+    with pytest.raises(InputError, match="locations.sampled.yaws: yaws.0.: expected a finite angle"):
+        build(SAMPLED.settings, {"count": 2, "yaws": [10 ** 400]}, "locations.sampled")
 
 
 def test_sampled_yaws_on_the_command_line(tmp_path):

@@ -100,7 +100,7 @@ def _from_defaults(name: str, defaults: Mapping[str, Any]) -> type:
         else:
             fields.append((key, t, dataclasses.field(default=value)))
     cls_name = "".join(p.capitalize() for p in re.split(r"\W+", name) if p) + "Settings"
-    return dataclasses.make_dataclass(cls_name or "PluginSettings", fields, bases=(MappingAccess,), frozen=True)
+    return dataclasses.make_dataclass(cls_name or "PluginSettings", fields, bases=(MappingAccess,))
 
 
 def settings_class(name: str, settings: Any, defaults: Mapping[str, Any] | None, kind: str) -> type:

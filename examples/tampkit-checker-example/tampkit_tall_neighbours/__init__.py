@@ -2,7 +2,6 @@
 import math
 from dataclasses import dataclass
 
-from tampkit.core.errors import InputError
 from tampkit.core.feasibility import CheckerContext, CheckerSpec, FeasibilityQuery, FeasibilityResult
 from tampkit.plugins import hookimpl
 
@@ -10,10 +9,6 @@ from tampkit.plugins import hookimpl
 @dataclass
 class TallNeighboursSettings:
     gap: float = 0.08        # metres: a taller box nearer than this to the target blocks a top grasp
-
-    def __post_init__(self):
-        if not self.gap > 0:
-            raise InputError(f"expected a positive number of metres, got {self.gap}", source="gap")
 
 
 class TallNeighbours:
