@@ -30,7 +30,7 @@ from tampkit.plugins.manager import registry
 
 
 def _settings(overrides):
-    cfg = config.compose(overrides, registry())
+    cfg = config.compose(["+experiment=make_dataset", *overrides], registry())   # dataset.*: an experiment's
     return config.plain(cfg.dataset), (config.plain(cfg.checkers) or {}).get("motion", {})
 
 

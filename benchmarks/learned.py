@@ -32,7 +32,7 @@ def _dataset(path: str | None, tmp: Path):
 
     if path:
         return FeasibilityDataset.open(path)
-    cfg = config.compose(["dataset.size=2000", "dataset.seed=77"], registry())
+    cfg = config.compose(["+experiment=make_dataset", "dataset.size=2000", "dataset.seed=77"], registry())
     generate(plan_from_settings(config.plain(cfg.dataset), {}), tmp / "ds")
     return FeasibilityDataset.open(tmp / "ds")
 

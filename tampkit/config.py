@@ -186,7 +186,7 @@ def _has_yaml(group: str, name: str) -> bool:
         return False
 
 
-_prepared = False
+_prepared: tuple | None = None      # the plugins the ConfigStore holds (see prepare_config_store)
 
 
 def register_resolvers() -> None:
@@ -240,10 +240,19 @@ def _strategy_node(name: str, cls: type) -> DictConfig:
     return node
 
 
+def _plugins_of(reg) -> tuple:
+    """What the ConfigStore entries depend on: each kind's names and their settings classes."""
+    return tuple((kind, name, getattr(r.spec, "settings", None), getattr(r.spec, "refines", None))
+                 for kind in ("strategies", "checkers", "locations", "domains")
+                 for name, r in sorted(getattr(reg, kind, {}).items()))
+
+
 def prepare_config_store(reg) -> None:
-    """Register the schema and the plugins' settings (of registry reg) with Hydra's ConfigStore (once)."""
+    """Register the schema and the plugins' settings (of registry reg) with Hydra's ConfigStore (again
+    only when another registry brings other plugins: a test's, or tampkit.testing's)."""
     global _prepared
-    if _prepared:
+    key = _plugins_of(reg)
+    if _prepared == key:
         return
     from hydra.core.config_store import ConfigStore
 
@@ -271,7 +280,7 @@ def prepare_config_store(reg) -> None:
     for name in reg.domains:
         if not _has_yaml("domain", name):
             cs.store(group="domain", name=name, node={"name": name})
-    _prepared = True
+    _prepared = key
 
 
 def _section_keys(cls: type, prefix: str) -> list[str]:
@@ -291,7 +300,7 @@ def known_keys(reg) -> list[str]:
     the experiment-only sections' keys included."""
     keys = _section_keys(TampkitConfig, "")
     for section, cls in EXPERIMENT_SECTIONS.items():
-        keys += [section] + _section_keys(cls, f"{section}.")
+        keys += _section_keys(cls, f"{section}.")
     keys.append("strategy.name")
     for name, r in reg.checkers.items():
         keys.append(f"checkers.{name}")
@@ -316,15 +325,25 @@ def experiments_with(section: str) -> list[str]:
     return out
 
 
-def _experiment_only(key: str) -> InputError | None:
-    """The error for an experiment-only key (dataset.*, train.*) set where no experiment reads it."""
+def _experiment_only(key: str, experiment: str | None = None) -> InputError | None:
+    """The error for an experiment-only key (dataset.*, train.*) set where no experiment reads it
+    (experiment: the one that is set, if any)."""
     head = key.split(".")[0]
     if head not in EXPERIMENT_SECTIONS:
         return None
-    users = experiments_with(head)
+    users = ", ".join(experiments_with(head)) or "none ships"
+    if experiment:
+        return InputError(f"experiment {experiment} reads no {head}.* settings (those that do: {users}); "
+                          f"an experiment of your own pulls them in with `- /schema/{head}@{head}` in its "
+                          "defaults list", source=key)
     return InputError(f"{head}.* settings belong to the experiments that read them; add one with "
-                      f"+experiment=NAME ({', '.join(users) or 'none ships'}) before setting them",
-                      source=key)
+                      f"+experiment=NAME ({users}) before setting them", source=key)
+
+
+def _experiment_of(overrides) -> str | None:
+    """The experiment an override list selects (+experiment=NAME), if any."""
+    return next((o.split("=", 1)[1] for o in overrides if o.split("=", 1)[0].lstrip("+") == "experiment"
+                 and "=" in o), None)
 
 
 def _override_key(text: str) -> str:
@@ -367,8 +386,8 @@ def _explain(exc: BaseException, reg, overrides: list[str] = ()) -> InputError:
         written = next((_override_key(o) for o in overrides
                         if key and (_override_key(o) == key or _override_key(o).startswith(f"{key}."))), key or msg)
         # the section itself missing (no experiment pulled it in), not a key inside it
-        wrong = _wrong_section(str(written), reg) or (_experiment_only(str(written)) if key in EXPERIMENT_SECTIONS
-                                                       else None)
+        wrong = _wrong_section(str(written), reg) or (
+            _experiment_only(str(written), _experiment_of(overrides)) if key in EXPERIMENT_SECTIONS else None)
         if wrong is not None:
             return wrong
         hint = did_you_mean(str(written), known_keys(reg))
@@ -488,11 +507,9 @@ def validate(cfg: DictConfig, reg) -> None:
             raise InputError("this setting cannot be removed", source=f)
     for key in cfg.keys():
         if key in EXPERIMENT_SECTIONS:
-            if cfg.experiment is None:
-                raise _experiment_only(str(key))       # type: ignore[misc]
-            if OmegaConf.get_type(cfg, key) is not EXPERIMENT_SECTIONS[key]:
-                raise InputError(f"an experiment that sets {key}.* must pull in its schema: add "
-                                 f"`- /schema/{key}@{key}` to the experiment's defaults list", source=str(key))
+            if cfg.experiment is None or OmegaConf.get_type(cfg, key) is not EXPERIMENT_SECTIONS[key]:
+                name = None if cfg.experiment is None else str(cfg.experiment.get("name") or "")
+                raise _experiment_only(str(key), name)       # type: ignore[misc]
     for section, schema in ((cfg, TampkitConfig), (cfg.domain, DomainConfig),
                             (cfg.feasibility, FeasibilityConfig)):
         known = set(schema.__dataclass_fields__) | (set(EXPERIMENT_SECTIONS) if section is cfg else set())

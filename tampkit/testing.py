@@ -42,7 +42,10 @@ def _registry(extra: Sequence[object] = ()):
         return reg
     tables = {k: dict(getattr(reg, k)) for k in ("strategies", "checkers", "locations", "domains", "experiments")}
     for spec in extra:
-        kind = "checkers" if isinstance(spec, CheckerSpec) else "strategies"
+        from tampkit.world.locations import LocationsSpec
+
+        kind = ("checkers" if isinstance(spec, CheckerSpec) else
+                "locations" if isinstance(spec, LocationsSpec) else "strategies")
         tables[kind][spec.name] = Registered(spec, "under test", "under test")  # type: ignore[attr-defined]
     return replace(reg, **tables)
 

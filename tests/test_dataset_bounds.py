@@ -28,7 +28,7 @@ SIZE, SHARD = 8, 4
 
 
 def _plan(*overrides):
-    cfg = config.compose(list(overrides), registry())
+    cfg = config.compose(["+experiment=make_dataset", *overrides], registry())   # dataset.*: an experiment's
     return plan_from_settings(config.plain(cfg.dataset), (config.plain(cfg.checkers) or {}).get("motion", {}))
 
 

@@ -26,7 +26,7 @@ SIZE, SHARD = 24, 8
 
 
 def _settings(*overrides):
-    cfg = config.compose(list(overrides), registry())
+    cfg = config.compose(["+experiment=make_dataset", *overrides], registry())   # dataset.*: an experiment's
     return config.plain(cfg.dataset), (config.plain(cfg.checkers) or {}).get("motion", {})
 
 

@@ -30,7 +30,8 @@ UNPACK = DOMAINS / "unpack" / "scene.yaml"
 
 @pytest.fixture(scope="module")
 def data(tmp_path_factory):
-    cfg = config.compose(["dataset.size=48", "dataset.shard_size=24", "dataset.seed=5"], registry())
+    cfg = config.compose(["+experiment=make_dataset", "dataset.size=48", "dataset.shard_size=24", "dataset.seed=5"],
+                         registry())
     plan = plan_from_settings(config.plain(cfg.dataset), {})
     folder = tmp_path_factory.mktemp("learned") / "ds"
     generate(plan, folder, workers=1)
@@ -261,7 +262,7 @@ def test_symmetry_augmentation_matches_the_motion_checker():
     from tampkit.feasibility.sampler import check_sampler, robot_setup, sample_scene, scene_arrays, scene_from_arrays
     from tampkit.feasibility.symmetry import apply as apply_symmetries
 
-    cfg = config.compose([], registry())
+    cfg = config.compose(["+experiment=make_dataset"], registry())
     s, setup = check_sampler(config.plain(cfg.dataset.sampler)), robot_setup(config.plain(cfg.dataset.robot))
     lab = Labeller(setup)
     agree = total = 0

@@ -16,6 +16,7 @@ No OmegaConf here (tampkit.tamp.settings composes and checks values against thes
 from __future__ import annotations
 
 import dataclasses
+import functools
 import inspect
 import re
 import sys
@@ -129,8 +130,9 @@ def defaults_of(cls: type) -> dict[str, Any]:
     return out
 
 
+@functools.lru_cache(maxsize=None)
 def field_types(cls: type) -> dict[str, Any]:
-    """name -> resolved type hint of every field of a settings dataclass."""
+    """name -> resolved type hint of every field of a settings dataclass (do not change the answer)."""
     module = sys.modules.get(cls.__module__)
     hints = typing.get_type_hints(cls, vars(module) if module is not None else None)
     return {f.name: hints.get(f.name, Any) for f in dataclasses.fields(cls)}
@@ -194,7 +196,64 @@ def build(cls: type, values: Any, where: str) -> Any:
         hint = f" (did you mean {close[0]}?)" if close else ""
         raise InputError(f"unknown setting{hint} (known: {', '.join(sorted(known)) or 'none'})",
                          source=f"{where}.{unknown[0]}")
+    types = field_types(cls)
+    for key, value in list(given.items()):
+        given[key] = _typed(value, types[key], f"{where}.{key}")
     try:
         return cls(**given)
     except InputError as exc:
         raise where_of(exc, cls, where) from None
+
+
+def _typed(value: Any, hint: Any, key: str) -> Any:
+    """value as a field of type hint takes it (an int for a float, an enum's name for the enum), or an InputError."""
+    import enum
+
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if hint is Any or isinstance(hint, typing.TypeVar):
+        return value
+    if origin is typing.Union:
+        if value is None and type(None) in args:
+            return None
+        rest = [a for a in args if a is not type(None)]
+        if len(rest) == 1:
+            return _typed(value, rest[0], key)
+        return value
+    if value is None:
+        raise InputError(f"expected {_name(hint)}, got null", source=key)
+    if isinstance(hint, type) and issubclass(hint, enum.Enum):
+        if isinstance(value, hint):
+            return value
+        names = [m.name for m in hint]
+        if isinstance(value, str) and value in names:
+            return hint[value]
+        raise InputError(f"expected one of {', '.join(names)}, got {value!r}", source=key)
+    if hint is bool:
+        if isinstance(value, bool):
+            return value
+    elif hint is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+    elif hint is float:
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            try:
+                return float(value)
+            except OverflowError:
+                return value            # too big for a float: the range check says so
+    elif hint is str:
+        if isinstance(value, str):
+            return value
+    elif origin in (list, tuple) or hint in (list, tuple):
+        if isinstance(value, (list, tuple)):
+            inner = args[0] if args else Any
+            return [_typed(v, inner, f"{key}[{i}]") for i, v in enumerate(value)]
+    elif origin is dict or hint is dict:
+        if isinstance(value, Mapping):
+            return dict(value)
+    else:
+        return value                    # a type this check does not know: the dataclass decides
+    raise InputError(f"expected {_name(hint)}, got {value!r}", source=key)
+
+
+def _name(hint: Any) -> str:
+    return getattr(hint, "__name__", None) or str(hint).replace("typing.", "")
