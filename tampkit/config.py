@@ -31,7 +31,7 @@ from omegaconf.errors import OmegaConfBaseException
 from tampkit.core.errors import InputError
 from tampkit.core.settings import field_types
 from tampkit.strategies.settings import Generalisation
-from tampkit.tamp.settings import check_settings, settings_object
+from tampkit.tamp.settings import check_settings, omegaconf_message, settings_object
 from tampkit.tamp.settings import choose_locations, did_you_mean, location_choice, plain
 
 __all__ = ["EXPERIMENT_SECTIONS", "Generalisation", "SHORTCUTS", "TampkitConfig", "apply_shortcuts",
@@ -393,7 +393,7 @@ def _explain(exc: BaseException, reg, overrides: list[str] = ()) -> InputError:
         hint = did_you_mean(str(written), known_keys(reg))
         return InputError(f"unknown key{hint} (not a tampkit setting; docs/configuration.md lists every key, "
                           f"`tampkit plugins` the checkers' settings)", source=str(written))
-    return InputError(msg, source=str(key) if key else "overrides")
+    return InputError(omegaconf_message(msg), source=str(key) if key else "overrides")
 
 
 def group_options(group: str, reg) -> list[str]:

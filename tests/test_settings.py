@@ -25,15 +25,15 @@ from tampkit.testing import _registry, check_checker
 
 @pytest.mark.parametrize("override, key, says", [
     ("checkers.motion.planning_time=-1", "checkers.motion.planning_time", "positive finite"),
-    ("checkers.motion.planning_time=abc", "checkers.motion.planning_time", "Float"),
-    ("checkers.motion.ik_attempts=1.5", "checkers.motion.ik_attempts", "Integer"),
+    ("checkers.motion.planning_time=abc", "checkers.motion.planning_time", "expected float, got 'abc'"),
+    ("checkers.motion.ik_attempts=1.5", "checkers.motion.ik_attempts", "expected int, got '1.5'"),
     ("checkers.motion.interpolation=0.5", "checkers.motion.interpolation", "at most 0.25"),
     ("checkers.motion.plannner=RRT", "checkers.motion.plannner", "unknown key"),
     ("checkers.nfc.beta=2", "checkers.nfc.beta", "probability"),
     ("checkers.dvh.threads=0", "checkers.dvh.threads", "whole number from 1"),
     ("strategy.max_horizon=-1", "strategy.max_horizon", ">= 0"),
     ("max_horizon=-1", "max_horizon", ">= 0"),
-    ("max_horizon=deep", "max_horizon", "Integer"),
+    ("max_horizon=deep", "max_horizon", "expected int, got 'deep'"),
     ("strategy.encoding=lifted", "strategy.encoding", "expected one of auto, factored, ground"),
     ("strategy.generalisation=everything", "strategy.generalisation", "plan, state, relevant"),
     ("generalisation=everything", "generalisation", "plan, state, relevant"),
@@ -41,7 +41,7 @@ from tampkit.testing import _registry, check_checker
     ("strategy.proof_budget=0", "strategy.proof_budget", "resource units"),
     ("strategy.horizon=5", "strategy.horizon", "unknown key"),
     ("locations.sampled.count=0", "locations.sampled.count", "positive integer"),
-    ("locations.sampled.count=many", "locations.sampled.count", "Integer"),
+    ("locations.sampled.count=many", "locations.sampled.count", "expected int, got 'many'"),
     ("locations.sampled.margin=-1", "locations.sampled.margin", "non-negative"),
 ])
 def test_a_wrong_type_or_range_is_exit_2_naming_the_key(tampkit_cli, override, key, says):
@@ -107,7 +107,7 @@ def test_the_plugins_get_typed_objects():
     spec = StrategySpec("record", Record, settings=RecordSettings)
     result = api.solve("blocksworld", strategy=spec, settings={"depth": 5}, time_limit=60)
     assert result.reason == "recorded" and seen == [RecordSettings(depth=5, label="x")]
-    with pytest.raises(InputError, match="strategy.depth: Value 'deep'"):
+    with pytest.raises(InputError, match="strategy.depth: expected int, got 'deep'"):
         api.solve("blocksworld", strategy=spec, settings={"depth": "deep"}, time_limit=60)
     api.solve("blocksworld", strategy=spec, settings=RecordSettings(depth=1), time_limit=60)   # an instance too
     assert seen[-1] == RecordSettings(depth=1)
@@ -193,7 +193,7 @@ def test_an_older_plugins_defaults_still_work_with_a_warning():
     assert spec.defaults == {"gap": 0.08, "name_of": None, "sizes": [1, 2]} == defaults_of(spec.settings)
     s = settings_object(spec.settings, {"gap": 1, "name_of": {"any": "thing"}}, "checkers.old")
     assert s.gap == 1.0 and s["gap"] == 1.0 and s.get("nope", 3) == 3 and dict(s.items())["sizes"] == [1, 2]
-    with pytest.raises(InputError, match="checkers.old.gap: Value 'wide'"):
+    with pytest.raises(InputError, match="checkers.old.gap: expected float, got 'wide'"):
         settings_object(spec.settings, {"gap": "wide"}, "checkers.old")
     with pytest.raises(TypeError, match="not both"):
         CheckerSpec("both", Picky, refines=False, defaults={"gap": 0.1}, settings=PickySettings)
@@ -228,7 +228,7 @@ def test_experiment_only_keys_with_their_experiment(tampkit_cli):
     assert cfg.train.lr == 0.01 and cfg.train.epochs == 80 and cfg.dataset.size == 1000
     with pytest.raises(InputError, match=r"^dataset.sise: unknown key \(did you mean dataset.size\?\)"):
         config.compose(["+experiment=make_dataset", "dataset.sise=20"], reg)
-    with pytest.raises(InputError, match=r"^train.lr: Value 'fast'"):
+    with pytest.raises(InputError, match=r"^train.lr: expected float, got 'fast'"):
         config.compose(["+experiment=train_dvh", "train.lr=fast"], reg)
     r = tampkit_cli("run", "dataset.size=3")
     assert r.returncode == 2 and "dataset.size: " in r.stderr and "+experiment=" in r.stderr, r.stderr

@@ -33,6 +33,27 @@ def did_you_mean(word: str, candidates, n: int = 1) -> str:
     return " (did you mean " + " or ".join(close) + "?)"
 
 
+_OMEGACONF_TYPES = {"Integer": "int", "Float": "float", "Boolean": "bool", "String": "str"}
+
+
+def omegaconf_message(text: str) -> str:
+    """OmegaConf's first line about a value in tampkit's words ("expected float, got 'x'")."""
+    import re
+
+    m = re.match(r"Value '(.*?)' (?:of type '\w+' )?could not be converted to (\w+)", text)
+    if m:
+        return f"expected {_OMEGACONF_TYPES.get(m.group(2), m.group(2))}, got '{m.group(1)}'"
+    m = re.match(r"Value '(.*)' is not a valid bool", text)
+    if m:
+        return f"expected true or false, got '{m.group(1)}'"
+    m = re.match(r"Invalid value '(.*)', expected one of \[(.*)\]", text)
+    if m:
+        return f"expected one of {m.group(2)}, got '{m.group(1)}'"
+    if text.startswith("Non optional field cannot be assigned None") or "is not Optional" in text:
+        return "expected a value, got null"
+    return text
+
+
 def settings_object(cls: type, values: Any, where: str, *, skip: tuple[str, ...] = ("name",)) -> Any:
     """An instance of settings dataclass cls from values (a mapping over its defaults, or an instance):
     OmegaConf checks the keys and types, cls's __post_init__ the ranges; InputError names where.KEY.
@@ -55,7 +76,7 @@ def settings_object(cls: type, values: Any, where: str, *, skip: tuple[str, ...]
             node[key] = value
         except OmegaConfBaseException as exc:
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            raise InputError(first, source=f"{where}.{key}") from None
+            raise InputError(omegaconf_message(first), source=f"{where}.{key}") from None
     try:
         return OmegaConf.to_object(node)
     except InputError as exc:
