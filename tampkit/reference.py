@@ -212,8 +212,10 @@ def configuration_markdown(reg) -> str:
              "Every setting, with its type and default. Set any of them on the command line as `key=value` "
              "(`tampkit solve unpack resolution=0.02 checkers.motion.planner=RRT`), in any order with the "
              "options; `tampkit run` also takes Hydra's sweep syntax (`-m seed=0,1,2`). A wrong key or type "
-             "is exit status 2 with the key named (and the nearest key suggested). The defaults live in "
-             "`conf/config.yaml` and its groups; the types in `tampkit/config.py`. This page is generated "
+             "is exit status 2 with the key named (and the nearest key suggested). The top-level defaults live "
+             "in `conf/config.yaml` and its groups, their types in `tampkit/config.py`; each strategy's, "
+             "checker's and placement generator's settings are a dataclass its plugin declares, the one home "
+             "of their defaults and types. This page is generated "
              "from the composed configuration (what a run with no overrides gets) and from the settings each "
              "registered plugin declares (a test fails when it is stale, another when a default here is not "
              "what a run gets).",

@@ -56,7 +56,7 @@ def test_a_tall_box_leaves_its_slot_above_its_neighbours(scene, checker):
     picked = checker.check(FeasibilityQuery("pick", "n", "+z", st.poses["n"], st))
     assert picked.feasible, picked.reason
     neighbours_top = 0.6 + 0.15
-    margin = checker.settings["transfer_margin"]
+    margin = checker.settings.transfer_margin
     assert picked.details["lift"] == pytest.approx(neighbours_top + margin - 0.6, abs=1e-6)
     held = WorldState({b: p for b, p in st.poses.items() if b != "n"}, tuple(picked.trajectory[-1]), "n",
                       picked.grasp, st.poses["n"])
@@ -64,7 +64,7 @@ def test_a_tall_box_leaves_its_slot_above_its_neighbours(scene, checker):
     placed = checker.check(FeasibilityQuery("place", "n", "+z", target, held))
     assert placed.feasible, placed.reason
     assert placed.details["lift"] == pytest.approx(picked.details["lift"])
-    assert placed.details["descent"] == pytest.approx(checker.settings["lift_distance"])   # open table: the minimum
+    assert placed.details["descent"] == pytest.approx(checker.settings.lift_distance)   # open table: the minimum
     # the trajectory's first waypoints are the straight lift: the body's bottom ends above the corners
     w = checker.world
     bottoms = []
@@ -80,7 +80,7 @@ def test_a_fixed_short_lift_is_still_available_as_the_minimum(scene):
         st = _initial(scene)
         r = mc.check(FeasibilityQuery("pick", "n", "+z", st.poses["n"], st))
         # no margin: only bodies whose footprint overlaps count (none here): the fixed minimum
-        assert r.feasible and r.details["lift"] == pytest.approx(mc.settings["lift_distance"])
+        assert r.feasible and r.details["lift"] == pytest.approx(mc.settings.lift_distance)
     finally:
         mc.close()
 

@@ -164,10 +164,13 @@ def test_replan_strategy_solves_unpack_with_a_checked_plan():
 def test_replan_refuses_plan_generalisation():
     from tampkit.errors import InputError
 
-    cfg = config.compose(["domain=unpack", "resolution=0.1", "strategy=replan", "generalisation=plan"],
-                         registry())
-    with pytest.raises(InputError, match="generalisation"):
-        _solve.solve(cfg, registry())
+    # refused as the settings are composed (ReplanSettings.__post_init__), naming the key written
+    with pytest.raises(InputError, match="^generalisation: a blocked plan prefix"):
+        config.compose(["domain=unpack", "resolution=0.1", "strategy=replan", "generalisation=plan"], registry())
+    from tampkit.strategies.replan import Replan
+
+    with pytest.raises(InputError, match="^strategy.generalisation: a blocked plan prefix"):
+        Replan({"generalisation": "plan"}, 0)        # from Python, with a mapping
 
 
 @pytest.mark.parametrize("recheck", [True, False])
