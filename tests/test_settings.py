@@ -233,3 +233,21 @@ def test_experiment_only_keys_with_their_experiment(tampkit_cli):
     r = tampkit_cli("run", "dataset.size=3")
     assert r.returncode == 2 and "dataset.size: " in r.stderr and "+experiment=" in r.stderr, r.stderr
     assert "Traceback" not in r.stderr
+
+
+def test_a_run_folder_of_an_older_tampkit_resumes(tmp_path):
+    """Its settings.json holds dataset.* for every run and the effective max_horizon at the top level:
+    the same settings in today's layout, so a resume is not refused (and another value still is)."""
+    from tampkit.experiments import settings as run_settings
+
+    cfg = config.compose(["+experiment=unpack_sweep"], registry())
+    current = run_settings.of_config(cfg)
+    assert "dataset.size" not in current.values and current.values["max_horizon"] is None
+    old = dict(current.values, **{"dataset.size": 1000, "dataset.seed": 0, "max_horizon": 100,
+                                  "generalisation": "relevant"})
+    (tmp_path / "results.csv").write_text("experiment\n")
+    run_settings.record(tmp_path, run_settings.RunSettings(current.experiment, old))
+    assert run_settings.check(tmp_path, current) is True
+    run_settings.record(tmp_path, run_settings.RunSettings(current.experiment, {**old, "max_horizon": 7}))
+    with pytest.raises(InputError, match="max_horizon"):
+        run_settings.check(tmp_path, current)

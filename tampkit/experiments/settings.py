@@ -151,6 +151,7 @@ def check(out_dir: Path, current: RunSettings, varies: tuple[str, ...] = ()) -> 
                          "changed since, or names another file); use a new folder, or the files they were made "
                          "from", source=str(out_dir / "results.csv" if (out_dir / "results.csv").is_file() else out_dir))
     by_content = set(before.inputs) & set(current.inputs)
+    before = _as_now(before, current)
     # a setting newer than the record (a folder made by an older tampkit) matches at its default
     defaults = _defaults()
     keys = sorted(k for k in set(before.values) | set(current.values)
@@ -175,6 +176,24 @@ def _defaults() -> dict[str, Any]:
     from tampkit.config import TampkitConfig
 
     return _flatten(OmegaConf.to_container(OmegaConf.structured(TampkitConfig), enum_to_str=True))
+
+
+def _as_now(before: RunSettings, current: RunSettings) -> RunSettings:
+    """A record made by an older tampkit in today's layout: the experiment-only sections (dataset.*,
+    train.*) were in every run's settings, read only by the experiments that now pull them in; the
+    top-level generalisation and max_horizon held the strategy's value, which is now its own
+    (strategy.KEY), the top-level keys being shortcuts left null."""
+    from tampkit.config import EXPERIMENT_SECTIONS, SHORTCUTS
+
+    values = dict(before.values)
+    for section in EXPERIMENT_SECTIONS:
+        if not any(k.startswith(f"{section}.") for k in current.values):
+            values = {k: v for k, v in values.items() if not k.startswith(f"{section}.")}
+    for key in SHORTCUTS:
+        if (current.values.get(key, _ABSENT) is None and values.get(key) is not None
+                and values.get(key) == values.get(f"strategy.{key}")):
+            values[key] = None
+    return RunSettings(before.experiment, values, before.inputs)
 
 
 def _what(experiment: str) -> str:
