@@ -87,7 +87,7 @@ def _type_of(value: Any) -> Any:
 
 
 def _from_defaults(name: str, defaults: Mapping[str, Any]) -> type:
-    """A dataclass for an older plugin's defaults mapping (types from the values; ints also take floats' place as floats do not)."""
+    """A dataclass for an older plugin's defaults mapping: each field typed as its default is (None: any value)."""
     fields = []
     for key, value in dict(defaults).items():
         if not isinstance(key, str) or not key.isidentifier():

@@ -50,7 +50,6 @@ from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
 from tampkit.core import limits
-from tampkit.core.errors import InputError
 from tampkit.core.feasibility import FeasibilityQuery, FeasibilityResult
 from tampkit.core.limits import LimitReached
 from tampkit.core.plan import PlanStep, SolveResult, SolveStats

@@ -1,5 +1,6 @@
 """The settings as one solve reads them: plain data from a composed config, each plugin's settings
-checked against its declared defaults, the placement generator's choice.
+as an object of its settings dataclass (OmegaConf checks the types, the dataclass the ranges), the
+placement generator's choice.
 
 Below the application's schema (tampkit.config, which imports these): the solve and the strategies
 need them, and they must not import the module that composes the config.
@@ -7,7 +8,6 @@ need them, and they must not import the module that composes the config.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 from omegaconf import DictConfig, ListConfig, OmegaConf
