@@ -36,7 +36,8 @@ from tampkit.tamp.settings import choose_locations, did_you_mean, location_choic
 
 __all__ = ["EXPERIMENT_SECTIONS", "Generalisation", "SHORTCUTS", "TampkitConfig", "apply_shortcuts",
            "check_settings", "choose_locations", "compose", "did_you_mean", "group_options", "known_keys",
-           "location_choice", "plain", "prepare_config_store", "register_resolvers", "strategy_settings", "validate"]
+           "location_choice", "plain", "prepare_config_store", "register_resolvers", "store_experiment_schemas",
+           "strategy_settings", "validate"]
 
 CONFIG_MODULE = "tampkit.conf"
 
@@ -265,8 +266,6 @@ def prepare_config_store(reg) -> None:
     schema.locations = {"name": None, **{name: _typed(_optional_twin(r.spec.settings))
                                          for name, r in sorted(reg.locations.items())}}
     cs.store(name="tampkit_schema", node=schema)
-    for section, cls in EXPERIMENT_SECTIONS.items():
-        cs.store(group="schema", name=section, node=cls)
     cs.store(group="locations", name="scene", node={"name": None})
     for name in reg.locations:
         cs.store(group="locations", name=name, node={"name": name})
@@ -281,6 +280,23 @@ def prepare_config_store(reg) -> None:
         if not _has_yaml("domain", name):
             cs.store(group="domain", name=name, node={"name": name})
     _prepared = key
+
+
+_experiment_schemas = False
+
+
+def store_experiment_schemas() -> None:
+    """Store the experiment-only sections' schemas (schema/dataset, schema/train) in the ConfigStore,
+    once: only a composition that selects an experiment reads them (a solve does not pay for them)."""
+    global _experiment_schemas
+    if _experiment_schemas:
+        return
+    from hydra.core.config_store import ConfigStore
+
+    cs = ConfigStore.instance()
+    for section, cls in EXPERIMENT_SECTIONS.items():
+        cs.store(group="schema", name=section, node=cls)
+    _experiment_schemas = True
 
 
 def _section_keys(cls: type, prefix: str) -> list[str]:
@@ -416,6 +432,8 @@ def compose(overrides: list[str], reg, domain: dict[str, Any] | None = None) -> 
     from tampkit.domain_pack import expand_domain_overrides
 
     prepare_config_store(reg)
+    if any(_override_key(o).split("/")[0] == "experiment" for o in overrides):
+        store_experiment_schemas()
     overrides = expand_domain_overrides(list(overrides), reg.domains)      # domain=PATH names a pack's files
     try:
         cfg = _hydra_compose(overrides)

@@ -18,7 +18,7 @@ from hydra.errors import HydraException
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-from tampkit.config import apply_shortcuts, compose, prepare_config_store, validate
+from tampkit.config import apply_shortcuts, compose, prepare_config_store, store_experiment_schemas, validate
 from tampkit.core.errors import InputError, TampkitError
 from tampkit.experiments import RunContext
 from tampkit.experiments import settings as run_settings
@@ -217,6 +217,7 @@ def main_with_hydra(argv: list[str]) -> int:
 
     reg = registry()
     prepare_config_store(reg)
+    store_experiment_schemas()        # `tampkit run` is where experiments run
     argv = expand_domain_overrides(argv)          # domain=PATH: a pack folder or a domain file
     if not any(a in ("--help", "-h", "--hydra-help", "--info") or a.startswith("--cfg") for a in argv):
         _prevalidate(argv, reg)
