@@ -56,10 +56,17 @@ def fast_downward_command() -> list[str] | None:
             str(BLOCKS / "p01.pddl")]
 
 
+# The measured processes may write bytecode, as an installed package has it: with
+# PYTHONDONTWRITEBYTECODE set (some sandboxes and CI images set it) every run would compile every
+# module of tampkit and of Fast Downward's translator from source again.
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def timed(argv: list[str], cwd: Path) -> float:
     """Seconds of one whole process (it must exit 0)."""
     t0 = time.perf_counter()
-    p = subprocess.run(argv, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, timeout=300)
+    p = subprocess.run(argv, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, timeout=300,
+                       env=ENV)
     dt = time.perf_counter() - t0
     if p.returncode != 0:
         raise SystemExit(f"{' '.join(argv)}: exit {p.returncode}\n{p.stderr[-2000:]}")
@@ -92,7 +99,9 @@ def table(rows, load_before: str, load_after: str, runs: int) -> str:
     """The Markdown table of medians, fastest runs and targets."""
     fd = next((statistics.median(t) for label, t, _ in rows if label.startswith("Fast Downward")), None)
     lines = [f"Whole-process seconds, median and fastest of {runs} runs; load average (1, 5, 15 min) "
-             f"{load_before} before, {load_after} after; {os.cpu_count()} CPUs.", "",
+             f"{load_before} before, {load_after} after; {os.cpu_count()} CPUs; bytecode written by the warm-up runs"
+             + (" (PYTHONDONTWRITEBYTECODE, set here, unset for them)" if "PYTHONDONTWRITEBYTECODE" in os.environ
+                else "") + ".", "",
              "| command | median s | fastest s | target | met |", "|---|---|---|---|---|"]
     for label, t, target in rows:
         med = statistics.median(t)

@@ -11,9 +11,11 @@ import json
 import subprocess
 import sys
 
+from pathlib import Path
+
 import pytest
 
-HEAVY = ("torch", "pybullet", "ompl", "matplotlib", "viser", "scipy", "ConfigSpace", "numpy", "hydra",
+HEAVY = ("torch", "pybullet", "ompl", "matplotlib", "viser", "scipy", "ConfigSpace", "networkx", "numpy", "hydra",
          "omegaconf", "z3", "pysmt", "unified_planning", "jsonschema", "PIL", "safetensors")
 
 PROBE = """
@@ -81,6 +83,28 @@ def test_no_command_pays_for_unified_plannings_configspace(tmp_path):
             "space = Engine.get_configuration_space(); import ConfigSpace; "
             "assert isinstance(space, ConfigSpace.ConfigurationSpace) and isinstance(space, Deferred); "
             "assert sys.modules['ConfigSpace'] is ConfigSpace and hasattr(ConfigSpace, 'CategoricalHyperparameter'); "
+            "print('ok')")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0 and p.stdout.strip() == "ok", p.stderr[-3000:]
+
+
+def test_no_command_pays_for_unified_plannings_networkx(tmp_path):
+    """unified-planning comes without networkx; its graph functions still work, on real networkx graphs."""
+    root = Path(__file__).resolve().parent.parent / "domains" / "classical" / "blocksworld"
+    code = ("import sys; from tampkit.pddl.engines import import_engines; import_engines(); "
+            "assert 'networkx' not in sys.modules; "
+            "from tampkit.pddl.reader import read_problem; "
+            f"p = read_problem({str(root / 'domain.pddl')!r}, {str(root / 'p01.pddl')!r}); "
+            "assert 'networkx' not in sys.modules; "
+            "from unified_planning.plans import SequentialPlan, ActionInstance, PlanKind; "
+            "A, B = p.object('a'), p.object('b'); "
+            "plan = SequentialPlan([ActionInstance(p.action('pick-up'), [A]), ActionInstance(p.action('stack'), [A, B])]); "
+            "order = plan.convert_to(PlanKind.PARTIAL_ORDER_PLAN, p); "
+            "from unified_planning.model.problem import generate_causal_graph; graph, _ = generate_causal_graph(p); "
+            "import networkx; "
+            "assert type(order._graph) is networkx.DiGraph and type(graph) is networkx.DiGraph; "
+            "assert isinstance(graph, sys.modules['unified_planning.model.problem'].nx.DiGraph); "
+            "assert sys.modules['networkx'] is networkx and len(list(order.all_sequential_plans())) == 1; "
             "print('ok')")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0 and p.stdout.strip() == "ok", p.stderr[-3000:]

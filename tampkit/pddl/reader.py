@@ -18,14 +18,13 @@ def import_unified_planning() -> float:
     """Import unified-planning's reader and engines; the seconds it took (0 once imported).
 
     Process start-up, which solve statistics leave out, and which a size refusal of the scene
-    never waits for. The engines come without ConfigSpace's cost (tampkit.pddl.engines).
+    never waits for. They come without ConfigSpace's or networkx's cost (tampkit.pddl.engines).
     """
     if "unified_planning.engines" in sys.modules and "unified_planning.io" in sys.modules:
         return 0.0
     t0 = time.perf_counter()
     from tampkit.pddl.engines import import_engines
 
-    import unified_planning.io  # noqa: F401
     import_engines()
     return time.perf_counter() - t0
 
