@@ -69,6 +69,20 @@ GENERALISATIONS = tuple(g.value for g in Generalisation)
 DEFAULTS = IDTMP
 
 
+def joint_probability(rejections: list[FeasibilityResult]) -> float | None:
+    """The screens' p(feasible) that every step they rejected in a plan is feasible after all.
+
+    The product over the rejections (the screens' answers taken as independent); None when one
+    of them carries no probability.
+    """
+    joint = 1.0
+    for r in rejections:
+        if r.probability is None:
+            return None
+        joint *= float(r.probability)
+    return joint
+
+
 @dataclass
 class _Failure:
     index: int                     # the failed step
@@ -77,6 +91,8 @@ class _Failure:
     atoms: frozenset[int]          # the symbolic state before the step
     screened: bool = False         # a screen's verdict (learned as a soft constraint)
     trace: list[frozenset[int]] | None = None   # the symbolic state before every step of the plan
+    joint: float | None = None     # a screen's verdict: the product of p(feasible) over every step the
+                                   # screens rejected in the plan (None where a screen gives no probability)
 
 
 @dataclass
@@ -118,6 +134,10 @@ class Idtmp:
             v = s[key]
             if not isinstance(v, int) or isinstance(v, bool) or not 0 <= v <= 1000:
                 raise InputError(f"must be a whole number from 0 to 1000, got {v!r}", source=f"strategy.{key}")
+        for key in ("screen_audit_floor", "screen_suspect"):
+            v = s[key]
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= float(v) <= 1.0:
+                raise InputError(f"must be a number from 0 to 1, got {v!r}", source=f"strategy.{key}")
         for key in ("proof_budget", "tighten_budget"):
             if not isinstance(s[key], int) or isinstance(s[key], bool) or s[key] <= 0:
                 raise InputError(f"must be a positive integer (z3 resource units), got {s[key]!r}",
@@ -188,6 +208,7 @@ class Idtmp:
         self._screens_on = True
         self._screened_here: list[tuple] = []  # (plan, screened failure) since the search reached this horizon
         self._audits = {"confirmed": 0, "falsified": 0, "inconclusive": 0}
+        self._unaudited_horizons = 0           # horizons deepened past on confident screen rejections alone
         self._soft: list[tuple] = []          # what the screens rejected, while it is a soft constraint
         self._soft_keys: set[tuple] = set()
         self._siblings: dict[tuple, list] = {}
@@ -325,6 +346,9 @@ class Idtmp:
         stats.screen_rejections = self._screen_rejections
         stats.screen_audits = sum(self._audits.values())
         stats.screen_falsified = self._audits["falsified"]
+        if self._unaudited_horizons:
+            notes.append(f"the search deepened past {self._unaudited_horizons} horizon(s) on confident screen "
+                         "rejections alone, none audited (strategy.screen_audit_floor)")
         if pipeline is not None:
             for c in pipeline.screens:
                 st = pipeline.stats.get(c.name)
@@ -376,8 +400,7 @@ class Idtmp:
         nor a step an audit has already found the screen right about.
         """
         p = failure.result.probability
-        screen = next((c for c in pipeline.screens if c.name == failure.result.checker), None)
-        beta = float(getattr(screen, "beta", 0.5))
+        beta = self._threshold(pipeline, failure.result.checker)
         index = plan[failure.index].index
         if p is None or p < beta / 2 or index in self._uncertain_confirmed:
             return False
@@ -390,6 +413,44 @@ class Idtmp:
         """The audits have found the screens wrong too often to trust their rejections unchecked."""
         a = self._audits
         return a["falsified"] > 0 and a["confirmed"] < 4 * a["falsified"]
+
+    def _threshold(self, pipeline: FeasibilityPipeline, checker: str) -> float:
+        """The named screen's threshold beta: p(feasible) below it is a rejection (0.5 if it has none)."""
+        screen = next((c for c in pipeline.screens if c.name == checker), None)
+        return float(getattr(screen, "beta", 0.5))
+
+    def suspect_screens(self, pipeline: FeasibilityPipeline) -> list[str]:
+        """The screens that have rejected more than screen_suspect of the queries they answered on this problem.
+
+        A screen that rejects nearly everything is more likely degenerate, or far from its training
+        data, than right (the same test as the warning at the end of a solve, counted so far).
+        """
+        share = float(self.settings["screen_suspect"])
+        out = []
+        for c in pipeline.screens:
+            st = pipeline.stats.get(c.name)
+            answered = st.calls - st.abstained if st is not None else 0
+            if answered > 0 and st.rejected > share * answered:
+                out.append(c.name)
+        return out
+
+    def audit_candidates(self, pipeline: FeasibilityPipeline, screened: list[tuple]) -> list[tuple]:
+        """Which of a horizon's screen rejections ((plan, failure), likeliest first) may be audited.
+
+        A plan is audited to find out whether it is feasible after all; by the screens' own
+        account that is the chance that every step they rejected in it is feasible (joint). A
+        confident rejection, joint below screen_audit_floor x the screen's threshold, is trusted:
+        an audit would mostly confirm it, at the price of a refined plan (a plan whose one
+        rejected step is uncertain, p >= floor x threshold, is audited; one with two such steps
+        mostly is not). Every rejection is a candidate while a screen is suspect (it rejects
+        nearly everything: suspect_screens), once an audit has found a screen wrong on this
+        problem, and with screen_audit_floor 0 (the policy before the floor).
+        """
+        floor = float(self.settings["screen_audit_floor"])
+        if floor <= 0.0 or self._audits["falsified"] > 0 or self.suspect_screens(pipeline):
+            return list(screened)
+        return [(plan, f) for plan, f in screened
+                if f.joint is None or f.joint >= floor * self._threshold(pipeline, f.result.checker)]
 
     def _audit_plan(self, problem: TampProblem, pipeline: FeasibilityPipeline, plan: list[GroundAction],
                     screened: _Failure, cache: dict, stats: SolveStats, deadline: float,
@@ -424,7 +485,7 @@ class Idtmp:
         """At a horizon the screens' verdicts made unsatisfiable: audit the likeliest rejections.
 
         The rejected plans of this horizon with the highest p(feasible) at the rejected step (up
-        to screen_audits) go to the refiner. A feasible one that passes verification is returned
+        to screen_audits, among the uncertain ones: audit_candidates) go to the refiner. A feasible one that passes verification is returned
         ((plan, steps)); if any rejection is falsified, the screens' verdicts are lifted and the
         horizon is searched again (the refiner decides what they rejected); otherwise the search
         deepens with the verdicts kept. Returns () when the search goes on, None at the deadline.
@@ -433,7 +494,10 @@ class Idtmp:
         falsified = False
         if pipeline is not None and self._screens_on:
             here.sort(key=lambda pf: -(pf[1].result.probability or 0.0))
-            for plan, screened in here[: int(self.settings["screen_audits"])]:
+            audited = self.audit_candidates(pipeline, here)
+            if here and not audited:
+                self._unaudited_horizons += 1
+            for plan, screened in audited[: int(self.settings["screen_audits"])]:
                 outcome = self._audit_plan(problem, pipeline, plan, screened, cache, stats, deadline, notes)
                 if outcome is None:
                     return None
@@ -487,8 +551,10 @@ class Idtmp:
                 q = iface.query(a, state)
                 queries.append(q)
                 state = iface.advance(q, state)
-            for i, rejected in pipeline.screen_all(queries):
-                failure = _Failure(i, queries[i], rejected, atoms[i], screened=True, trace=atoms)
+            rejections = pipeline.screen_all(queries)
+            joint = joint_probability([r for _, r in rejections])
+            for i, rejected in rejections:
+                failure = _Failure(i, queries[i], rejected, atoms[i], screened=True, trace=atoms, joint=joint)
                 if (self._key(plan, failure, iface) not in self._readmitted
                         and plan[i].index not in self._refiner_decides):
                     return failure

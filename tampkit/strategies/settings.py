@@ -31,6 +31,8 @@ IDTMP: dict[str, Any] = {
     "recheck_screened": False,
     "screen_audits": 2,
     "screen_distrust": 3,
+    "screen_audit_floor": 0.5,
+    "screen_suspect": 0.9,
     "screen_siblings": True,
 }
 
