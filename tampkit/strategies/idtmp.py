@@ -145,6 +145,7 @@ class Idtmp:
         self.settings = s
         self.seed = seed
         self._stopped = False
+        self._audits = {"confirmed": 0, "falsified": 0, "inconclusive": 0}   # per solve (reset there)
         self._progress: Callable[[dict], Any] | None = None
 
     # -- the hooks a subclass overrides ------------------------------------------------------

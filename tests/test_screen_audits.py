@@ -1,0 +1,119 @@
+"""IDTMP's screen-audit policy: which screen rejections the refiner re-checks before the search deepens.
+
+The policy (Idtmp.audit_candidates, docs/learning.md) is checked on the shipped NFC built on
+Unpack's scene, with rejections as the screen writes them; then on real solves, where the old
+policy (strategy.screen_audit_floor=0) and the default differ.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from conftest import DOMAINS
+from tampkit import api
+from tampkit.core.errors import InputError
+from tampkit.core.feasibility import CheckerContext, FeasibilityResult
+from tampkit.feasibility.learned import nfc_factory
+from tampkit.strategies.idtmp import Idtmp, _Failure, joint_probability
+from tampkit.tamp.pipeline import CheckerStats, FeasibilityPipeline
+from tampkit.world.scene import load_scene
+
+
+@pytest.fixture(scope="module")
+def nfc():
+    screen = nfc_factory(CheckerContext(load_scene(str(DOMAINS / "unpack" / "scene.yaml")), {}, 0))
+    yield screen
+    screen.close()
+
+
+def _pipeline(screen, calls=100, rejected=30, abstained=0):
+    return FeasibilityPipeline([screen], None, stats={screen.name: CheckerStats(calls, rejected, abstained)})
+
+
+def _rejection(*ps, checker="nfc"):
+    """A plan the screen rejected at its first step, with p(feasible) ps at each rejected step."""
+    results = [FeasibilityResult(False, checker, probability=p) for p in ps]
+    return ["plan"], _Failure(0, None, results[0], frozenset(), screened=True, joint=joint_probability(results))
+
+
+def _audited(strategy, pipeline, *rejections):
+    return [f.result.probability for _, f in strategy.audit_candidates(pipeline, list(rejections))]
+
+
+def test_joint_probability_is_the_product_or_unknown():
+    r = [FeasibilityResult(False, "nfc", probability=p) for p in (0.4, 0.3)]
+    assert joint_probability(r) == pytest.approx(0.12)
+    assert joint_probability([*r, FeasibilityResult(False, "plugin")]) is None
+    assert joint_probability([]) == 1.0
+
+
+def test_only_uncertain_rejections_are_audited(nfc):
+    s = Idtmp({}, 0)
+    assert nfc.beta == 0.5 and s.settings["screen_audit_floor"] == 0.5
+    got = _audited(s, _pipeline(nfc), _rejection(0.45), _rejection(0.25), _rejection(0.249), _rejection(0.003),
+                   _rejection(0.4, 0.3))
+    assert got == [0.45, 0.25]              # 0.249 and 0.003 are confident; 0.4 x 0.3 = 0.12 is too
+    # a screen without probabilities gives no confidence to trust: audited
+    plan, unknown = _rejection(0.1)
+    unknown.joint = None
+    assert _audited(s, _pipeline(nfc), (plan, unknown)) == [0.1]
+
+
+def test_the_floor_is_a_fraction_of_the_screens_own_threshold(tmp_path):
+    screen = nfc_factory(CheckerContext(load_scene(str(DOMAINS / "unpack" / "scene.yaml")), {"beta": 0.8}, 0))
+    try:
+        got = _audited(Idtmp({}, 0), _pipeline(screen), _rejection(0.45), _rejection(0.35))
+        assert got == [0.45]                # floor 0.5 x beta 0.8 = 0.4
+    finally:
+        screen.close()
+
+
+def test_a_screen_that_rejects_nearly_everything_is_audited_in_full(nfc):
+    s = Idtmp({}, 0)
+    confident = (_rejection(1e-9), _rejection(0.01))
+    assert _audited(s, _pipeline(nfc, calls=100, rejected=90), *confident) == []       # 90 %: not more than
+    assert s.suspect_screens(_pipeline(nfc, calls=100, rejected=91)) == ["nfc"]
+    assert _audited(s, _pipeline(nfc, calls=100, rejected=91), *confident) == [1e-9, 0.01]
+    # abstentions are not answers: 46 rejections of 50 answered is 92 %
+    assert _audited(s, _pipeline(nfc, calls=100, rejected=46, abstained=50), *confident) == [1e-9, 0.01]
+    # two of two queries rejected is suspect too: little evidence, and an audit is cheap where little was asked
+    assert s.suspect_screens(_pipeline(nfc, calls=2, rejected=2)) == ["nfc"]
+    assert s.suspect_screens(_pipeline(nfc, calls=0, rejected=0)) == []
+    assert Idtmp({"screen_suspect": 1.0}, 0).suspect_screens(_pipeline(nfc, calls=10, rejected=10)) == []
+
+
+def test_once_an_audit_falsified_a_screen_every_rejection_is_audited(nfc):
+    s = Idtmp({}, 0)
+    confident = (_rejection(0.3), _rejection(0.001))
+    assert _audited(s, _pipeline(nfc), *confident) == [0.3]
+    s._audits["confirmed"] = 5
+    assert _audited(s, _pipeline(nfc), *confident) == [0.3]           # confirmations earn no audits
+    s._audits["falsified"] = 1
+    assert _audited(s, _pipeline(nfc), *confident) == [0.3, 0.001]
+
+
+def test_floor_zero_is_the_policy_before_the_floor(nfc):
+    got = _audited(Idtmp({"screen_audit_floor": 0}, 0), _pipeline(nfc), _rejection(0.3), _rejection(1e-6),
+                   _rejection(0.2, 0.1))
+    assert got == [0.3, 1e-6, 0.2]
+
+
+@pytest.mark.parametrize("key,value", [("screen_audit_floor", 1.5), ("screen_audit_floor", -0.1),
+                                       ("screen_audit_floor", True), ("screen_suspect", "high")])
+def test_bad_audit_settings_name_the_key(key, value):
+    with pytest.raises(InputError) as e:
+        Idtmp({key: value}, 0)
+    assert f"strategy.{key}" in str(e.value)
+
+
+def test_a_confident_screen_is_not_audited_where_it_is_right():
+    # Unpack at 0.1 m: the screen rejects the 2-action plan (green, hemmed in, picked where it stands)
+    # with p(feasible) about 0.003; the refiner confirmed that rejection under the old policy
+    problem = api.load_problem("unpack", resolution=0.1, seed=0)
+    new = api.solve(problem, checkers=["nfc", "motion"], seed=0)
+    old = api.solve(problem, checkers=["nfc", "motion"], settings={"screen_audit_floor": 0}, seed=0)
+    assert new.solved and old.solved and len(new.steps) == len(old.steps) == 6
+    assert old.stats.screen_audits >= 1 and old.stats.screen_falsified == 0
+    assert new.stats.screen_audits == 0
+    assert new.stats.plans_refined < old.stats.plans_refined
+    assert any("none audited" in n and "screen_audit_floor" in n for n in new.notes)
