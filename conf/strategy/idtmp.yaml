@@ -20,9 +20,10 @@ upper_bound_planner: fast-downward  # fast-downward (LAMA, first plan) | fast-do
 recheck_screened: false             # true: before a longer plan is tried, re-admit what the screens
                                     # rejected at this horizon (shortest plans, more motion calls)
 screen_audits: 2                    # before the search deepens past a horizon that the screens' verdicts
-                                    # made unsatisfiable, the refiner re-checks this many of their
-                                    # rejections there (likeliest first); one found feasible re-admits them
-                                    # all at that horizon. 0: trust the screens until the last horizon
+                                    # made unsatisfiable, the refiner re-checks up to this many of their
+                                    # uncertain rejections there (screen_audit_floor; likeliest first);
+                                    # one found feasible re-admits them all at that horizon. 0: trust the
+                                    # screens until the last horizon
 screen_audit_floor: 0.5             # a horizon's screen rejection is audited only when uncertain: the
                                     # screens' p(feasible) that all the plan's rejected steps are feasible
                                     # (their product) at least this x the screen's threshold beta; every
