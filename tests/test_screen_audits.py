@@ -18,6 +18,8 @@ from tampkit.strategies.idtmp import Idtmp, _Failure, joint_probability
 from tampkit.tamp.pipeline import CheckerStats, FeasibilityPipeline
 from tampkit.world.scene import load_scene
 
+STATE = {"generalisation": "state"}
+
 
 @pytest.fixture(scope="module")
 def nfc():
@@ -48,7 +50,7 @@ def test_joint_probability_is_the_product_or_unknown():
 
 
 def test_only_uncertain_rejections_are_audited(nfc):
-    s = Idtmp({}, 0)
+    s = Idtmp(STATE, 0)
     assert nfc.beta == 0.5 and s.settings["screen_audit_floor"] == 0.5
     got = _audited(s, _pipeline(nfc), _rejection(0.45), _rejection(0.25), _rejection(0.249), _rejection(0.003),
                    _rejection(0.4, 0.3))
@@ -62,14 +64,14 @@ def test_only_uncertain_rejections_are_audited(nfc):
 def test_the_floor_is_a_fraction_of_the_screens_own_threshold(tmp_path):
     screen = nfc_factory(CheckerContext(load_scene(str(DOMAINS / "unpack" / "scene.yaml")), {"beta": 0.8}, 0))
     try:
-        got = _audited(Idtmp({}, 0), _pipeline(screen), _rejection(0.45), _rejection(0.35))
+        got = _audited(Idtmp(STATE, 0), _pipeline(screen), _rejection(0.45), _rejection(0.35))
         assert got == [0.45]                # floor 0.5 x beta 0.8 = 0.4
     finally:
         screen.close()
 
 
 def test_a_screen_that_rejects_nearly_everything_is_audited_in_full(nfc):
-    s = Idtmp({}, 0)
+    s = Idtmp(STATE, 0)
     confident = (_rejection(1e-9), _rejection(0.01))
     assert _audited(s, _pipeline(nfc, calls=100, rejected=90), *confident) == []       # 90 %: not more than
     assert s.suspect_screens(_pipeline(nfc, calls=100, rejected=91)) == ["nfc"]
@@ -79,11 +81,11 @@ def test_a_screen_that_rejects_nearly_everything_is_audited_in_full(nfc):
     # two of two queries rejected is suspect too: little evidence, and an audit is cheap where little was asked
     assert s.suspect_screens(_pipeline(nfc, calls=2, rejected=2)) == ["nfc"]
     assert s.suspect_screens(_pipeline(nfc, calls=0, rejected=0)) == []
-    assert Idtmp({"screen_suspect": 1.0}, 0).suspect_screens(_pipeline(nfc, calls=10, rejected=10)) == []
+    assert Idtmp({**STATE, "screen_suspect": 1.0}, 0).suspect_screens(_pipeline(nfc, calls=10, rejected=10)) == []
 
 
 def test_once_an_audit_falsified_a_screen_every_rejection_is_audited(nfc):
-    s = Idtmp({}, 0)
+    s = Idtmp(STATE, 0)
     confident = (_rejection(0.3), _rejection(0.001))
     assert _audited(s, _pipeline(nfc), *confident) == [0.3]
     s._audits["confirmed"] = 5
@@ -92,8 +94,14 @@ def test_once_an_audit_falsified_a_screen_every_rejection_is_audited(nfc):
     assert _audited(s, _pipeline(nfc), *confident) == [0.3, 0.001]
 
 
+def test_under_relevant_every_rejection_stays_a_candidate(nfc):
+    # a confirmed audit there teaches the refiner's lesson by cause, wider than the screen's premise
+    got = _audited(Idtmp({"generalisation": "relevant"}, 0), _pipeline(nfc), _rejection(0.3), _rejection(1e-6))
+    assert got == [0.3, 1e-6]
+
+
 def test_floor_zero_is_the_policy_before_the_floor(nfc):
-    got = _audited(Idtmp({"screen_audit_floor": 0}, 0), _pipeline(nfc), _rejection(0.3), _rejection(1e-6),
+    got = _audited(Idtmp({**STATE, "screen_audit_floor": 0}, 0), _pipeline(nfc), _rejection(0.3), _rejection(1e-6),
                    _rejection(0.2, 0.1))
     assert got == [0.3, 1e-6, 0.2]
 
@@ -102,18 +110,24 @@ def test_floor_zero_is_the_policy_before_the_floor(nfc):
                                        ("screen_audit_floor", True), ("screen_suspect", "high")])
 def test_bad_audit_settings_name_the_key(key, value):
     with pytest.raises(InputError) as e:
-        Idtmp({key: value}, 0)
+        Idtmp({**STATE, key: value}, 0)
     assert f"strategy.{key}" in str(e.value)
 
 
 def test_a_confident_screen_is_not_audited_where_it_is_right():
-    # Unpack at 0.1 m: the screen rejects the 2-action plan (green, hemmed in, picked where it stands)
-    # with p(feasible) about 0.003; the refiner confirmed that rejection under the old policy
+    # Unpack at 0.1 m under `state`: the screen rejects the 2-action plan (green, hemmed in, picked
+    # where it stands) with p(feasible) about 0.003, which the refiner confirms under the old policy
     problem = api.load_problem("unpack", resolution=0.1, seed=0)
-    new = api.solve(problem, checkers=["nfc", "motion"], seed=0)
-    old = api.solve(problem, checkers=["nfc", "motion"], settings={"screen_audit_floor": 0}, seed=0)
+    new = api.solve(problem, checkers=["nfc", "motion"], settings=STATE, seed=0)
+    old = api.solve(problem, checkers=["nfc", "motion"], settings={**STATE, "screen_audit_floor": 0}, seed=0)
     assert new.solved and old.solved and len(new.steps) == len(old.steps) == 6
-    assert old.stats.screen_audits >= 1 and old.stats.screen_falsified == 0
-    assert new.stats.screen_audits == 0
+    assert old.stats.screen_falsified == new.stats.screen_falsified == 0
+    assert new.stats.screen_audits < old.stats.screen_audits
     assert new.stats.plans_refined < old.stats.plans_refined
     assert any("none audited" in n and "screen_audit_floor" in n for n in new.notes)
+    assert not any("none audited" in n for n in old.notes)
+    # under `relevant` the default is the policy before the floor
+    rel = [api.solve(problem, checkers=["nfc", "motion"], settings={"screen_audit_floor": f}, seed=0)
+           for f in (0.5, 0.0)]
+    assert [r.stats.screen_audits for r in rel] == [rel[1].stats.screen_audits] * 2 and rel[1].stats.screen_audits > 0
+    assert rel[0].stats.plans_refined == rel[1].stats.plans_refined

@@ -446,9 +446,15 @@ class Idtmp:
         mostly is not). Every rejection is a candidate while a screen is suspect (it rejects
         nearly everything: suspect_screens), once an audit has found a screen wrong on this
         problem, and with screen_audit_floor 0 (the policy before the floor).
+
+        Under `relevant` generalisation every rejection stays a candidate: there an audit also
+        buys the refiner's lesson by cause (hitting sets of blockers, a departure, an occupied
+        target), which can reach far wider than the screen's premise (the target and every body
+        in its window); under `state` and `plan` the two lessons are the same constraint.
         """
         floor = float(self.settings["screen_audit_floor"])
-        if floor <= 0.0 or self._audits["falsified"] > 0 or self.suspect_screens(pipeline):
+        if (floor <= 0.0 or self.settings["generalisation"] == Generalisation.relevant.value
+                or self._audits["falsified"] > 0 or self.suspect_screens(pipeline)):
             return list(screened)
         return [(plan, f) for plan, f in screened
                 if f.joint is None or f.joint >= floor * self._threshold(pipeline, f.result.checker)]
