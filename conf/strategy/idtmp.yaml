@@ -24,11 +24,13 @@ screen_audits: 2                    # before the search deepens past a horizon t
                                     # uncertain rejections there (screen_audit_floor; likeliest first);
                                     # one found feasible re-admits them all at that horizon. 0: trust the
                                     # screens until the last horizon
-screen_audit_floor: 0.5             # a horizon's screen rejection is audited only when uncertain: the
-                                    # screens' p(feasible) that all the plan's rejected steps are feasible
-                                    # (their product) at least this x the screen's threshold beta; every
-                                    # one while a screen is suspect (screen_suspect) or once an audit found
-                                    # a screen wrong on the problem. 0: audit any (the policy before)
+screen_audit_floor: 0.5             # under state and plan generalisation, a horizon's screen rejection is
+                                    # audited only when uncertain: the screens' p(feasible) that all the
+                                    # plan's rejected steps are feasible (their product) at least this x the
+                                    # screen's threshold beta; every one while a screen is suspect
+                                    # (screen_suspect) or once an audit found a screen wrong on the problem.
+                                    # Under relevant, any (an audit teaches the refiner's lesson by cause,
+                                    # wider than the screen's). 0: audit any (the policy before)
 screen_suspect: 0.9                 # a screen that has rejected more than this share of the queries it
                                     # answered on the problem is suspect: its confident rejections are audited
 screen_distrust: 3                  # switch the screens off once this many audited rejections were found
