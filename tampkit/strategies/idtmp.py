@@ -23,8 +23,9 @@
         a plan whose every step is feasible is verified (unified-planning's validator and a dense
             geometric replay) and returned
     before the search deepens past a horizon that the soft constraints made unsatisfiable, the
-    refiner audits the likeliest screen rejections of that horizon: one found feasible re-admits
-    them all and the horizon is searched again; a screen found wrong as often as right (and at
+    refiner audits the likeliest screen rejections of that horizon (under state and plan
+    generalisation only uncertain ones, unless the screens reject nearly everything or were
+    found wrong already): one found feasible re-admits them all and the horizon is searched again; a screen found wrong as often as right (and at
     least screen_distrust times) is switched off
     when the last horizon is exhausted, the soft constraints (the screens' verdicts) are lifted
     first: the actions the screens rejected are re-admitted, the refiner alone decides them from
@@ -441,9 +442,8 @@ class Idtmp:
         A plan is audited to find out whether it is feasible after all; by the screens' own
         account that is the chance that every step they rejected in it is feasible (joint). A
         confident rejection, joint below screen_audit_floor x the screen's threshold, is trusted:
-        an audit would mostly confirm it, at the price of a refined plan (a plan whose one
-        rejected step is uncertain, p >= floor x threshold, is audited; one with two such steps
-        mostly is not). Every rejection is a candidate while a screen is suspect (it rejects
+        an audit would almost always confirm it, at the price of a refined plan (at threshold 0.5
+        and floor 0.5: one rejected step at p 0.3 is audited, two at 0.4 and 0.3 are not). Every rejection is a candidate while a screen is suspect (it rejects
         nearly everything: suspect_screens), once an audit has found a screen wrong on this
         problem, and with screen_audit_floor 0 (the policy before the floor).
 
@@ -492,8 +492,8 @@ class Idtmp:
         """At a horizon the screens' verdicts made unsatisfiable: audit the likeliest rejections.
 
         The rejected plans of this horizon with the highest p(feasible) at the rejected step (up
-        to screen_audits, among the uncertain ones: audit_candidates) go to the refiner. A feasible one that passes verification is returned
-        ((plan, steps)); if any rejection is falsified, the screens' verdicts are lifted and the
+        to screen_audits, among audit_candidates) go to the refiner. A feasible one that passes
+        verification is returned ((plan, steps)); if any rejection is falsified, the screens' verdicts are lifted and the
         horizon is searched again (the refiner decides what they rejected); otherwise the search
         deepens with the verdicts kept. Returns () when the search goes on, None at the deadline.
         """
