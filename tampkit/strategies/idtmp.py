@@ -23,8 +23,9 @@
         a plan whose every step is feasible is verified (unified-planning's validator and a dense
             geometric replay) and returned
     before the search deepens past a horizon that the soft constraints made unsatisfiable, the
-    refiner audits the likeliest screen rejections of that horizon: one found feasible re-admits
-    them all and the horizon is searched again; a screen found wrong as often as right (and at
+    refiner audits the likeliest screen rejections of that horizon (under state and plan
+    generalisation only uncertain ones, unless the screens reject nearly everything or were
+    found wrong already): one found feasible re-admits them all and the horizon is searched again; a screen found wrong as often as right (and at
     least screen_distrust times) is switched off
     when the last horizon is exhausted, the soft constraints (the screens' verdicts) are lifted
     first: the actions the screens rejected are re-admitted, the refiner alone decides them from
@@ -69,6 +70,20 @@ GENERALISATIONS = tuple(g.value for g in Generalisation)
 DEFAULTS = defaults_of(IdtmpSettings)   # deprecated: IdtmpSettings holds the defaults (kept for older plugins)
 
 
+def joint_probability(rejections: list[FeasibilityResult]) -> float | None:
+    """The screens' p(feasible) that every step they rejected in a plan is feasible after all.
+
+    The product over the rejections (the screens' answers taken as independent); None when one
+    of them carries no probability.
+    """
+    joint = 1.0
+    for r in rejections:
+        if r.probability is None:
+            return None
+        joint *= float(r.probability)
+    return joint
+
+
 @dataclass
 class _Failure:
     index: int                     # the failed step
@@ -77,6 +92,8 @@ class _Failure:
     atoms: frozenset[int]          # the symbolic state before the step
     screened: bool = False         # a screen's verdict (learned as a soft constraint)
     trace: list[frozenset[int]] | None = None   # the symbolic state before every step of the plan
+    joint: float | None = None     # a screen's verdict: the product of p(feasible) over every step the
+                                   # screens rejected in the plan (None where a screen gives no probability)
 
 
 @dataclass
@@ -104,6 +121,7 @@ class Idtmp:
         self.settings = s
         self.seed = seed
         self._stopped = False
+        self._audits = {"confirmed": 0, "falsified": 0, "inconclusive": 0}   # per solve (reset there)
         self._progress: Callable[[dict], Any] | None = None
 
     # -- the hooks a subclass overrides ------------------------------------------------------
@@ -167,6 +185,7 @@ class Idtmp:
         self._screens_on = True
         self._screened_here: list[tuple] = []  # (plan, screened failure) since the search reached this horizon
         self._audits = {"confirmed": 0, "falsified": 0, "inconclusive": 0}
+        self._unaudited_horizons = 0           # horizons deepened past on confident screen rejections alone
         self._soft: list[tuple] = []          # what the screens rejected, while it is a soft constraint
         self._soft_keys: set[tuple] = set()
         self._siblings: dict[tuple, list] = {}
@@ -304,6 +323,9 @@ class Idtmp:
         stats.screen_rejections = self._screen_rejections
         stats.screen_audits = sum(self._audits.values())
         stats.screen_falsified = self._audits["falsified"]
+        if self._unaudited_horizons:
+            notes.append(f"the search deepened past {self._unaudited_horizons} horizon(s) on confident screen "
+                         "rejections alone, none audited (strategy.screen_audit_floor)")
         if pipeline is not None:
             for c in pipeline.screens:
                 st = pipeline.stats.get(c.name)
@@ -355,8 +377,7 @@ class Idtmp:
         nor a step an audit has already found the screen right about.
         """
         p = failure.result.probability
-        screen = next((c for c in pipeline.screens if c.name == failure.result.checker), None)
-        beta = float(getattr(screen, "beta", 0.5))
+        beta = self._threshold(pipeline, failure.result.checker)
         index = plan[failure.index].index
         if p is None or p < beta / 2 or index in self._uncertain_confirmed:
             return False
@@ -369,6 +390,49 @@ class Idtmp:
         """The audits have found the screens wrong too often to trust their rejections unchecked."""
         a = self._audits
         return a["falsified"] > 0 and a["confirmed"] < 4 * a["falsified"]
+
+    def _threshold(self, pipeline: FeasibilityPipeline, checker: str) -> float:
+        """The named screen's threshold beta: p(feasible) below it is a rejection (0.5 if it has none)."""
+        screen = next((c for c in pipeline.screens if c.name == checker), None)
+        return float(getattr(screen, "beta", 0.5))
+
+    def suspect_screens(self, pipeline: FeasibilityPipeline) -> list[str]:
+        """The screens that have rejected more than screen_suspect of the queries they answered on this problem.
+
+        A screen that rejects nearly everything is more likely degenerate, or far from its training
+        data, than right (the same test as the warning at the end of a solve, counted so far).
+        """
+        share = float(self.settings.screen_suspect)
+        out = []
+        for c in pipeline.screens:
+            st = pipeline.stats.get(c.name)
+            answered = st.calls - st.abstained if st is not None else 0
+            if answered > 0 and st.rejected > share * answered:
+                out.append(c.name)
+        return out
+
+    def audit_candidates(self, pipeline: FeasibilityPipeline, screened: list[tuple]) -> list[tuple]:
+        """Which of a horizon's screen rejections ((plan, failure), likeliest first) may be audited.
+
+        A plan is audited to find out whether it is feasible after all; by the screens' own
+        account that is the chance that every step they rejected in it is feasible (joint). A
+        confident rejection, joint below screen_audit_floor x the screen's threshold, is trusted:
+        an audit would almost always confirm it, at the price of a refined plan (at threshold 0.5
+        and floor 0.5: one rejected step at p 0.3 is audited, two at 0.4 and 0.3 are not). Every rejection is a candidate while a screen is suspect (it rejects
+        nearly everything: suspect_screens), once an audit has found a screen wrong on this
+        problem, and with screen_audit_floor 0 (the policy before the floor).
+
+        Under `relevant` generalisation every rejection stays a candidate: there an audit also
+        buys the refiner's lesson by cause (hitting sets of blockers, a departure, an occupied
+        target), which can reach far wider than the screen's premise (the target and every body
+        in its window); under `state` and `plan` the two lessons are the same constraint.
+        """
+        floor = float(self.settings.screen_audit_floor)
+        if (floor <= 0.0 or self.settings.generalisation == Generalisation.relevant.value
+                or self._audits["falsified"] > 0 or self.suspect_screens(pipeline)):
+            return list(screened)
+        return [(plan, f) for plan, f in screened
+                if f.joint is None or f.joint >= floor * self._threshold(pipeline, f.result.checker)]
 
     def _audit_plan(self, problem: TampProblem, pipeline: FeasibilityPipeline, plan: list[GroundAction],
                     screened: _Failure, cache: dict, stats: SolveStats, deadline: float,
@@ -403,8 +467,8 @@ class Idtmp:
         """At a horizon the screens' verdicts made unsatisfiable: audit the likeliest rejections.
 
         The rejected plans of this horizon with the highest p(feasible) at the rejected step (up
-        to screen_audits) go to the refiner. A feasible one that passes verification is returned
-        ((plan, steps)); if any rejection is falsified, the screens' verdicts are lifted and the
+        to screen_audits, among audit_candidates) go to the refiner. A feasible one that passes
+        verification is returned ((plan, steps)); if any rejection is falsified, the screens' verdicts are lifted and the
         horizon is searched again (the refiner decides what they rejected); otherwise the search
         deepens with the verdicts kept. Returns () when the search goes on, None at the deadline.
         """
@@ -412,7 +476,10 @@ class Idtmp:
         falsified = False
         if pipeline is not None and self._screens_on:
             here.sort(key=lambda pf: -(pf[1].result.probability or 0.0))
-            for plan, screened in here[: int(self.settings.screen_audits)]:
+            audited = self.audit_candidates(pipeline, here)
+            if here and not audited:
+                self._unaudited_horizons += 1
+            for plan, screened in audited[: int(self.settings.screen_audits)]:
                 outcome = self._audit_plan(problem, pipeline, plan, screened, cache, stats, deadline, notes)
                 if outcome is None:
                     return None
@@ -466,8 +533,10 @@ class Idtmp:
                 q = iface.query(a, state)
                 queries.append(q)
                 state = iface.advance(q, state)
-            for i, rejected in pipeline.screen_all(queries):
-                failure = _Failure(i, queries[i], rejected, atoms[i], screened=True, trace=atoms)
+            rejections = pipeline.screen_all(queries)
+            joint = joint_probability([r for _, r in rejections])
+            for i, rejected in rejections:
+                failure = _Failure(i, queries[i], rejected, atoms[i], screened=True, trace=atoms, joint=joint)
                 if (self._key(plan, failure, iface) not in self._readmitted
                         and plan[i].index not in self._refiner_decides):
                     return failure

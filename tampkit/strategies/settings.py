@@ -62,9 +62,19 @@ class IdtmpSettings:
     recheck_screened: bool = False      # true: before a longer plan is tried, re-admit what the screens
                                         # rejected at this horizon (shortest plans, more motion calls)
     screen_audits: int = 2              # before the search deepens past a horizon that the screens' verdicts
-                                        # made unsatisfiable, the refiner re-checks this many of their
-                                        # rejections there (likeliest first); one found feasible re-admits them
-                                        # all at that horizon. 0: trust the screens until the last horizon
+                                        # made unsatisfiable, the refiner re-checks up to this many of their
+                                        # uncertain rejections there (screen_audit_floor; likeliest first); one
+                                        # found feasible re-admits them all at that horizon. 0: trust the
+                                        # screens until the last horizon
+    screen_audit_floor: float = 0.5     # under state and plan generalisation, a horizon's screen rejection is
+                                        # audited only when uncertain: the screens' p(feasible) that all the
+                                        # plan's rejected steps are feasible (their product) at least this x the
+                                        # screen's threshold beta; every one while a screen is suspect
+                                        # (screen_suspect) or once an audit found a screen wrong on the problem.
+                                        # Under relevant, any (an audit teaches the refiner's lesson by cause,
+                                        # wider than the screen's). 0: audit any (the policy before)
+    screen_suspect: float = 0.9         # a screen that has rejected more than this share of the queries it
+                                        # answered on the problem is suspect: its confident rejections are audited
     screen_distrust: int = 3            # switch the screens off once this many audited rejections were found
                                         # feasible and they are at least as many as the confirmed ones (0: never)
     screen_siblings: bool = True        # a screen's rejection also learns the sibling queries it rejects in the
@@ -78,6 +88,10 @@ class IdtmpSettings:
         _choice(self.upper_bound_planner, PLANNERS, "upper_bound_planner")
         for key in ("screen_audits", "screen_distrust"):
             _whole(getattr(self, key), 0, 1000, key)
+        for key in ("screen_audit_floor", "screen_suspect"):
+            value = getattr(self, key)
+            if not 0.0 <= value <= 1.0:
+                raise InputError(f"must be a number from 0 to 1, got {value!r}", source=key)
         for key in ("proof_budget", "tighten_budget"):
             _whole(getattr(self, key), 1, None, key, "a whole number of z3 resource units")
 
@@ -97,6 +111,8 @@ class ReplanSettings:
     screen_audits: ClassVar[int] = IdtmpSettings.screen_audits
     screen_distrust: ClassVar[int] = IdtmpSettings.screen_distrust
     screen_siblings: ClassVar[bool] = IdtmpSettings.screen_siblings
+    screen_audit_floor: ClassVar[float] = IdtmpSettings.screen_audit_floor
+    screen_suspect: ClassVar[float] = IdtmpSettings.screen_suspect
 
     def __post_init__(self) -> None:
         if self.generalisation == Generalisation.plan:
