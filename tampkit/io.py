@@ -1,4 +1,4 @@
-"""Atomic file writing: write to a temporary name beside the target, then rename."""
+"""Atomic file writing: write to a temporary name beside the target, then rename (figures too)."""
 
 from __future__ import annotations
 
@@ -76,3 +76,23 @@ def read_json(path: str | Path, what: str = "file"):
         raise InputError(f"not UTF-8 text (byte {exc.start}: {exc.reason})", source=src) from None
     except OSError as exc:
         raise InputError(f"cannot read the {what} ({exc.strerror or exc})", source=src) from None
+
+
+def pyplot():
+    """matplotlib's pyplot on the Agg backend (no display), imported on first use."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_png(fig, path: str | Path, dpi: int = 110) -> Path:
+    """Write a matplotlib figure as a PNG atomically and close it; returns path."""
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    pyplot().close(fig)
+    return write_atomic(path, buf.getvalue())

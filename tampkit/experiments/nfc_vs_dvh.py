@@ -37,6 +37,7 @@ from omegaconf import OmegaConf
 from tampkit.config import plain
 from tampkit.core.errors import InputError
 from tampkit.experiments import RunContext
+from tampkit.experiments.report import read_results
 from tampkit.io import write_atomic
 
 MODELS = ("nfc", "dvh", "dvh_wide")
@@ -589,9 +590,9 @@ def figure(rows: list[dict], run_dir: Path, path: Path) -> Path:
     """ROC curves on the held-out set, the error rates, and the costs relative to the NFC beside the paper's."""
     from tampkit.experiments.reference import PAPER_TABLE_I
     from tampkit.feasibility.evaluation import roc_auc, roc_points
-    from tampkit.feasibility.plots import _pyplot, _save
+    from tampkit.io import pyplot, save_png
 
-    plt = _pyplot()
+    plt = pyplot()
     ok = [r for r in rows if r["status"] == "ok"]
     fig, ax = plt.subplots(1, 3, figsize=(16, 4.8))
     for r in ok:
@@ -654,18 +655,13 @@ def figure(rows: list[dict], run_dir: Path, path: Path) -> Path:
         ax[2].set_axis_off()
     fig.suptitle("nfc_vs_dvh: Table I measured", fontsize=11)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def rebuild(run_dir: str | Path) -> list[Path]:
     """Write summary.md and nfc_vs_dvh.png from run_dir's results.csv and held-out predictions."""
     run_dir = Path(run_dir)
-    results = run_dir / "results.csv"
-    if not results.is_file():
-        raise InputError("no results.csv here", source=str(run_dir))
-    rows = read_rows(results)
-    if not rows:
-        raise InputError("results.csv has no rows", source=str(results))
+    rows = read_results(run_dir, read_rows)
     written = [write_atomic(run_dir / "summary.md", summary_markdown(rows, run_dir))]
     written.append(figure(rows, run_dir, run_dir / "nfc_vs_dvh.png"))
     return written

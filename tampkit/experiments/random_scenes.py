@@ -200,7 +200,7 @@ def write_pack(scene: RandomScene, folder: str | Path) -> Path:
 
 def plot_scenes(packs: list[Path], path: Path, columns: int = 5, size: tuple[int, int] = (320, 240)) -> Path:
     """A grid of renders (pybullet's TinyRenderer, no display) of the scenes in packs, like the paper's Fig. 6."""
-    from tampkit.experiments.report import pyplot, save_png
+    from tampkit.io import pyplot, save_png
     from tampkit.world.replay import render_still, scene_document
     from tampkit.world.scene import load_scene
 

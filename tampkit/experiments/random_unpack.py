@@ -29,7 +29,8 @@ from tampkit.core.errors import InputError, TampkitError
 from tampkit.experiments import RunContext
 from tampkit.experiments.parts import my_share, part_of
 from tampkit.experiments.random_scenes import generate, ranges_from, write_pack
-from tampkit.experiments.report import median, pyplot, read_results, save_png
+from tampkit.experiments.report import median, read_results
+from tampkit.io import pyplot, save_png
 from tampkit.experiments.sweep import check_variants, quick_variants
 from tampkit.experiments.results import result_row, write_rows
 from tampkit.io import write_atomic, write_json

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from tampkit.core.errors import InputError
 from tampkit.experiments.reference import AUTHORS_CODE_HERE, authors_here
-from tampkit.io import write_atomic
+from tampkit.io import pyplot, save_png, write_atomic
 
 COLUMNS = [("solver_calls", "solver calls", "{:.1f}"), ("motion_calls", "motion calls", "{:.1f}"),
            ("plans_refined", "refined", "{:.1f}"), ("task_time", "task s", "{:.2f}"),
@@ -121,29 +121,11 @@ def plot_sweep(rows: list[dict], path: Path, title: str) -> Path:
     return save_png(fig, path)
 
 
-def pyplot():
-    """matplotlib's pyplot on the Agg backend (no display)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def save_png(fig, path: Path, dpi: int = 110) -> Path:
-    """Write fig as a PNG atomically and close it; returns path."""
-    import io
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    pyplot().close(fig)
-    return write_atomic(path, buf.getvalue())
-
-
-def read_results(run_dir: Path) -> list[dict]:
-    """The rows of run_dir/results.csv; InputError when there is none or it has no rows."""
-    from tampkit.experiments.results import read_rows
+def read_results(run_dir: Path, read_rows=None) -> list[dict]:
+    """The rows of run_dir/results.csv (read by read_rows, default the solve experiments' reader);
+    InputError when there is none or it has no rows."""
+    if read_rows is None:
+        from tampkit.experiments.results import read_rows
 
     results = run_dir / "results.csv"
     if not results.is_file():

@@ -25,7 +25,8 @@ from tampkit.config import plain
 from tampkit.core.errors import InputError
 from tampkit.experiments import RunContext
 from tampkit.experiments.parts import my_share, part_of
-from tampkit.experiments.report import median, pyplot, read_results, save_png
+from tampkit.experiments.report import median, read_results
+from tampkit.io import pyplot, save_png
 from tampkit.experiments.results import result_row, write_rows
 from tampkit.io import read_json, write_atomic, write_json
 

@@ -113,9 +113,9 @@ def roc_points(scores: np.ndarray, labels: np.ndarray) -> tuple[np.ndarray, np.n
 
 def evaluation_figure(probs: np.ndarray, labels: np.ndarray, title: str, path: str | Path) -> Path:
     """ROC curves per direction and the rates swept over the threshold, as PNG."""
-    from tampkit.feasibility.plots import _pyplot, _save
+    from tampkit.io import pyplot, save_png
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(1, 2, figsize=(12, 4.6))
     for k, d in enumerate(DIRECTIONS):
         fpr, tpr = roc_points(probs[:, k], labels[:, k])
@@ -139,14 +139,14 @@ def evaluation_figure(probs: np.ndarray, labels: np.ndarray, title: str, path: s
     ax[1].legend(fontsize=8)
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def training_figure(history: list[dict], title: str, path: str | Path) -> Path:
     """Training curves: losses and validation rates per epoch, as PNG."""
-    from tampkit.feasibility.plots import _pyplot, _save
+    from tampkit.io import pyplot, save_png
 
-    plt = _pyplot()
+    plt = pyplot()
     ep = [h["epoch"] for h in history]
     fig, ax = plt.subplots(1, 2, figsize=(12, 4.2))
     ax[0].plot(ep, [h["train_loss"] for h in history], label="train")
@@ -164,4 +164,4 @@ def training_figure(history: list[dict], title: str, path: str | Path) -> Path:
     ax[1].legend()
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)

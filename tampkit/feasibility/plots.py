@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import numpy as np
@@ -10,32 +9,16 @@ import numpy as np
 from tampkit.feasibility import images
 from tampkit.feasibility.labels import FAILURE_TEXT, FAILURES
 from tampkit.feasibility.sampler import ROLES, SUPPORT, TARGET
-from tampkit.io import write_atomic
+from tampkit.io import pyplot, save_png
 from tampkit.world.scene import DIRECTIONS
 
 _FAILURE_COLORS = ["#2ca02c", "#bbbbbb", "#7f7f7f", "#d62728", "#ff7f0e", "#9467bd", "#8c564b", "#1f77b4"]
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, path: str | Path) -> Path:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    _pyplot().close(fig)
-    return write_atomic(path, buf.getvalue())
-
-
 def sample_figure(boxes: np.ndarray, roles: np.ndarray, feasible, failure, base, title: str,
                   path: str | Path) -> Path:
     """A sample's NFC image (both channels), its desktop image, a map of the scene and its labels, as PNG."""
-    plt = _pyplot()
+    plt = pyplot()
     obj = images.render(boxes, roles, images.OBJECT_IMAGE)
     desk = images.render(boxes, roles, images.DESK_IMAGE)
     feat = images.features(boxes, roles, base)
@@ -61,7 +44,7 @@ def sample_figure(boxes: np.ndarray, roles: np.ndarray, feasible, failure, base,
                family="monospace")
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def _extent(boxes, roles, spec: images.ImageSpec) -> list[float]:
@@ -98,7 +81,7 @@ def label_mix_figure(manifest: dict, path: str | Path) -> Path:
     """Per direction: feasible share beside the paper's, and the failure kinds stacked, as PNG."""
     from tampkit.feasibility.dataset import PAPER_FEASIBLE
 
-    plt = _pyplot()
+    plt = pyplot()
     n = max(int(manifest["size"]), 1)
     counts = manifest["failures"]["counts"]
     fig, ax = plt.subplots(1, 2, figsize=(12, 4.2))
@@ -119,4 +102,4 @@ def label_mix_figure(manifest: dict, path: str | Path) -> Path:
     ax[1].set_title("why labels are infeasible")
     ax[1].legend(fontsize=8, loc="center left", bbox_to_anchor=(1.0, 0.5))
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
