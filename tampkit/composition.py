@@ -20,7 +20,7 @@ from __future__ import annotations
 import re
 from typing import Any, Callable
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, OmegaConf, open_dict
 
 __all__ = ["compose_plain", "parse_value"]
 
@@ -102,7 +102,7 @@ def compose_plain(primary: DictConfig, overrides: list[str], node: Callable[[str
         if option is None:
             if name == "_self_":
                 own = primary.copy()
-                with _open(own):
+                with open_dict(own):
                     own.pop("defaults", None)
                     own.pop("hydra", None)
                 cfg.merge_with(own)
@@ -124,15 +124,3 @@ def compose_plain(primary: DictConfig, overrides: list[str], node: Callable[[str
         OmegaConf.update(cfg, key, value, merge=True)
     return cfg
 
-
-class _open:
-    """The struct flag off for a block (a copy of the primary config may carry it)."""
-
-    def __init__(self, cfg: DictConfig) -> None:
-        self.cfg, self.was = cfg, OmegaConf.is_struct(cfg)
-
-    def __enter__(self) -> None:
-        OmegaConf.set_struct(self.cfg, False)
-
-    def __exit__(self, *exc) -> None:
-        OmegaConf.set_struct(self.cfg, self.was)

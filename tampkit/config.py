@@ -180,11 +180,17 @@ SHORTCUTS = ("generalisation", "max_horizon")
 EXPERIMENT_SECTIONS: Dict[str, type] = {"dataset": DatasetConfig, "train": TrainConfig}
 
 
-def _has_yaml(group: str, name: str) -> bool:
+def _conf_file(*parts: str):
+    """A file of conf/ (the tampkit.conf package), or None."""
     try:
-        return resources.files(CONFIG_MODULE).joinpath(group, f"{name}.yaml").is_file()
+        path = resources.files(CONFIG_MODULE).joinpath(*parts)
+        return path if path.is_file() else None
     except (ModuleNotFoundError, FileNotFoundError):
-        return False
+        return None
+
+
+def _has_yaml(group: str, name: str) -> bool:
+    return _conf_file(group, f"{name}.yaml") is not None
 
 
 _prepared: tuple | None = None      # the plugins the ConfigStore holds (see prepare_config_store)
@@ -285,7 +291,7 @@ def prepare_config_store(reg) -> None:
     from hydra.core.config_store import ConfigStore
 
     cs = ConfigStore.instance()
-    for (group, name), node in _store_nodes(reg).items():
+    for (group, name), node in _nodes(reg)["nodes"].items():
         cs.store(group=group, name=name, node=node)
     _prepared = key
 
@@ -319,17 +325,23 @@ def _section_keys(cls: type, prefix: str) -> list[str]:
     return out
 
 
-_plain_nodes: dict[tuple, dict] = {}
+_made: dict[tuple, dict] = {}
+
+
+def _nodes(reg) -> dict:
+    """conf/config.yaml as loaded and the nodes of _store_nodes, made once per set of plugins: both
+    compositions read them (the ConfigStore and tampkit.composition copy what they take)."""
+    key = _plugins_of(reg)
+    if key not in _made:
+        _made[key] = {"primary": OmegaConf.load(_conf_file("config.yaml")), "nodes": _store_nodes(reg)}
+    return _made[key]
 
 
 def _plain_compose(overrides: list[str], reg) -> DictConfig | None:
     """conf/config.yaml composed without Hydra (tampkit.composition), or None where Hydra must."""
     from tampkit.composition import compose_plain
 
-    key = _plugins_of(reg)
-    if key not in _plain_nodes:
-        _plain_nodes[key] = {"primary": OmegaConf.load(_conf_file("config.yaml")), "nodes": _store_nodes(reg)}
-    held = _plain_nodes[key]
+    held = _nodes(reg)
 
     def node(group: str, option: str) -> DictConfig | None:
         path = _conf_file(group, f"{option}.yaml")
@@ -345,15 +357,6 @@ def _plain_compose(overrides: list[str], reg) -> DictConfig | None:
         return None if found is None else found.copy()
 
     return compose_plain(held["primary"], overrides, node, schema)
-
-
-def _conf_file(*parts: str):
-    """A file of conf/ (the tampkit.conf package), or None."""
-    try:
-        path = resources.files(CONFIG_MODULE).joinpath(*parts)
-        return path if path.is_file() else None
-    except (ModuleNotFoundError, FileNotFoundError):
-        return None
 
 
 def known_keys(reg) -> list[str]:

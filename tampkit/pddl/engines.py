@@ -68,9 +68,7 @@ def _stand_in(package: str, name: str) -> type:
 
 
 # one stand-in class per name, so that every import of unified-planning binds the same ones
-ConfigurationSpace = _stand_in("ConfigSpace", "ConfigurationSpace")
-_CLASSES = {("ConfigSpace", "ConfigurationSpace"): ConfigurationSpace,
-            ("networkx", "DiGraph"): _stand_in("networkx", "DiGraph")}
+_CLASSES = {(package, name): _stand_in(package, name) for package, names in DEFERRED.items() for name in names}
 
 
 @contextmanager
@@ -91,11 +89,10 @@ def _deferring() -> Iterator[None]:
         for package, module in placed:
             if sys.modules.get(package) is module:
                 del sys.modules[package]
-            if package != "ConfigSpace":
-                # a module that bound the stand-in module reaches the real package's classes through it
-                # (ConfigSpace's class is bound by name, `from ConfigSpace import ConfigurationSpace`)
-                for name in DEFERRED[package]:
-                    module.__dict__.pop(name, None)
+            # a module that bound the stand-in module reaches the real package's classes through it;
+            # one that bound a stand-in class by name keeps it
+            for name in DEFERRED[package]:
+                module.__dict__.pop(name, None)
 
 
 def import_engines() -> None:
