@@ -39,6 +39,7 @@ class GroundEncoding:
         self.states: list[list] = []       # states[t][atom] -> Bool symbol
         self._negated: list[list] = []     # _negated[t][atom] -> Not(states[t][atom])
         self.ops: list = []                # ops[t] -> BV symbol
+        self._op_terms: list[list] = []    # _op_terms[t][a] -> (op[t] = a), made once per step
         self._adders: list[list[GroundAction]] = [[] for _ in task.atoms]
         self._deleters: list[list[GroundAction]] = [[] for _ in task.atoms]
         for a in task.actions:
@@ -75,8 +76,7 @@ class GroundEncoding:
 
     def op_is(self, t: int, action: int):
         """The action at step t is ground action `action`."""
-        m = self.mgr
-        return m.Equals(self.ops[t], m.BV(action, self.width))
+        return self._op_terms[t][action]
 
     def noop(self, t: int):
         """No action at step t."""
@@ -92,6 +92,9 @@ class GroundEncoding:
         self._add_state()
         op = m.Symbol(f"op{t}", self.env.type_manager.BVType(self.width))
         self.ops.append(op)
+        # each (op[t] = a) is asked for by its action's clause and by every frame axiom it explains:
+        # made once here, not once per use (pysmt would return the same node, after the same work)
+        self._op_terms.append([m.Equals(op, m.BV(a, self.width)) for a in range(len(self.task.actions) + 1)])
         acts = self.task.actions
         noop = len(acts)
         clauses = []

@@ -27,6 +27,7 @@ from pysmt.logics import QF_BV
 from tampkit import interrupts
 from tampkit.pddl.grounding import GroundAction, GroundTask
 from tampkit.planning.choices import ENCODINGS, OPTIMALITY  # noqa: F401 - their home is light, for the settings
+from tampkit.planning.environment import PlannerEnvironment, z3_converter
 from tampkit.planning.stats import PlannerStats
 
 
@@ -38,13 +39,12 @@ def _solver_in_own_context(env: Environment, seed: int):
     different plans. A fresh context per planner makes the same seed give the same plan.
     """
     import z3
-    from pysmt.solvers.z3 import Z3Converter
 
     solver = env.factory.Solver(name="z3", logic=QF_BV, random_seed=seed, generate_models=True)
     ctx = z3.Context()
     solver.z3 = z3.SolverFor("QF_BV", ctx=ctx)
     solver.options(solver)
-    solver.converter = Z3Converter(env, z3_ctx=ctx)
+    solver.converter = z3_converter(env, ctx)
     return solver
 
 
@@ -125,7 +125,7 @@ class SmtPlanner:
         self.clear_at_last_horizon = clear_at_last_horizon
         self.lift_soft_at_last_horizon = lift_soft_at_last_horizon
         self.stats = PlannerStats()
-        self.env = Environment()
+        self.env = PlannerEnvironment()
         self.mgr = self.env.formula_manager
         self.solver = _solver_in_own_context(self.env, seed)
         self._learned = _Learned(self._new_guard())
