@@ -208,3 +208,38 @@ def test_ctrl_c_inside_z3_is_an_interrupt_not_a_time_limit(tmp_path):
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=60)
     assert out.strip() == "interrupted"
+
+
+@pytest.mark.parametrize("problem", ["p03.pddl", "p04.pddl"])
+def test_ground_premise_simplification_means_the_same_in_every_reachable_state(problem):
+    # a full-state premise (generalisation=state) loses the false atoms a true one rules out
+    # through a mutex group; over every reachable state it must hold exactly where the full one does
+    from pysmt.environment import Environment
+
+    from tampkit.planning.ground_encoding import GroundEncoding
+
+    task = _task(CLASSICAL / "blocksworld" / "domain.pddl", CLASSICAL / "blocksworld" / problem)
+    enc = GroundEncoding(task, Environment())
+    assert enc.stats["invariant_groups"] > 0
+    reachable, frontier = {task.init}, [task.init]
+    while frontier and len(reachable) < 3000:
+        state = frontier.pop()
+        for a in task.actions:
+            if task.applicable(a, state):
+                nxt = task.apply(a, state)
+                if nxt not in reachable:
+                    reachable.add(nxt)
+                    frontier.append(nxt)
+    states = sorted(reachable, key=sorted)
+    shrunk = 0
+    for premise_state in states[::max(1, len(states) // 40)]:
+        full = tuple((i, i in premise_state) for i in range(len(task.atoms)))
+        short = enc.simplify_premise(full)
+        assert set(short) <= set(full)
+        assert all((i, True) in short for i in premise_state)       # true atoms always stay
+        shrunk += len(full) - len(short)
+        for s in states:
+            holds_full = all((i in s) == v for i, v in full)
+            holds_short = all((i in s) == v for i, v in short)
+            assert holds_full == holds_short
+    assert shrunk > 0

@@ -57,6 +57,10 @@ class GroundEncoding:
         if invariants:
             self._find_invariants()
         self.stats = {"invariant_groups": len(self._groups), "invariant_pairs": len(self._pairs)}
+        self._group_of: dict[int, frozenset[int]] = {}     # atom -> the mutex groups it is in
+        for g, group in enumerate(self._groups):
+            for i in group:
+                self._group_of[i] = self._group_of.get(i, frozenset()) | {g}
         self._add_state()
 
     # -- the interface the planner uses --------------------------------------------------------
@@ -69,6 +73,17 @@ class GroundEncoding:
     def lit(self, t: int, atom: int, value: bool):
         """Atom `atom` has truth `value` in state t."""
         return self.states[t][atom] if value else self._negated[t][atom]
+
+    def simplify_premise(self, premise: tuple[tuple[int, bool], ...]) -> tuple[tuple[int, bool], ...]:
+        """The premise without the false atoms that its true ones already rule out through a mutex group.
+
+        A full-state premise (generalisation=state) lists every false atom: "red is at l" already
+        says "red is not at l2" wherever the invariant clauses hold, which they do in every step.
+        """
+        if not self._group_of:
+            return premise
+        ruled = frozenset().union(*(self._group_of.get(i, ()) for i, v in premise if v))
+        return tuple((i, v) for i, v in premise if v or not (self._group_of.get(i, frozenset()) & ruled))
 
     def formula(self, t: int, f: Formula):
         """A ground formula over atom indices, in state t."""
