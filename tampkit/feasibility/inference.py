@@ -8,8 +8,15 @@ samples. Why numpy and not ONNX: importing torch costs seconds per process and o
 half a second, while these networks are small enough that numpy's matrix products run them as fast
 (benchmarks/inference.py measures all three).
 
-A convolution is one matrix product of its patches (im2col over the channels-last image) with the
-kernel; pooling is a reshape and a maximum.
+A convolution with stride s is one matrix product on the input cut into s x s blocks ("space to
+depth"): a block holds s * s * channels values, and the kernel becomes ceil(k / s) x ceil(k / s)
+block offsets, so the product gives each block's contribution to the outputs at every offset, and
+the outputs are those contributions added up over the offsets. Cutting into blocks is a handful of
+strided copies, where the usual patch matrix (im2col) copies every input value k * k / s^2 times
+and multiplies by a kernel a few columns wide. Images pass through the convolutions SUB at a time,
+in buffers made once: the intermediate arrays of a few images stay in the CPU's caches. Pooling
+takes maxima of strided views; the bias and the ReLU come after it (the same numbers: both commute
+with the maximum), on a quarter of the values.
 """
 
 from __future__ import annotations
@@ -17,13 +24,84 @@ from __future__ import annotations
 from typing import Mapping
 
 import numpy as np
-from numpy.lib.stride_tricks import as_strided
 
 from tampkit.feasibility.architecture import Architecture, tensor_shapes
 
 
+class _Conv:
+    """One convolution layer (torch's Conv2d, then MaxPool2d(pool)) on inputs (n, C, H, W), in reused buffers."""
+
+    def __init__(self, w: np.ndarray, b: np.ndarray, stride: int, pad: int, pool: int):
+        f, c, k, _ = w.shape
+        s, a = int(stride), -(-k // int(stride))          # a: the block offsets a kernel spans, per axis
+        self.k, self.s, self.p, self.a, self.f, self.pool = k, s, int(pad), a, f, int(pool)
+        wide = np.zeros((f, c, a * s, a * s), np.float32)
+        wide[:, :, :k, :k] = w
+        # rows (offset row, offset column, filter), columns (row in block, column in block, channel)
+        self.w = np.ascontiguousarray(wide.reshape(f, c, a, s, a, s).transpose(2, 4, 0, 3, 5, 1)
+                                      .reshape(a * a * f, s * s * c))
+        self.b = np.asarray(b, np.float32).reshape(f, 1, 1)
+        self.shape: tuple = ()
+
+    def _prepare(self, n: int, c: int, h: int, w: int) -> None:
+        """Buffers for n inputs of c x h x w; a block that holds only padding stays zero from here on."""
+        s, a = self.s, self.a
+        ho, wo = (h + 2 * self.p - self.k) // s + 1, (w + 2 * self.p - self.k) // s + 1
+        hb, wb = ho + a - 1, wo + a - 1
+        self.shape, self.out_hw = (n, c, h, w), (ho, wo)
+        self.blocks = np.zeros((n, s * s * c, hb * wb), np.float32)
+        self.y = np.empty((n, a * a * self.f, hb * wb), np.float32)
+        self.sum = np.empty((n, self.f, ho, wo), np.float32)
+        # per (row, column) in a block: the blocks that hold input pixels, and those pixels
+        self.copies = []
+        for dr in range(s):
+            for dc in range(s):
+                (bi, ri), (bj, cj) = self._span(h, hb, dr), self._span(w, wb, dc)
+                self.copies.append(((dr * s + dc) * c, bi, bj, ri, cj))
+
+    def _span(self, size: int, blocks: int, d: int) -> tuple[slice, slice]:
+        """The blocks whose pixel d along an axis is an input pixel (not padding), and those input pixels."""
+        s, p = self.s, self.p
+        lo = max(-(-(p - d) // s), 0)
+        hi = max(min((size - 1 + p - d) // s + 1, blocks), lo)
+        return slice(lo, hi), slice(s * lo + d - p, s * hi + d - p, s)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """The pooled (before bias and ReLU: see forward) outputs (n, F, ho // pool, wo // pool) of x (n, C, H, W)."""
+        n, c, h, w = x.shape
+        if self.shape[1:] != (c, h, w) or self.shape[0] < n:
+            self._prepare(n, c, h, w)
+        (ho, wo), s, a = self.out_hw, self.s, self.a
+        hb, wb = ho + a - 1, wo + a - 1
+        blocks = self.blocks[:n].reshape(n, s * s * c, hb, wb)
+        for k, bi, bj, ri, cj in self.copies:
+            blocks[:, k:k + c, bi, bj] = x[:, :, ri, cj]
+        y = np.matmul(self.w, self.blocks[:n], out=self.y[:n]).reshape(n, a, a, self.f, hb, wb)
+        out = self.sum[:n]
+        np.copyto(out, y[:, 0, 0, :, :ho, :wo])
+        for i in range(a):
+            for j in range(a):
+                if i or j:
+                    out += y[:, i, j, :, i:i + ho, j:j + wo]
+        k = self.pool
+        if k == 1:
+            return out.copy()
+        h2, w2 = ho // k * k, wo // k * k
+        m = np.maximum(out[:, :, 0:h2:k, 0:w2:k], out[:, :, 0:h2:k, 1:w2:k])
+        for di in range(k):
+            for dj in range(k):
+                if di or dj > 1:
+                    np.maximum(m, out[:, :, di:h2:k, dj:w2:k], out=m)
+        return m
+
+
 class NumpyNet:
-    """A feasibility network's forward pass: channels-last images and features in, logits out."""
+    """A feasibility network's forward pass: channels-last images and features in, logits out.
+
+    It keeps buffers between calls: use one instance per thread.
+    """
+
+    SUB = 4     # images per pass through the convolutions
 
     def __init__(self, arch: Architecture, tensors: Mapping[str, np.ndarray]):
         self.arch = arch
@@ -31,63 +109,32 @@ class NumpyNet:
         missing = sorted(set(shapes) - set(tensors))
         if missing:
             raise ValueError(f"missing tensors {missing[:3]}")
-        self.convs = []
-        for i, (s, p) in enumerate(zip(arch.strides, arch.padding)):
-            w = np.asarray(tensors[f"conv.{3 * i}.weight"], np.float32)     # (F, C, k, k)
-            b = np.asarray(tensors[f"conv.{3 * i}.bias"], np.float32)
-            # (k, k, C, F): one (C, F) matrix per kernel offset
-            self.convs.append((np.ascontiguousarray(w.transpose(2, 3, 1, 0)), b, int(s), int(p)))
+        self.convs = [_Conv(np.asarray(tensors[f"conv.{3 * i}.weight"], np.float32),      # (F, C, k, k)
+                            np.asarray(tensors[f"conv.{3 * i}.bias"], np.float32), s, p, arch.pool)
+                      for i, (s, p) in enumerate(zip(arch.strides, arch.padding))]
         self.dense = []
         for j in range(len(arch.hidden) + 1):
             w = np.asarray(tensors[f"dense.{2 * j}.weight"], np.float32)    # (out, in)
             b = np.asarray(tensors[f"dense.{2 * j}.bias"], np.float32)
             self.dense.append((np.ascontiguousarray(w.T), b))
-        self.pool = int(arch.pool)
+        self.flat = arch.flat_size()
 
     def __call__(self, image: np.ndarray, feature: np.ndarray) -> np.ndarray:
-        """Logits (N, outputs) of images (N, 2, rows, columns) and features (N, features).
-
-        The images may be any layout; channels-last ones (images.render's) are read without a copy.
-        """
-        x = np.asarray(image, np.float32).transpose(0, 2, 3, 1)          # (N, rows, columns, channels)
-        for w, b, s, p in self.convs:
-            x = _pool(_conv(x, w, b, s, p), self.pool)
-            np.maximum(x, 0.0, out=x)           # ReLU after pooling: the same numbers, a quarter of the work
-        flat = x.transpose(0, 3, 1, 2).reshape(len(x), -1)               # torch flattens (C, H, W)
-        h = np.concatenate([flat, np.asarray(feature, np.float32)], axis=1)
+        """Logits (N, outputs) of images (N, 2, rows, columns) and features (N, features); any layout."""
+        image = np.asarray(image, np.float32)
+        n = len(image)
+        h = np.empty((n, self.flat + self.arch.features), np.float32)
+        for k in range(0, n, self.SUB):
+            x = image[k:k + self.SUB]
+            for conv in self.convs:
+                x = conv(x)
+                x += conv.b
+                np.maximum(x, 0.0, out=x)
+            h[k:k + len(x), :self.flat] = x.reshape(len(x), -1)          # torch flattens (C, H, W)
+        h[:, self.flat:] = feature
         for j, (w, b) in enumerate(self.dense):
-            h = h @ w + b
+            h = h @ w
+            h += b
             if j < len(self.dense) - 1:
                 np.maximum(h, 0.0, out=h)
         return h
-
-
-def _conv(x: np.ndarray, w: np.ndarray, b: np.ndarray, stride: int, pad: int) -> np.ndarray:
-    """Cross-correlation of x (N, H, W, C) with w (k, k, C, F), stride and zero padding as torch's Conv2d."""
-    n, height, width, c = x.shape
-    k = w.shape[0]
-    if pad:
-        padded = np.zeros((n, height + 2 * pad, width + 2 * pad, c), np.float32)
-        padded[:, pad:pad + height, pad:pad + width] = x
-        x = padded
-    ho = (height + 2 * pad - k) // stride + 1
-    wo = (width + 2 * pad - k) // stride + 1
-    sn, sh, sw, sc = x.strides
-    # every output pixel's k x k x C patch, as one (N*ho*wo, k*k*C) matrix: one matrix product
-    patches = as_strided(x, (n, ho, wo, k, k, c), (sn, sh * stride, sw * stride, sh, sw, sc))
-    out = patches.reshape(n * ho * wo, k * k * c) @ w.reshape(k * k * c, -1)
-    out += b
-    return out.reshape(n, ho, wo, -1)
-
-
-def _pool(x: np.ndarray, k: int) -> np.ndarray:
-    """k x k max-pooling with stride k (the remainder dropped, as torch's MaxPool2d)."""
-    if k == 1:
-        return x
-    h2, w2 = x.shape[1] // k, x.shape[2] // k
-    out = x[:, 0:h2 * k:k, 0:w2 * k:k].copy()
-    for di in range(k):
-        for dj in range(k):
-            if di or dj:
-                np.maximum(out, x[:, di:h2 * k:k, dj:w2 * k:k], out=out)
-    return out
