@@ -160,6 +160,44 @@ def test_queries_outside_the_trained_ranges_are_passed_on_unscreened(tmp_path):
     assert "abstained" not in off.check(q).details
 
 
+def test_the_batched_domain_check_gives_each_views_own_answer():
+    scene = load_scene(UNPACK)
+    base = scene.robot.base_pose.position
+    domain = read_checkpoint(learned.SHIPPED["nfc"]).card["trained_domain"]
+    domain = TrainedDomain.from_json(domain)
+    views = images.ViewBuilder(scene)
+    poses = {b.name: b.pose for b in scene.movable}
+    rng = np.random.default_rng(3)
+    batch = []
+    for k in range(400):          # views moved, resized, turned, stacked and emptied until every test fails somewhere
+        boxes, roles, _ = views.view(("green", "blue", "red")[k % 3], poses[("green", "blue", "red")[k % 3]], poses)
+        boxes = boxes.copy()
+        movable = np.flatnonzero(roles >= 3)
+        pick = rng.choice(movable, size=rng.integers(1, len(movable) + 1), replace=False)
+        kind = k % 7
+        if kind == 6:
+            boxes[roles == 3, :3] += rng.normal(0, 0.4, 3)
+        elif kind == 1:
+            boxes[pick, :2] += rng.normal(0, 0.15, (len(pick), 2))
+        elif kind == 2:
+            boxes[pick, 3:6] *= rng.uniform(0.5, 1.6, (len(pick), 3))
+        elif kind == 3:
+            boxes[pick, 6] = rng.uniform(-0.1, 0.1, len(pick))
+        elif kind == 4:
+            t = int(np.flatnonzero(roles == 3)[0])
+            boxes[pick, 2] = boxes[t, 2] + rng.uniform(-0.05, 0.3, len(pick))
+            boxes[pick, :2] = boxes[t, :2] + rng.normal(0, 0.03, (len(pick), 2))
+        elif kind == 5:
+            roles = roles.copy()
+            roles[roles == 2] = 1                      # no support (maybe on a box)
+        batch.append((boxes, roles))
+    singles = [domain.outside(b, r, base) for b, r in batch]
+    boxes, roles = images.stack_views(batch)
+    assert domain.outside_batch(boxes, roles, base) == singles
+    reasons = {" ".join(w for w in s.split()[:3] if not w[0].isdigit()) for s in singles if s}
+    assert len(reasons) >= 5 and "" in singles, reasons      # inside and outside, for several reasons
+
+
 def _reject_all(tmp_path):
     meta, tensors = _shipped_tensors()
     last = max(int(k.split(".")[1]) for k in tensors if k.startswith("dense."))

@@ -98,7 +98,7 @@ class LearnedChecker:
         self.threads = int(self.settings.threads)
         self.abstained = 0
         # the same view gives the same answer: IDTMP asks the same steps again in every plan that shares them
-        self._answers: dict[tuple, np.ndarray] = {}
+        self._answers: dict[tuple, tuple[str, np.ndarray]] = {}   # view -> (why outside, probabilities)
         self.load_time = time.perf_counter() - t0
 
     def close(self) -> None:
@@ -133,44 +133,38 @@ class LearnedChecker:
             names.append(who)
             dirs.append(DIRECTIONS.index(self.direction(q)))
         keys = [(b.tobytes(), r.tobytes()) for b, r in views]
-        why = [self.domain.outside(b, r, self.base.position) if self.domain is not None else ""
-               for b, r in views]
-        probs = np.zeros((len(queries), len(DIRECTIONS)), np.float64)
-        asked = []
-        for k, key in enumerate(keys):
-            if why[k]:
-                continue
-            known = self._answers.get(key)
-            if known is None:
-                asked.append(k)
-            else:
-                probs[k] = known
-        if asked:
-            unique = {keys[k]: k for k in asked}          # a view twice in one batch is computed once
-            first = list(unique.values())
-            boxes, roles = images.stack_views([views[k] for k in first])
-            arch = self.ckpt.arch
-            img, feat, g = images.network_inputs(boxes, roles, arch.image, self.base, arch.canonical)
-            p = _sigmoid(self.net(img, feat))
-            if g is not None:
-                p = symmetry.to_original(p, g)
+        # a new view: whether it lies outside the trained ranges, and else the network's answer
+        answers = [self._answers.get(key) for key in keys]
+        new = list({keys[k]: k for k, a in enumerate(answers) if a is None}.values())
+        if new:
+            boxes, roles = images.stack_views([views[k] for k in new])
+            why = (self.domain.outside_batch(boxes, roles, self.base.position) if self.domain is not None
+                   else [""] * len(new))
+            inside = [i for i, w in enumerate(why) if not w]
+            p = np.zeros((len(new), len(DIRECTIONS)), np.float64)
+            if inside:
+                arch = self.ckpt.arch
+                img, feat, g = images.network_inputs(boxes[inside], roles[inside], arch.image, self.base, arch.canonical)
+                p[inside] = _sigmoid(self.net(img, feat))
+                if g is not None:
+                    p[inside] = symmetry.to_original(p[inside], g)
+            fresh = {keys[k]: (why[i], p[i]) for i, k in enumerate(new)}
             if len(self._answers) > self.MAX_ANSWERS:
                 self._answers.clear()
-            for row, k in zip(p, first):
-                self._answers[keys[k]] = row
-            for k in asked:
-                probs[k] = self._answers[keys[k]]
+            self._answers.update(fresh)
+            answers = [a if a is not None else fresh[key] for a, key in zip(answers, keys)]
         dt = (time.perf_counter() - t0) / len(queries)
         out = []
         for k, q in enumerate(queries):
             direction = DIRECTIONS[dirs[k]]
-            if why[k]:
+            why, probs = answers[k]
+            if why:
                 self.abstained += 1
                 out.append(FeasibilityResult(True, self.name, time=dt,
-                                             reason=f"{self.name} abstained: {why[k]}",
-                                             details={"direction": direction, "abstained": why[k]}))
+                                             reason=f"{self.name} abstained: {why}",
+                                             details={"direction": direction, "abstained": why}))
                 continue
-            p = float(probs[k, dirs[k]])
+            p = float(probs[dirs[k]])
             ok = p > self.beta
             culprits = () if ok else self._in_window(views[k], names[k])
             out.append(FeasibilityResult(
