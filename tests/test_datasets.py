@@ -190,7 +190,10 @@ def test_analytic_and_pybullet_renderers_agree(defaults):
     with images.BulletRenderer() as cam:
         for boxes, roles in views:
             for spec in (images.OBJECT_IMAGE, images.DESK_IMAGE, images.WIDE_DESK_IMAGE):
-                a = images.render(boxes, roles, spec) * spec.height_scale
+                planes = images.render(boxes, roles, spec, channels_last=False)
+                a = images.render(boxes, roles, spec)
+                assert planes.flags.c_contiguous and np.array_equal(planes, a)     # one image, two layouts
+                a = a * spec.height_scale
                 p = cam.render(boxes, roles, spec) * spec.height_scale
                 assert a.shape == p.shape == (2, spec.pixels[1], spec.pixels[0])
                 for c in range(2):

@@ -94,34 +94,36 @@ class TrainedDomain:
         if not len(boxes):
             return []
         m, half = MARGINS, self.window / 2
-        t = boxes[np.arange(len(boxes)), np.argmax(roles == TARGET, axis=1)]          # (N, 7)
+        x, y, z, hx, hy, hz, yaw = (boxes[..., i] for i in range(7))
+        t = boxes[np.arange(len(boxes)), (roles == TARGET).argmax(axis=1)]          # (N, 7)
         bottom, top = t[:, 2] - t[:, 5], t[:, 2] + t[:, 5]
-        he = np.stack([np.minimum(t[:, 3], t[:, 4]), np.maximum(t[:, 3], t[:, 4]), t[:, 5]], axis=1)
-        lo, hi = np.asarray(self.target_half_extents_min), np.asarray(self.target_half_extents_max)
-        bad = np.any(he < lo - m["size"], axis=1) | np.any(he > hi + m["size"], axis=1)
-        reach = np.array([math.hypot(x - base_position[0], y - base_position[1]) for x, y in t[:, :2].tolist()])
+        lo = np.asarray(self.target_half_extents_min) - m["size"]
+        hi = np.asarray(self.target_half_extents_max) + m["size"]
+        small, large, tall = np.minimum(t[:, 3], t[:, 4]), np.maximum(t[:, 3], t[:, 4]), t[:, 5]
+        bad = (small < lo[0]) | (small > hi[0]) | (large < lo[1]) | (large > hi[1]) | (tall < lo[2]) | (tall > hi[2])
+        reach = np.array([math.hypot(a - base_position[0], b - base_position[1]) for a, b in t[:, :2].tolist()])
         height = bottom - base_position[2]
         bad |= ~((self.reach[0] - m["reach"] <= reach) & (reach <= self.reach[1] + m["reach"]))
         bad |= ~((self.height[0] - m["height"] <= height) & (height <= self.height[1] + m["height"]))
-        dx, dy = np.abs(boxes[..., 0] - t[:, None, 0]), np.abs(boxes[..., 1] - t[:, None, 1])
-        radius = np.hypot(boxes[..., 3], boxes[..., 4])
+        dx, dy = np.abs(x - t[:, None, 0]), np.abs(y - t[:, None, 1])
+        radius = np.hypot(hx, hy)
         near = (dx <= half + radius) & (dy <= half + radius) & (roles != EMPTY)
         neighbours = near & (roles == NEIGHBOUR)
         count = neighbours.sum(axis=1)
-        n_top = np.where(neighbours, boxes[..., 2] + boxes[..., 5] - bottom[:, None], -np.inf).max(axis=1)
-        n_half = np.where(neighbours, np.maximum(boxes[..., 3], boxes[..., 4]), -np.inf).max(axis=1)
+        n_top = np.where(neighbours, z + hz - bottom[:, None], -np.inf).max(axis=1)
+        n_half = np.where(neighbours, np.maximum(hx, hy), -np.inf).max(axis=1)
         bad |= count > self.neighbours_max
-        bad |= (count > 0) & (n_top > self.neighbour_top_max + m["height"])
-        bad |= (count > 0) & (n_half > self.neighbour_half_extent_max + m["size"])
+        bad |= (count > 0) & ((n_top > self.neighbour_top_max + m["height"])
+                              | (n_half > self.neighbour_half_extent_max + m["size"]))
         bad |= (near & (roles == STATIC)).sum(axis=1) > self.statics_max
         if not self.turned:
-            yaw = np.mod(boxes[..., 6], math.pi / 2)
-            bad |= np.any((np.minimum(yaw, math.pi / 2 - yaw) > m["yaw"]) & near, axis=1)
+            turn = np.mod(yaw, math.pi / 2)
+            bad |= ((np.minimum(turn, math.pi / 2 - turn) > m["yaw"]) & near).any(axis=1)
         if not self.overhead:
-            bad |= np.any(near & (roles != TARGET) & (boxes[..., 2] - boxes[..., 5] > top[:, None] - 1e-3)
-                          & (dx < boxes[..., 3] + t[:, None, 3]) & (dy < boxes[..., 4] + t[:, None, 4]), axis=1)
+            bad |= (near & (roles != TARGET) & (z - hz > top[:, None] - 1e-3) & (dx < hx + t[:, None, 3])
+                    & (dy < hy + t[:, None, 4])).any(axis=1)
         if not self.unsupported:
-            bad |= ~np.any(roles == SUPPORT, axis=1)      # maybe on a box: `outside` looks
+            bad |= ~(roles == SUPPORT).any(axis=1)      # maybe on a box: `outside` looks
         return [self.outside(boxes[k][roles[k] != EMPTY], roles[k][roles[k] != EMPTY], base_position)
                 if bad[k] else "" for k in range(len(boxes))]
 

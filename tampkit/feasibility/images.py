@@ -191,13 +191,14 @@ def features(boxes, roles, base: Pose) -> np.ndarray:
     return out[0] if single else out
 
 
-def network_inputs(boxes, roles, spec: ImageSpec, base: Pose, canonical: bool = False
+def network_inputs(boxes, roles, spec: ImageSpec, base: Pose, canonical: bool = False, channels_last: bool = True
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """(images, features, g) of a batch of views: what a network reads, for training and for queries alike.
 
     With canonical, each view is first turned and mirrored (g, see symmetry.py) about the robot base
     so that its target lies in the canonical sector; the network's answers are then in the
     transformed directions (symmetry.to_original renames them back). g is None otherwise.
+    channels_last: the images' memory layout (see render).
     """
     from tampkit.feasibility import symmetry
 
@@ -206,7 +207,7 @@ def network_inputs(boxes, roles, spec: ImageSpec, base: Pose, canonical: bool = 
     if canonical:
         g = symmetry.canonical(boxes, roles, base.position[:2])
         boxes = symmetry.transform_boxes(boxes, g, base.position[:2])
-    return render(boxes, roles, spec), features(boxes, roles, base), g
+    return render(boxes, roles, spec, channels_last), features(boxes, roles, base), g
 
 
 def window_centres(boxes, roles, spec: ImageSpec) -> np.ndarray:
@@ -239,34 +240,41 @@ def _centre(boxes: list, roles: list, spec: ImageSpec) -> tuple[float, float]:
 # The analytic renderer
 
 
-def render(boxes, roles, spec: ImageSpec = OBJECT_IMAGE) -> np.ndarray:
+def render(boxes, roles, spec: ImageSpec = OBJECT_IMAGE, channels_last: bool = True) -> np.ndarray:
     """Images (N, 2, rows, columns) float32 of a batch of views (or (2, rows, columns) of one view).
 
-    The array is a channels-last buffer seen in (N, 2, rows, columns) order: torch reads it without a
-    copy as a channels_last tensor, the layout its CPU convolutions are fastest in.
+    With channels_last, the array is a channels-last buffer seen in (N, 2, rows, columns) order:
+    torch reads it without a copy as a channels_last tensor, the layout its CPU convolutions (and
+    so training) are fastest in. Otherwise it is contiguous, each channel a plane, which paints
+    faster (a box fills rows of adjacent floats) and which the numpy forward pass reads as fast.
     """
     boxes, roles, single = _batch(boxes, roles)
     cols, rows = spec.pixels
-    buf = np.empty((len(boxes), rows, cols, 2), np.float32)
-    buf[:] = _blank(spec)          # a whole image at a time: numpy copies it at memory speed
+    shape = (len(boxes), rows, cols, 2) if channels_last else (len(boxes), 2, rows, cols)
+    buf = np.empty(shape, np.float32)
+    buf[:] = _blank(spec, channels_last)          # a whole image at a time: numpy copies it at memory speed
+    pixels = buf if channels_last else buf.transpose(0, 2, 3, 1)      # (N, rows, columns, 2) either way
     for v, (bl, rl) in enumerate(zip(boxes.tolist(), roles.tolist())):
-        _paint_view(buf[v], bl, rl, spec)
-    out = buf.transpose(0, 3, 1, 2)
+        _paint_view(pixels[v], bl, rl, spec)
+    out = pixels.transpose(0, 3, 1, 2)
     return out[0] if single else out
 
 
-_BLANKS: dict[ImageSpec, np.ndarray] = {}
+_BLANKS: dict[tuple[ImageSpec, bool], np.ndarray] = {}
 
 
-def _blank(spec: ImageSpec) -> np.ndarray:
-    """An empty image (rows, columns, 2): channel 0 nothing, channel 1 the floor (nothing there, or far below)."""
-    img = _BLANKS.get(spec)
+def _blank(spec: ImageSpec, channels_last: bool = True) -> np.ndarray:
+    """An empty image (rows, columns, 2), or (2, rows, columns): channel 0 nothing, channel 1 the floor
+    (nothing there, or far below)."""
+    img = _BLANKS.get((spec, channels_last))
     if img is None:
-        img = np.empty((spec.pixels[1], spec.pixels[0], 2), np.float32)
-        img[..., 0] = 0.0
-        img[..., 1] = -spec.floor_clip / spec.height_scale
+        img = np.empty((2, spec.pixels[1], spec.pixels[0]), np.float32)
+        img[0] = 0.0
+        img[1] = -spec.floor_clip / spec.height_scale
+        if channels_last:
+            img = np.ascontiguousarray(img.transpose(1, 2, 0))
         img.setflags(write=False)
-        _BLANKS[spec] = img
+        _BLANKS[(spec, channels_last)] = img
     return img
 
 

@@ -51,7 +51,7 @@ class _Conv:
         self.shape, self.out_hw = (n, c, h, w), (ho, wo)
         self.blocks = np.zeros((n, s * s * c, hb * wb), np.float32)
         self.y = np.empty((n, a * a * self.f, hb * wb), np.float32)
-        self.sum = np.empty((n, self.f, ho, wo), np.float32)
+        self.tmp = np.empty((n, self.f, hb * wb), np.float32)
         # per (row, column) in a block: the blocks that hold input pixels, and those pixels
         self.copies = []
         for dr in range(s):
@@ -67,7 +67,8 @@ class _Conv:
         return slice(lo, hi), slice(s * lo + d - p, s * hi + d - p, s)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        """The pooled (before bias and ReLU: see forward) outputs (n, F, ho // pool, wo // pool) of x (n, C, H, W)."""
+        """The pooled outputs (n, F, ho // pool, wo // pool) of x (n, C, H, W), before the bias and the ReLU
+        (NumpyNet adds them): a view into this layer's buffers, valid until its next call."""
         n, c, h, w = x.shape
         if self.shape[1:] != (c, h, w) or self.shape[0] < n:
             self._prepare(n, c, h, w)
@@ -76,23 +77,27 @@ class _Conv:
         blocks = self.blocks[:n].reshape(n, s * s * c, hb, wb)
         for k, bi, bj, ri, cj in self.copies:
             blocks[:, k:k + c, bi, bj] = x[:, :, ri, cj]
-        y = np.matmul(self.w, self.blocks[:n], out=self.y[:n]).reshape(n, a, a, self.f, hb, wb)
-        out = self.sum[:n]
-        np.copyto(out, y[:, 0, 0, :, :ho, :wo])
+        size = hb * wb
+        y = np.matmul(self.w, self.blocks[:n], out=self.y[:n]).reshape(n, a, a, self.f, size)
+        # outputs over the whole block grid, flattened, so that a shift by (i, j) blocks is one long
+        # slice; the grid's last rows and columns come out as garbage, which nothing reads
+        out = y[:, 0, 0]
         for i in range(a):
             for j in range(a):
                 if i or j:
-                    out += y[:, i, j, :, i:i + ho, j:j + wo]
+                    out[..., :size - i * wb - j] += y[:, i, j, :, i * wb + j:]
         k = self.pool
-        if k == 1:
-            return out.copy()
-        h2, w2 = ho // k * k, wo // k * k
-        m = np.maximum(out[:, :, 0:h2:k, 0:w2:k], out[:, :, 0:h2:k, 1:w2:k])
-        for di in range(k):
-            for dj in range(k):
-                if di or dj > 1:
-                    np.maximum(m, out[:, :, di:h2:k, dj:w2:k], out=m)
-        return m
+        if k > 1:        # the maximum along rows into tmp, then along columns back into out
+            row, col = size - (k - 1), size - (k - 1) * (wb + 1)
+            tmp = self.tmp[:n]
+            np.maximum(out[..., :row], out[..., 1:row + 1], out=tmp[..., :row])
+            for dj in range(2, k):
+                np.maximum(tmp[..., :row], out[..., dj:row + dj], out=tmp[..., :row])
+            np.copyto(out[..., :col], tmp[..., :col])
+            for di in range(1, k):
+                np.maximum(out[..., :col], tmp[..., di * wb:col + di * wb], out=out[..., :col])
+        ho, wo = ho // k * k, wo // k * k
+        return out.reshape(n, self.f, hb, wb)[:, :, 0:ho:k, 0:wo:k]
 
 
 class NumpyNet:

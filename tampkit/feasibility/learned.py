@@ -144,7 +144,10 @@ class LearnedChecker:
             p = np.zeros((len(new), len(DIRECTIONS)), np.float64)
             if inside:
                 arch = self.ckpt.arch
-                img, feat, g = images.network_inputs(boxes[inside], roles[inside], arch.image, self.base, arch.canonical)
+                if len(inside) < len(new):
+                    boxes, roles = boxes[inside], roles[inside]
+                img, feat, g = images.network_inputs(boxes, roles, arch.image, self.base, arch.canonical,
+                                                     channels_last=False)
                 p[inside] = _sigmoid(self.net(img, feat))
                 if g is not None:
                     p[inside] = symmetry.to_original(p[inside], g)
