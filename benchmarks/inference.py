@@ -2,6 +2,7 @@
 
     python benchmarks/inference.py                   # the shipped NFC
     python benchmarks/inference.py --checkpoint my.safetensors --batches 1 6 64 256
+    python benchmarks/inference.py --baseline ../main  # also another checkout of tampkit, as ratios
 
 For each way: the time to make it ready in a fresh process that has already imported numpy and
 tampkit's checker modules (the import of the framework and the model's loading: what a solve pays
@@ -10,13 +11,22 @@ tampkit's renderer from Unpack queries. Times are CPU seconds of the measuring p
 (`time.process_time`, one thread everywhere), which load from other work on this 2-core machine does
 not inflate as it does wall time.
 onnxruntime and onnx are not tampkit dependencies: that row appears where they are installed
-(`pip install onnxruntime onnx`). Also the whole checker (view, image, forward pass) per action
-through `check_batch`. Each figure is a median of repeats; one thread everywhere. Prints Markdown.
+(`pip install onnxruntime onnx`). Also the checker's own steps per action: its image (view,
+render and features, in the layout the checker asks for) and the whole checker (view, image,
+forward pass, results) through `check_batch`, answers not cached. Each figure is a median of
+repeats; one thread everywhere. Prints Markdown.
+
+--baseline PATH measures the numpy rows (forward pass, image, whole checker) of the tampkit
+checkout at PATH too, in the same sitting: this script runs in fresh processes with PYTHONPATH set to
+each checkout in turn, alternating, so that both see the same load; the table gives both and their
+ratio.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import statistics
 import subprocess
 import sys
@@ -64,6 +74,66 @@ def _per_action(fn, x, f, n: int, repeats: int) -> float:
     return statistics.median(times)
 
 
+def _checker_rows(checker, queries, batches: list[int], repeats: int) -> dict[str, list[float]]:
+    """The checker's image and whole query, ms per action at each batch size (answers not cached)."""
+    from tampkit.feasibility import images
+
+    arch = checker.ckpt.arch
+    try:
+        images.network_inputs(*images.stack_views([checker.view(queries[0])[:2]]), arch.image, checker.base,
+                              arch.canonical, channels_last=False)
+        layout = {"channels_last": False}      # what this checkout's checker asks for
+    except TypeError:
+        layout = {}                             # a checkout from before the planar images
+
+    def image(qs):
+        boxes, roles = images.stack_views([checker.view(q)[:2] for q in qs])
+        images.network_inputs(boxes, roles, arch.image, checker.base, arch.canonical, **layout)
+
+    def whole(qs):
+        checker._answers.clear()
+        checker.check_batch(qs)
+
+    out = {}
+    for name, fn in (("image", image), ("checker", whole)):
+        out[name] = []
+        for b in batches:
+            fn(queries[:b])
+            t = []
+            for _ in range(repeats):
+                t0 = time.process_time()
+                fn(queries[:b])
+                t.append((time.process_time() - t0) / b * 1000)
+            out[name].append(statistics.median(t))
+    return out
+
+
+def _compare(args) -> None:
+    """This checkout against args.baseline: the numpy rows, alternating fresh processes."""
+    here = str(Path(__file__).resolve().parents[1])
+    trees = {"this checkout": here, "baseline": str(Path(args.baseline).resolve())}
+    runs: dict[str, list[dict]] = {k: [] for k in trees}
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--json", "--checkpoint", args.checkpoint,
+           "--repeats", str(args.repeats), "--batches", *map(str, args.batches)]
+    for _ in range(args.rounds):
+        for name, tree in trees.items():
+            r = subprocess.run(cmd, capture_output=True, text=True, timeout=900, cwd=tempfile.gettempdir(),
+                               env={**os.environ, "PYTHONPATH": tree})
+            if r.returncode != 0:
+                raise RuntimeError(f"{name} ({tree}): {r.stderr[-800:]}")
+            runs[name].append(json.loads(r.stdout.splitlines()[-1]))
+    print(f"\nThis checkout ({here}) and the baseline ({trees['baseline']}), the same sitting: medians over "
+          f"{args.rounds} alternating processes of medians of {args.repeats}; ms per action, CPU seconds, one thread\n")
+    print("| row | checkout | " + " | ".join(f"batch {b}" for b in args.batches) + " |")
+    print("|---" * (2 + len(args.batches)) + "|")
+    for row in ("numpy forward", "image", "checker"):
+        med = {k: [statistics.median(r[row][i] for r in runs[k]) for i in range(len(args.batches))] for k in trees}
+        for k in trees:
+            print(f"| {row} | {k} | " + " | ".join(f"{v:.4f}" for v in med[k]) + " |")
+        print(f"| {row} | baseline / this | " + " | ".join(
+            f"{a / b:.2f}x" for a, b in zip(med["baseline"], med["this checkout"])) + " |")
+
+
 def main() -> None:
     sys.path.insert(0, str(Path(__file__).parent))
     from learned import _queries
@@ -80,6 +150,9 @@ def main() -> None:
     ap.add_argument("--checkpoint", default=str(SHIPPED["nfc"]))
     ap.add_argument("--batches", type=int, nargs="+", default=[1, 6, 64, 256])
     ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--baseline", help="another tampkit checkout to measure against (see the docstring)")
+    ap.add_argument("--rounds", type=int, default=3, help="alternating processes per checkout (--baseline)")
+    ap.add_argument("--json", action="store_true", help=argparse.SUPPRESS)   # the numpy rows, for --baseline
     args = ap.parse_args()
     scene = load_scene(shipped_domains_root() / "unpack" / "scene.yaml")
     data = read_checkpoint(args.checkpoint)
@@ -93,12 +166,22 @@ def main() -> None:
     x, f, _ = images.network_inputs(boxes, roles, arch.image, scene.robot.base_pose, arch.canonical)
     ways = {}
     net = NumpyNet(arch, data.tensors)
+    try:      # the images the checker makes (planes where this checkout paints them so)
+        xn = images.network_inputs(boxes, roles, arch.image, scene.robot.base_pose, arch.canonical,
+                                   channels_last=False)[0]
+    except TypeError:
+        xn = x
 
     def numpy_fn(a, b):
         with _blas_threads(1):
-            return net(a, b)
+            return net(xn[:len(a)], b)
 
     ways["numpy"] = numpy_fn
+    if args.json:
+        rows = _checker_rows(checker, queries, args.batches, args.repeats)
+        rows["numpy forward"] = [_per_action(numpy_fn, x, f, b, args.repeats) for b in args.batches]
+        print(json.dumps(rows))
+        return
     onnx_path = ""
     try:
         import torch
@@ -138,19 +221,14 @@ def main() -> None:
         load = _load_time(name, args.checkpoint, onnx_path, 3)
         cells = [f"{_per_action(fn, x, f, b, args.repeats):.4f}" for b in args.batches]
         print(f"| {name} | {load:.3f} | " + " | ".join(cells) + " |")
-    whole = []
-    for b in args.batches:
-        checker._answers.clear()
-        t = []
-        for _ in range(args.repeats):
-            checker._answers.clear()
-            t0 = time.process_time()
-            checker.check_batch(queries[:b])
-            t.append((time.process_time() - t0) / b * 1000)
-        whole.append(statistics.median(t))
-    print("\nThe whole `nfc` checker (view, image, forward pass; answers not cached), ms per action: " +
-          ", ".join(f"batch {b}: {w:.4f}" for b, w in zip(args.batches, whole)))
-
+    rows = _checker_rows(checker, queries, args.batches, args.repeats)
+    print("\nThe checker's steps, ms per action (answers not cached):\n")
+    print("| step | " + " | ".join(f"batch {b}" for b in args.batches) + " |")
+    print("|---" * (1 + len(args.batches)) + "|")
+    print("| image (view, render, features) | " + " | ".join(f"{v:.4f}" for v in rows["image"]) + " |")
+    print(f"| the whole `{checker.name}` checker | " + " | ".join(f"{v:.4f}" for v in rows["checker"]) + " |")
+    if args.baseline:
+        _compare(args)
 
 if __name__ == "__main__":
     main()

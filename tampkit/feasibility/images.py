@@ -81,7 +81,8 @@ class ViewBuilder:
         self.scene = scene
         self._static = [(b.name, _row(b.pose, b.half_extents)) for b in scene.bodies if not b.movable]
         self._movable = [(b.name, b.half_extents) for b in scene.bodies if b.movable]
-        self._static_rows = np.asarray([r for _, r in self._static], np.float64).reshape(-1, 7)
+        self._static_list = [r for _, r in self._static]
+        self._static_names = [n for n, _ in self._static]
 
     def view(self, target: str, target_pose: Pose, poses: Mapping[str, Pose] | None = None,
              exclude: Sequence[str] = ()) -> tuple[np.ndarray, np.ndarray, list[str]]:
@@ -102,14 +103,14 @@ class ViewBuilder:
         if TARGET not in roles:
             static = {n for n, _ in self._static}
             raise ValueError(f"images: the target {target!r} is {'a static body' if target in static else 'no body'}")
-        boxes = np.concatenate([self._static_rows, np.asarray(rows, np.float64).reshape(-1, 7)])
-        role = np.concatenate([np.full(len(self._static), STATIC, np.int8), np.asarray(roles, np.int8)])
-        names = [n for n, _ in self._static] + names
-        t = len(self._static) + roles.index(TARGET)
-        s = _support_index(boxes, role, t)
+        rows = self._static_list + rows
+        role = [STATIC] * len(self._static) + roles
+        s = _support_index(rows, role, len(self._static) + roles.index(TARGET))
         if s is not None:
             role[s] = SUPPORT
-        return boxes, role, names
+        boxes = np.array(rows, np.float64).reshape(-1, 7)
+        names = self._static_names + names
+        return boxes, np.array(role, np.int8), names
 
 
 def view_of_scene(scene, target: str, target_pose: Pose, poses: Mapping[str, Pose] | None = None,
@@ -133,17 +134,18 @@ def _row(pose: Pose, he) -> list[float]:
     return [*pose.position, *he, yaw]
 
 
-def _support_index(boxes: np.ndarray, roles: np.ndarray, t: int) -> int | None:
-    bottom = boxes[t, 2] - boxes[t, 5]
+def _support_index(boxes: list, roles: list, t: int) -> int | None:
+    tb = boxes[t]
+    bottom = tb[2] - tb[5]
     best = None
-    for k in range(len(boxes)):
-        if k == t or roles[k] != STATIC:
+    for k, (b, r) in enumerate(zip(boxes, roles)):
+        if k == t or r != STATIC:
             continue
-        top = boxes[k, 2] + boxes[k, 5]
+        top = b[2] + b[5]
         if not (bottom - _SUPPORT_TOLERANCE <= top <= bottom + _SUPPORT_TOLERANCE):
             continue
-        lx, ly = _local(boxes[t, 0] - boxes[k, 0], boxes[t, 1] - boxes[k, 1], boxes[k, 6])
-        if abs(lx) <= boxes[k, 3] and abs(ly) <= boxes[k, 4] and (best is None or top > boxes[best, 2] + boxes[best, 5]):
+        lx, ly = (tb[0] - b[0], tb[1] - b[1]) if b[6] == 0.0 else _local(tb[0] - b[0], tb[1] - b[1], b[6])
+        if abs(lx) <= b[3] and abs(ly) <= b[4] and (best is None or top > boxes[best][2] + boxes[best][5]):
             best = k
     return best
 

@@ -223,8 +223,8 @@ def _blas_threads(n: int):
     if _BLAS is None:
         from threadpoolctl import ThreadpoolController
 
-        _BLAS = ThreadpoolController()
-    return _BLAS.limit(limits=n, user_api="blas")
+        _BLAS = ThreadpoolController().select(user_api="blas")
+    return _BLAS.limit(limits=n)
 
 
 def nfc_factory(context: CheckerContext) -> LearnedChecker:
