@@ -9,14 +9,15 @@ half a second, while these networks are small enough that numpy's matrix product
 (benchmarks/inference.py measures all three).
 
 A convolution with stride s is one matrix product on the input cut into s x s blocks ("space to
-depth"): a block holds s * s * channels values, and the kernel becomes ceil(k / s) x ceil(k / s)
-block offsets, so the product gives each block's contribution to the outputs at every offset, and
-the outputs are those contributions added up over the offsets. Cutting into blocks is a handful of
-strided copies, where the usual patch matrix (im2col) copies every input value k * k / s^2 times
-and multiplies by a kernel a few columns wide. Images pass through the convolutions SUB at a time,
-in buffers made once: the intermediate arrays of a few images stay in the CPU's caches. Pooling
-takes maxima of strided views; the bias and the ReLU come after it (the same numbers: both commute
-with the maximum), on a quarter of the values.
+depth"): a block holds s * s * channels values, and the kernel becomes
+ceil(k / s) x ceil(k / s) block offsets, so the product gives each block's contribution to the
+outputs at every offset, and the outputs are those contributions added up over the offsets. Cutting
+into blocks is s * s strided copies, where the usual patch matrix (im2col) copies every input value
+k * k / s^2 times and multiplies by a kernel a few columns wide. The bias rides in the product (a
+row of ones under the blocks); the shifted sums and the pooling run on the flattened block grid, so
+each is a few long slices. Images pass through the convolutions SUB at a time, in buffers made
+once, so that the intermediate arrays of a few images stay in the CPU's caches. The ReLU comes
+after pooling (the same numbers: it commutes with the maximum), on a quarter of the values.
 """
 
 from __future__ import annotations
@@ -38,9 +39,11 @@ class _Conv:
         wide = np.zeros((f, c, a * s, a * s), np.float32)
         wide[:, :, :k, :k] = w
         # rows (offset row, offset column, filter), columns (row in block, column in block, channel)
-        self.w = np.ascontiguousarray(wide.reshape(f, c, a, s, a, s).transpose(2, 4, 0, 3, 5, 1)
-                                      .reshape(a * a * f, s * s * c))
-        self.b = np.asarray(b, np.float32).reshape(f, 1, 1)
+        w = wide.reshape(f, c, a, s, a, s).transpose(2, 4, 0, 3, 5, 1).reshape(a * a * f, s * s * c)
+        # and a last column, the bias, for the offset (0, 0) only: the blocks' last row is all ones
+        self.w = np.zeros((a * a * f, s * s * c + 1), np.float32)
+        self.w[:, :-1] = w
+        self.w[:f, -1] = b
         self.shape: tuple = ()
 
     def _prepare(self, n: int, c: int, h: int, w: int) -> None:
@@ -49,7 +52,8 @@ class _Conv:
         ho, wo = (h + 2 * self.p - self.k) // s + 1, (w + 2 * self.p - self.k) // s + 1
         hb, wb = ho + a - 1, wo + a - 1
         self.shape, self.out_hw = (n, c, h, w), (ho, wo)
-        self.blocks = np.zeros((n, s * s * c, hb * wb), np.float32)
+        self.blocks = np.zeros((n, s * s * c + 1, hb * wb), np.float32)
+        self.blocks[:, -1] = 1.0
         self.y = np.empty((n, a * a * self.f, hb * wb), np.float32)
         self.tmp = np.empty((n, self.f, hb * wb), np.float32)
         # per (row, column) in a block: the blocks that hold input pixels, and those pixels
@@ -67,14 +71,14 @@ class _Conv:
         return slice(lo, hi), slice(s * lo + d - p, s * hi + d - p, s)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        """The pooled outputs (n, F, ho // pool, wo // pool) of x (n, C, H, W), before the bias and the ReLU
-        (NumpyNet adds them): a view into this layer's buffers, valid until its next call."""
+        """The pooled outputs (n, F, ho // pool, wo // pool) of x (n, C, H, W), before the ReLU (NumpyNet
+        applies it): a view into this layer's buffers, valid until its next call."""
         n, c, h, w = x.shape
         if self.shape[1:] != (c, h, w) or self.shape[0] < n:
             self._prepare(n, c, h, w)
         (ho, wo), s, a = self.out_hw, self.s, self.a
         hb, wb = ho + a - 1, wo + a - 1
-        blocks = self.blocks[:n].reshape(n, s * s * c, hb, wb)
+        blocks = self.blocks[:n].reshape(n, s * s * c + 1, hb, wb)
         for k, bi, bj, ri, cj in self.copies:
             blocks[:, k:k + c, bi, bj] = x[:, :, ri, cj]
         size = hb * wb
@@ -106,7 +110,7 @@ class NumpyNet:
     It keeps buffers between calls: use one instance per thread.
     """
 
-    SUB = 4     # images per pass through the convolutions
+    SUB = 8     # images per pass through the convolutions
 
     def __init__(self, arch: Architecture, tensors: Mapping[str, np.ndarray]):
         self.arch = arch
@@ -133,7 +137,6 @@ class NumpyNet:
             x = image[k:k + self.SUB]
             for conv in self.convs:
                 x = conv(x)
-                x += conv.b
                 np.maximum(x, 0.0, out=x)
             h[k:k + len(x), :self.flat] = x.reshape(len(x), -1)          # torch flattens (C, H, W)
         h[:, self.flat:] = feature
