@@ -3,7 +3,7 @@
 A checkpoint (tampkit/feasibility/checkpoint.py) is its own inference form: the state dict's
 arrays and the architecture in its card. `NumpyNet` computes exactly what the torch module of
 tampkit/feasibility/models.py computes (convolution, ReLU, max-pooling, flatten in channel-row-
-column order, dense layers), in float32; tests/test_inference.py holds the two to 1e-5 on 1,000
+column order, dense layers), in float32; tests/test_screens.py holds the two to 1e-5 on 1,000
 samples. Why numpy and not ONNX: importing torch costs seconds per process and onnxruntime about
 half a second, while these networks are small enough that numpy's matrix products run them as fast
 (benchmarks/inference.py measures all three).
@@ -97,8 +97,8 @@ class _Conv:
             np.maximum(out[..., :row], out[..., 1:row + 1], out=tmp[..., :row])
             for dj in range(2, k):
                 np.maximum(tmp[..., :row], out[..., dj:row + dj], out=tmp[..., :row])
-            np.copyto(out[..., :col], tmp[..., :col])
-            for di in range(1, k):
+            np.maximum(tmp[..., :col], tmp[..., wb:col + wb], out=out[..., :col])
+            for di in range(2, k):
                 np.maximum(out[..., :col], tmp[..., di * wb:col + di * wb], out=out[..., :col])
         ho, wo = ho // k * k, wo // k * k
         return out.reshape(n, self.f, hb, wb)[:, :, 0:ho:k, 0:wo:k]
