@@ -113,7 +113,7 @@ def _compare(args) -> None:
     here = str(Path(__file__).resolve().parents[1])
     trees = {"this checkout": here, "baseline": str(Path(args.baseline).resolve())}
     runs: dict[str, list[dict]] = {k: [] for k in trees}
-    cmd = [sys.executable, str(Path(__file__).resolve()), "--json", "--checkpoint", args.checkpoint,
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--json", "--checkpoint", str(Path(args.checkpoint).resolve()),
            "--repeats", str(args.repeats), "--batches", *map(str, args.batches)]
     for _ in range(args.rounds):
         for name, tree in trees.items():

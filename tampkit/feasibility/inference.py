@@ -15,8 +15,8 @@ outputs at every offset, and the outputs are those contributions added up over t
 into blocks is s * s strided copies, where the usual patch matrix (im2col) copies every input value
 k * k / s^2 times and multiplies by a kernel a few columns wide. The bias rides in the product (a
 row of ones under the blocks); the shifted sums and the pooling run on the flattened block grid, so
-each is a few long slices. Images pass through the convolutions SUB at a time, in buffers made
-once, so that the intermediate arrays of a few images stay in the CPU's caches. The ReLU comes
+each is a few long slices. Images pass through the convolutions a few at a time (PIXELS), in buffers
+made once, so that the intermediate arrays of a few images stay in the CPU's caches. The ReLU comes
 after pooling (the same numbers: it commutes with the maximum), on a quarter of the values.
 """
 
@@ -110,7 +110,7 @@ class NumpyNet:
     It keeps buffers between calls: use one instance per thread.
     """
 
-    SUB = 8     # images per pass through the convolutions
+    PIXELS = 80_000     # image pixels per pass through the convolutions (8 NFC images)
 
     def __init__(self, arch: Architecture, tensors: Mapping[str, np.ndarray]):
         self.arch = arch
@@ -131,10 +131,10 @@ class NumpyNet:
     def __call__(self, image: np.ndarray, feature: np.ndarray) -> np.ndarray:
         """Logits (N, outputs) of images (N, 2, rows, columns) and features (N, features); any layout."""
         image = np.asarray(image, np.float32)
-        n = len(image)
+        n, sub = len(image), max(1, self.PIXELS // (image.shape[2] * image.shape[3]))
         h = np.empty((n, self.flat + self.arch.features), np.float32)
-        for k in range(0, n, self.SUB):
-            x = image[k:k + self.SUB]
+        for k in range(0, n, sub):
+            x = image[k:k + sub]
             for conv in self.convs:
                 x = conv(x)
                 np.maximum(x, 0.0, out=x)
