@@ -16,8 +16,9 @@ into blocks is s * s strided copies, where the usual patch matrix (im2col) copie
 k * k / s^2 times and multiplies by a kernel a few columns wide. The bias rides in the product (a
 row of ones under the blocks); the shifted sums and the pooling run on the flattened block grid, so
 each is a few long slices. Images pass through the convolutions a few at a time (PIXELS), in buffers
-made once, so that the intermediate arrays of a few images stay in the CPU's caches. The ReLU comes
-after pooling (the same numbers: it commutes with the maximum), on a quarter of the values.
+made once, so that the intermediate arrays of a few images stay in the CPU's caches. A ReLU comes
+after pooling (the same numbers: it commutes with the maximum), on the next layer's blocks (where
+it keeps the zeros of the padding) or on the flattened features.
 """
 
 from __future__ import annotations
@@ -70,9 +71,9 @@ class _Conv:
         hi = max(min((size - 1 + p - d) // s + 1, blocks), lo)
         return slice(lo, hi), slice(s * lo + d - p, s * hi + d - p, s)
 
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        """The pooled outputs (n, F, ho // pool, wo // pool) of x (n, C, H, W), before the ReLU (NumpyNet
-        applies it): a view into this layer's buffers, valid until its next call."""
+    def __call__(self, x: np.ndarray, relu: bool = False) -> np.ndarray:
+        """The pooled outputs (n, F, ho // pool, wo // pool) of x (n, C, H, W) (of max(x, 0) with relu),
+        before their ReLU: a view into this layer's buffers, valid until its next call."""
         n, c, h, w = x.shape
         if self.shape[1:] != (c, h, w) or self.shape[0] < n:
             self._prepare(n, c, h, w)
@@ -81,6 +82,8 @@ class _Conv:
         blocks = self.blocks[:n].reshape(n, s * s * c + 1, hb, wb)
         for k, bi, bj, ri, cj in self.copies:
             blocks[:, k:k + c, bi, bj] = x[:, :, ri, cj]
+        if relu:         # one pass over adjacent floats; the padding's zeros and the row of ones stay
+            np.maximum(self.blocks[:n], 0.0, out=self.blocks[:n])
         size = hb * wb
         y = np.matmul(self.w, self.blocks[:n], out=self.y[:n]).reshape(n, a, a, self.f, size)
         # outputs over the whole block grid, flattened, so that a shift by (i, j) blocks is one long
@@ -135,10 +138,10 @@ class NumpyNet:
         h = np.empty((n, self.flat + self.arch.features), np.float32)
         for k in range(0, n, sub):
             x = image[k:k + sub]
-            for conv in self.convs:
-                x = conv(x)
-                np.maximum(x, 0.0, out=x)
+            for i, conv in enumerate(self.convs):
+                x = conv(x, relu=i > 0)       # the ReLU of the layer before, on this one's blocks
             h[k:k + len(x), :self.flat] = x.reshape(len(x), -1)          # torch flattens (C, H, W)
+        np.maximum(h[:, :self.flat], 0.0, out=h[:, :self.flat])         # the last layer's ReLU
         h[:, self.flat:] = feature
         for j, (w, b) in enumerate(self.dense):
             h = h @ w
