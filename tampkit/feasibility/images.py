@@ -172,8 +172,7 @@ def _batch(boxes, roles) -> tuple[np.ndarray, np.ndarray, bool]:
     single = boxes.ndim == 2
     if single:
         boxes, roles = boxes[None], roles[None]
-    count = (roles == TARGET).sum(axis=1)
-    if np.any(count != 1):
+    if ((roles == TARGET).sum(axis=1) != 1).any():
         raise ValueError("images: every view needs exactly one target")
     return boxes, roles, single
 
@@ -181,7 +180,7 @@ def _batch(boxes, roles) -> tuple[np.ndarray, np.ndarray, bool]:
 def features(boxes, roles, base: Pose) -> np.ndarray:
     """The feature vectors (N, 3) float32: each target's bottom centre in the robot base frame."""
     boxes, roles, single = _batch(boxes, roles)
-    t = boxes[np.arange(len(boxes)), np.argmax(roles == TARGET, axis=1)]
+    t = boxes[np.arange(len(boxes)), (roles == TARGET).argmax(axis=1)]
     inv = base.inverse()
     # the base stands upright: its inverse is a turn about z and a shift
     _, _, qz, qw = inv.orientation
