@@ -23,6 +23,7 @@ it keeps the zeros of the padding) or on the flattened features.
 
 from __future__ import annotations
 
+import threading
 from typing import Mapping
 
 import numpy as np
@@ -108,9 +109,9 @@ class _Conv:
 
 
 class NumpyNet:
-    """A feasibility network's forward pass: channels-last images and features in, logits out.
+    """A feasibility network's forward pass: images (any layout) and features in, logits out.
 
-    It keeps buffers between calls: use one instance per thread.
+    Its layers keep their buffers between calls; a lock lets one call at a time use them.
     """
 
     PIXELS = 80_000     # image pixels per pass through the convolutions (8 NFC images)
@@ -130,17 +131,19 @@ class NumpyNet:
             b = np.asarray(tensors[f"dense.{2 * j}.bias"], np.float32)
             self.dense.append((np.ascontiguousarray(w.T), b))
         self.flat = arch.flat_size()
+        self._lock = threading.Lock()
 
     def __call__(self, image: np.ndarray, feature: np.ndarray) -> np.ndarray:
         """Logits (N, outputs) of images (N, 2, rows, columns) and features (N, features); any layout."""
         image = np.asarray(image, np.float32)
         n, sub = len(image), max(1, self.PIXELS // (image.shape[2] * image.shape[3]))
         h = np.empty((n, self.flat + self.arch.features), np.float32)
-        for k in range(0, n, sub):
-            x = image[k:k + sub]
-            for i, conv in enumerate(self.convs):
-                x = conv(x, relu=i > 0)       # the ReLU of the layer before, on this one's blocks
-            h[k:k + len(x), :self.flat] = x.reshape(len(x), -1)          # torch flattens (C, H, W)
+        with self._lock:
+            for k in range(0, n, sub):
+                x = image[k:k + sub]
+                for i, conv in enumerate(self.convs):
+                    x = conv(x, relu=i > 0)       # the ReLU of the layer before, on this one's blocks
+                h[k:k + len(x), :self.flat] = x.reshape(len(x), -1)      # torch flattens (C, H, W)
         np.maximum(h[:, :self.flat], 0.0, out=h[:, :self.flat])         # the last layer's ReLU
         h[:, self.flat:] = feature
         for j, (w, b) in enumerate(self.dense):
