@@ -21,7 +21,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from tampkit.feasibility.sampler import NEIGHBOUR, STATIC, SUPPORT, TARGET
+from tampkit.feasibility.sampler import EMPTY, NEIGHBOUR, STATIC, SUPPORT, TARGET
 
 MARGINS = {"size": 0.005, "reach": 0.02, "height": 0.02, "yaw": math.radians(1.0)}
 
@@ -83,6 +83,49 @@ class TrainedDomain:
         if not v["supported"] and not self.unsupported:
             return "the target stands on nothing (trained only on targets on a support or a box)"
         return ""
+
+    def outside_batch(self, boxes: np.ndarray, roles: np.ndarray, base_position) -> list[str]:
+        """`outside` of each view of a batch (boxes (N, K, 7), roles (N, K), EMPTY rows padding).
+
+        The tests all at once, with the same arithmetic as `outside`; a view that fails one is
+        described by `outside` itself, for the same reason in the same words.
+        """
+        boxes, roles = np.asarray(boxes, np.float64), np.asarray(roles)
+        if not len(boxes):
+            return []
+        m, half = MARGINS, self.window / 2
+        x, y, z, hx, hy, hz, yaw = (boxes[..., i] for i in range(7))
+        t = boxes[np.arange(len(boxes)), (roles == TARGET).argmax(axis=1)]          # (N, 7)
+        bottom, top = t[:, 2] - t[:, 5], t[:, 2] + t[:, 5]
+        lo = np.asarray(self.target_half_extents_min) - m["size"]
+        hi = np.asarray(self.target_half_extents_max) + m["size"]
+        small, large, tall = np.minimum(t[:, 3], t[:, 4]), np.maximum(t[:, 3], t[:, 4]), t[:, 5]
+        bad = (small < lo[0]) | (small > hi[0]) | (large < lo[1]) | (large > hi[1]) | (tall < lo[2]) | (tall > hi[2])
+        reach = np.array([math.hypot(a - base_position[0], b - base_position[1]) for a, b in t[:, :2].tolist()])
+        height = bottom - base_position[2]
+        bad |= ~((self.reach[0] - m["reach"] <= reach) & (reach <= self.reach[1] + m["reach"]))
+        bad |= ~((self.height[0] - m["height"] <= height) & (height <= self.height[1] + m["height"]))
+        dx, dy = np.abs(x - t[:, None, 0]), np.abs(y - t[:, None, 1])
+        radius = np.hypot(hx, hy)
+        near = (dx <= half + radius) & (dy <= half + radius) & (roles != EMPTY)
+        neighbours = near & (roles == NEIGHBOUR)
+        count = neighbours.sum(axis=1)
+        n_top = np.where(neighbours, z + hz - bottom[:, None], -np.inf).max(axis=1)
+        n_half = np.where(neighbours, np.maximum(hx, hy), -np.inf).max(axis=1)
+        bad |= count > self.neighbours_max
+        bad |= (count > 0) & ((n_top > self.neighbour_top_max + m["height"])
+                              | (n_half > self.neighbour_half_extent_max + m["size"]))
+        bad |= (near & (roles == STATIC)).sum(axis=1) > self.statics_max
+        if not self.turned:
+            turn = np.mod(yaw, math.pi / 2)
+            bad |= ((np.minimum(turn, math.pi / 2 - turn) > m["yaw"]) & near).any(axis=1)
+        if not self.overhead:
+            bad |= (near & (roles != TARGET) & (z - hz > top[:, None] - 1e-3) & (dx < hx + t[:, None, 3])
+                    & (dy < hy + t[:, None, 4])).any(axis=1)
+        if not self.unsupported:
+            bad |= ~(roles == SUPPORT).any(axis=1)      # maybe on a box: `outside` looks
+        return [self.outside(boxes[k][roles[k] != EMPTY], roles[k][roles[k] != EMPTY], base_position)
+                if bad[k] else "" for k in range(len(boxes))]
 
 
 def trained_domain(boxes: np.ndarray, roles: np.ndarray, base_position, window: float) -> TrainedDomain:

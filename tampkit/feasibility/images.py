@@ -81,7 +81,8 @@ class ViewBuilder:
         self.scene = scene
         self._static = [(b.name, _row(b.pose, b.half_extents)) for b in scene.bodies if not b.movable]
         self._movable = [(b.name, b.half_extents) for b in scene.bodies if b.movable]
-        self._static_rows = np.asarray([r for _, r in self._static], np.float64).reshape(-1, 7)
+        self._static_list = [r for _, r in self._static]
+        self._static_names = [n for n, _ in self._static]
 
     def view(self, target: str, target_pose: Pose, poses: Mapping[str, Pose] | None = None,
              exclude: Sequence[str] = ()) -> tuple[np.ndarray, np.ndarray, list[str]]:
@@ -102,14 +103,14 @@ class ViewBuilder:
         if TARGET not in roles:
             static = {n for n, _ in self._static}
             raise ValueError(f"images: the target {target!r} is {'a static body' if target in static else 'no body'}")
-        boxes = np.concatenate([self._static_rows, np.asarray(rows, np.float64).reshape(-1, 7)])
-        role = np.concatenate([np.full(len(self._static), STATIC, np.int8), np.asarray(roles, np.int8)])
-        names = [n for n, _ in self._static] + names
-        t = len(self._static) + roles.index(TARGET)
-        s = _support_index(boxes, role, t)
+        rows = self._static_list + rows
+        role = [STATIC] * len(self._static) + roles
+        s = _support_index(rows, role, len(self._static) + roles.index(TARGET))
         if s is not None:
             role[s] = SUPPORT
-        return boxes, role, names
+        boxes = np.array(rows, np.float64).reshape(-1, 7)
+        names = self._static_names + names
+        return boxes, np.array(role, np.int8), names
 
 
 def view_of_scene(scene, target: str, target_pose: Pose, poses: Mapping[str, Pose] | None = None,
@@ -133,17 +134,18 @@ def _row(pose: Pose, he) -> list[float]:
     return [*pose.position, *he, yaw]
 
 
-def _support_index(boxes: np.ndarray, roles: np.ndarray, t: int) -> int | None:
-    bottom = boxes[t, 2] - boxes[t, 5]
+def _support_index(boxes: list, roles: list, t: int) -> int | None:
+    tb = boxes[t]
+    bottom = tb[2] - tb[5]
     best = None
-    for k in range(len(boxes)):
-        if k == t or roles[k] != STATIC:
+    for k, (b, r) in enumerate(zip(boxes, roles)):
+        if k == t or r != STATIC:
             continue
-        top = boxes[k, 2] + boxes[k, 5]
+        top = b[2] + b[5]
         if not (bottom - _SUPPORT_TOLERANCE <= top <= bottom + _SUPPORT_TOLERANCE):
             continue
-        lx, ly = _local(boxes[t, 0] - boxes[k, 0], boxes[t, 1] - boxes[k, 1], boxes[k, 6])
-        if abs(lx) <= boxes[k, 3] and abs(ly) <= boxes[k, 4] and (best is None or top > boxes[best, 2] + boxes[best, 5]):
+        lx, ly = (tb[0] - b[0], tb[1] - b[1]) if b[6] == 0.0 else _local(tb[0] - b[0], tb[1] - b[1], b[6])
+        if abs(lx) <= b[3] and abs(ly) <= b[4] and (best is None or top > boxes[best][2] + boxes[best][5]):
             best = k
     return best
 
@@ -170,8 +172,7 @@ def _batch(boxes, roles) -> tuple[np.ndarray, np.ndarray, bool]:
     single = boxes.ndim == 2
     if single:
         boxes, roles = boxes[None], roles[None]
-    count = (roles == TARGET).sum(axis=1)
-    if np.any(count != 1):
+    if ((roles == TARGET).sum(axis=1) != 1).any():
         raise ValueError("images: every view needs exactly one target")
     return boxes, roles, single
 
@@ -179,7 +180,7 @@ def _batch(boxes, roles) -> tuple[np.ndarray, np.ndarray, bool]:
 def features(boxes, roles, base: Pose) -> np.ndarray:
     """The feature vectors (N, 3) float32: each target's bottom centre in the robot base frame."""
     boxes, roles, single = _batch(boxes, roles)
-    t = boxes[np.arange(len(boxes)), np.argmax(roles == TARGET, axis=1)]
+    t = boxes[np.arange(len(boxes)), (roles == TARGET).argmax(axis=1)]
     inv = base.inverse()
     # the base stands upright: its inverse is a turn about z and a shift
     _, _, qz, qw = inv.orientation
@@ -191,13 +192,14 @@ def features(boxes, roles, base: Pose) -> np.ndarray:
     return out[0] if single else out
 
 
-def network_inputs(boxes, roles, spec: ImageSpec, base: Pose, canonical: bool = False
+def network_inputs(boxes, roles, spec: ImageSpec, base: Pose, canonical: bool = False, channels_last: bool = True
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """(images, features, g) of a batch of views: what a network reads, for training and for queries alike.
 
     With canonical, each view is first turned and mirrored (g, see symmetry.py) about the robot base
     so that its target lies in the canonical sector; the network's answers are then in the
     transformed directions (symmetry.to_original renames them back). g is None otherwise.
+    channels_last: the images' memory layout (see render).
     """
     from tampkit.feasibility import symmetry
 
@@ -206,7 +208,7 @@ def network_inputs(boxes, roles, spec: ImageSpec, base: Pose, canonical: bool = 
     if canonical:
         g = symmetry.canonical(boxes, roles, base.position[:2])
         boxes = symmetry.transform_boxes(boxes, g, base.position[:2])
-    return render(boxes, roles, spec), features(boxes, roles, base), g
+    return render(boxes, roles, spec, channels_last), features(boxes, roles, base), g
 
 
 def window_centres(boxes, roles, spec: ImageSpec) -> np.ndarray:
@@ -239,34 +241,41 @@ def _centre(boxes: list, roles: list, spec: ImageSpec) -> tuple[float, float]:
 # The analytic renderer
 
 
-def render(boxes, roles, spec: ImageSpec = OBJECT_IMAGE) -> np.ndarray:
+def render(boxes, roles, spec: ImageSpec = OBJECT_IMAGE, channels_last: bool = True) -> np.ndarray:
     """Images (N, 2, rows, columns) float32 of a batch of views (or (2, rows, columns) of one view).
 
-    The array is a channels-last buffer seen in (N, 2, rows, columns) order: torch reads it without a
-    copy as a channels_last tensor, the layout its CPU convolutions are fastest in.
+    With channels_last, the array is a channels-last buffer seen in (N, 2, rows, columns) order:
+    torch reads it without a copy as a channels_last tensor, the layout its CPU convolutions (and
+    so training) are fastest in. Otherwise it is contiguous, each channel a plane, which paints
+    faster (a box fills rows of adjacent floats) and which the numpy forward pass reads as fast.
     """
     boxes, roles, single = _batch(boxes, roles)
     cols, rows = spec.pixels
-    buf = np.empty((len(boxes), rows, cols, 2), np.float32)
-    buf[:] = _blank(spec)          # a whole image at a time: numpy copies it at memory speed
+    shape = (len(boxes), rows, cols, 2) if channels_last else (len(boxes), 2, rows, cols)
+    buf = np.empty(shape, np.float32)
+    buf[:] = _blank(spec, channels_last)          # a whole image at a time: numpy copies it at memory speed
+    pixels = buf if channels_last else buf.transpose(0, 2, 3, 1)      # (N, rows, columns, 2) either way
     for v, (bl, rl) in enumerate(zip(boxes.tolist(), roles.tolist())):
-        _paint_view(buf[v], bl, rl, spec)
-    out = buf.transpose(0, 3, 1, 2)
+        _paint_view(pixels[v], bl, rl, spec)
+    out = pixels.transpose(0, 3, 1, 2)
     return out[0] if single else out
 
 
-_BLANKS: dict[ImageSpec, np.ndarray] = {}
+_BLANKS: dict[tuple[ImageSpec, bool], np.ndarray] = {}
 
 
-def _blank(spec: ImageSpec) -> np.ndarray:
-    """An empty image (rows, columns, 2): channel 0 nothing, channel 1 the floor (nothing there, or far below)."""
-    img = _BLANKS.get(spec)
+def _blank(spec: ImageSpec, channels_last: bool = True) -> np.ndarray:
+    """An empty image (rows, columns, 2), or (2, rows, columns): channel 0 nothing, channel 1 the floor
+    (nothing there, or far below)."""
+    img = _BLANKS.get((spec, channels_last))
     if img is None:
-        img = np.empty((spec.pixels[1], spec.pixels[0], 2), np.float32)
-        img[..., 0] = 0.0
-        img[..., 1] = -spec.floor_clip / spec.height_scale
+        img = np.empty((2, spec.pixels[1], spec.pixels[0]), np.float32)
+        img[0] = 0.0
+        img[1] = -spec.floor_clip / spec.height_scale
+        if channels_last:
+            img = np.ascontiguousarray(img.transpose(1, 2, 0))
         img.setflags(write=False)
-        _BLANKS[spec] = img
+        _BLANKS[(spec, channels_last)] = img
     return img
 
 
