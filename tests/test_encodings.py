@@ -243,3 +243,28 @@ def test_ground_premise_simplification_means_the_same_in_every_reachable_state(p
             holds_short = all((i in s) == v for i, v in short)
             assert holds_full == holds_short
     assert shrunk > 0
+
+
+def test_quantified_goals_reach_fast_downward_one_conjunct_at_a_time():
+    # Pack's goal is six "(exists (?l) ...)": given to Fast Downward as they are, its translator
+    # grounds one rule over six location variables; compiled, each is a one-parameter witness
+    from tampkit import api
+    from tampkit.planning.classical import compile_goal
+
+    task = api.load_problem("pack", resolution=0.06, seed=0).task
+    copies: dict = {}
+    up = compile_goal(task.problem.clone(), copies)
+    witnesses = [a for a in up.actions if a.name.startswith("tk-goal-")]
+    assert len(witnesses) == 6 and all(len(a.parameters) == 1 for a in witnesses)
+    assert set(copies) == {a.name for a in witnesses} | {"tk-end"} and not any(copies.values())
+    assert all(g.is_fluent_exp() for g in up.goals)
+    plan = classical_plan(task)
+    assert plan and not any(a.name.startswith("tk-") for a in plan)
+    state = task.init
+    for a in plan:
+        assert task.applicable(a, state)
+        state = task.apply(a, state)
+    assert task.holds(task.goal, state)
+    # a goal of literals only is left as it is
+    literal_task = _task(CLASSICAL / "blocksworld" / "domain.pddl", CLASSICAL / "blocksworld" / "p01.pddl")
+    assert compile_goal(literal_task.problem, {}) is literal_task.problem

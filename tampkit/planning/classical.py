@@ -120,6 +120,56 @@ def compile_constraints(task: GroundTask, constraints: Sequence[Constraint]):
     return up, copies
 
 
+def compile_goal(up, copies: dict):
+    """The problem with each quantified or disjunctive goal conjunct reached by an action of its own.
+
+    Fast Downward's translator turns a goal into one axiom over every variable of its conjuncts:
+    Pack's six "(exists (?l) (and (in ?l tray) (at bI ?l)))" become one rule in six location
+    variables, which it grounds over every combination (the translator was killed at 19 GB). Here
+    an action `tk-end` ends the plan (every other action then stops applying), and per conjunct a
+    witness action, whose parameters are the conjunct's variables, sets a flag that the goal asks
+    for. Both map to None in copies. A goal of literals only is returned as it is.
+    """
+    from unified_planning.model import Fluent, InstantaneousAction
+    from unified_planning.shortcuts import BoolType, Not
+
+    conjuncts = []
+    for g in up.goals:
+        conjuncts.extend(g.args if g.is_and() else [g])
+    if all(c.is_fluent_exp() or (c.is_not() and c.arg(0).is_fluent_exp()) for c in conjuncts):
+        return up
+    up = up.clone()
+    em = up.environment.expression_manager
+    ending = Fluent("tk-ending", BoolType(), [], up.environment)
+    up.add_fluent(ending, default_initial_value=False)
+    for act in up.actions:
+        act.add_precondition(Not(ending()))
+    end = InstantaneousAction("tk-end")
+    end.add_precondition(Not(ending()))
+    end.add_effect(ending(), True)
+    up.add_action(end)
+    copies[end.name] = None
+    up.clear_goals()
+    for j, c in enumerate(conjuncts):
+        if c.is_fluent_exp() or (c.is_not() and c.arg(0).is_fluent_exp()):
+            up.add_goal(c)
+            continue
+        variables = list(c.variables()) if c.is_exists() else []
+        body = c.arg(0) if c.is_exists() else c
+        w = InstantaneousAction(f"tk-goal-{j}", **{v.name: v.type for v in variables})
+        body = up.environment.substituter.substitute(
+            body, {em.VariableExp(v): em.ParameterExp(w.parameter(v.name)) for v in variables})
+        reached = Fluent(f"tk-reached-{j}", BoolType(), [], up.environment)
+        up.add_fluent(reached, default_initial_value=False)
+        w.add_precondition(ending())
+        w.add_precondition(body)
+        w.add_effect(reached(), True)
+        up.add_action(w)
+        copies[w.name] = None
+        up.add_goal(reached())
+    return up
+
+
 @contextlib.contextmanager
 def _working_directory(path: str):
     old = os.getcwd()
@@ -162,6 +212,7 @@ def classical_plan(task: GroundTask, constraints: Sequence[Constraint] = (), *,
         raise ClassicalError(f"unknown classical planner {planner!r} (choose from {', '.join(PLANNERS)})")
     engine, params = PLANNERS[planner]
     problem, copies = compile_constraints(task, constraints)
+    problem = compile_goal(problem, copies)
     get_environment().credits_stream = None
     # its own timeout ends before the solve's alarm (0.5 s after the deadline) would interrupt it
     timeout = None if deadline is None else max(0.05, deadline - time.perf_counter())
