@@ -27,8 +27,8 @@ feasible share, accuracy with its 95 % Wilson interval, false feasible, and fals
 interval (fractions of all of the pack's queries), and the share the `nfc` checker would abstain on
 (outside the card's trained ranges: passed to the refiner unscreened), per pack and overall; then
 the same for what the checker tells the planner in a solve (an abstained query passed on as
-feasible). --breakdown adds a table per pack by the query's kind (pick, place) and by whether it was
-asked after a refused step of its plan; --errors lists every misjudged query.
+feasible). --breakdown adds a table per pack by the query's kind (pick, place), by whether it was
+asked after a refused step of its plan, and by the generalisation of the solve that first asked it; --errors lists every misjudged query.
 
 A pack whose grid is too large at a resolution (a size limit, or grounding past --time-limit) is
 solved at its default resolution instead, and says so; where that default is one of --resolutions
@@ -363,6 +363,7 @@ class Answer:
     p: float
     abstained: bool
     solve: str              # the first solve that asked it, in a few words
+    generalisation: str = ""    # that solve's generalisation
 
 
 def answers(solves: Sequence[PackQueries], u: Unique, checkpoint: str) -> list[Answer]:
@@ -373,7 +374,7 @@ def answers(solves: Sequence[PackQueries], u: Unique, checkpoint: str) -> list[A
     for si, qi in u.kept:
         d = solves[si]
         out.append(Answer(d.pack, d.queries[qi], d.labels[qi], d.after_failure[qi], d.reasons[qi],
-                          probs[si][qi], passed[si][qi], _solve_name(d)))
+                          probs[si][qi], passed[si][qi], _solve_name(d), d.generalisation))
     return out
 
 
@@ -463,7 +464,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             used.append((label, scores(ans, args.beta, used=True)))
             for sub, keep in (("pick", lambda a: a.query.kind == "pick"), ("place", lambda a: a.query.kind == "place"),
                               ("before any refusal", lambda a: not a.after_failure),
-                              ("after a refused step", lambda a: a.after_failure)):
+                              ("after a refused step", lambda a: a.after_failure),
+                              *((f"first asked under {g}", lambda a, g=g: a.generalisation == g)
+                                for g in args.generalisation if len(args.generalisation) > 1)):
                 brk.append((f"{p}: {sub}", scores([a for a in ans if keep(a)], args.beta)))
             wrong += [f"- {a.pack}: {_describe(a.query)}: motion {'feasible' if a.label else 'infeasible'}, "
                       f"p = {a.p:.3f}" + (f" ({a.reason})" if a.reason else "")
@@ -535,7 +538,12 @@ def _cached(args) -> dict:
     diff = [f"{k} {key.get(k)!r} (this run: {v!r})" for k, v in want.items() if key.get(k) != v]
     if diff:
         raise CacheError(f"{path}: made with other options: {', '.join(diff)}; delete it or pass another --cache")
-    return dict(stored["solves"])
+    try:
+        # each solve's fields, not its PackQueries: the script runs as __main__, its tests import it by name
+        return {k: PackQueries(**(v if isinstance(v, dict) else vars(v))) for k, v in stored["solves"].items()}
+    except TypeError as exc:
+        raise CacheError(f"{path}: a solve this version cannot read ({exc}); delete it or pass another "
+                         "--cache") from None
 
 
 def _save(args, solves: dict) -> None:
@@ -546,7 +554,7 @@ def _save(args, solves: dict) -> None:
     path = Path(args.cache)
     tmp = path.with_name(path.name + ".tmp")
     with tmp.open("wb") as f:
-        pickle.dump({"key": _key(args), "solves": solves}, f)
+        pickle.dump({"key": _key(args), "solves": {k: vars(v) for k, v in solves.items()}}, f)
     os.replace(tmp, path)
 
 
