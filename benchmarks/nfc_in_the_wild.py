@@ -17,8 +17,8 @@ with and is left unlabelled (counted). A prefix shared by plans is asked once.
 
 A query asked by several solves (the same kind, body, direction and target pose from the same world
 state: every movable body's pose, the robot's joints, what it holds and how) is scored once, with the
-label of the first solve that asked it (solves in the order pack, generalisation, resolution, seed);
-the script says how many queries were asked, how many were unique, and how many repeats the motion
+label of the first solve that asked it (solves in the order pack, generalisation, resolution, seed,
+whatever order the options list them in); the script says how many queries were asked, how many were unique, and how many repeats the motion
 checker labelled otherwise than the first time (its answers depend on the solve's seed).
 
 Each checkpoint's network then answers the same queries (threshold --beta, 0.5; every query
@@ -392,8 +392,14 @@ def _solve_name(d: PackQueries) -> str:
 
 def plan_solves(packs: Sequence[str], seeds: Sequence[int], resolutions: Sequence[float],
                 generalisations: Sequence[str]) -> list[tuple[str, str, float, int]]:
-    """The solves to make, as (pack, generalisation, resolution, seed), in the order they are scored."""
-    return [(p, g, r, s) for p in packs for g in generalisations for r in resolutions for s in seeds]
+    """The solves to make, as (pack, generalisation, resolution, seed), in the order they are scored.
+
+    That order does not depend on the order the options were given in (generalisations as in
+    GENERALISATIONS, resolutions and seeds ascending), so that a query's first asking, and with it
+    its label, is the same however they were listed.
+    """
+    gens = sorted(generalisations, key=GENERALISATIONS.index)
+    return [(p, g, r, s) for p in packs for g in gens for r in sorted(resolutions) for s in sorted(seeds)]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -431,7 +437,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"cache {args.cache}: {done} of {len(planned)} solves read, {len(planned) - done} to run", flush=True)
     defaults = {p: default_resolution(p) for p in args.packs}
     # seed outermost, so that a run cut short has every pack at its first seeds
-    for key in sorted((k for k in planned if k not in cache), key=lambda k: (args.seeds.index(k[3]),)):
+    for key in sorted((k for k in planned if k not in cache), key=lambda k: k[3]):
         pack, gen, res, seed = key
         failed = next((d.load_failure for (p, _, r, _), d in cache.items() if p == pack and r == res
                        and d.load_failure), "")
@@ -485,8 +491,24 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(table(brk, f"checkpoint: {name}, the network alone, by kind and by place in the plan", "subset"))
         if args.errors and wrong:
             print()
+            print(error_table([a for a in all_answers if (a.p > args.beta) != a.label],
+                              f"checkpoint: {name}, the misjudged queries by kind"))
+            print()
             print("\n".join(wrong))
     return 0
+
+
+def error_table(wrong: Sequence[Answer], title: str) -> str:
+    """A Markdown table counting misjudged queries by pack, error, kind, direction and the motion checker's reason."""
+    from collections import Counter
+
+    count = Counter((a.pack, "false infeasible" if a.label else "false feasible", a.query.kind,
+                     a.query.direction, a.reason or "-", a.after_failure) for a in wrong)
+    lines = [f"**{title}**", "", "| pack | error | kind | direction | motion's reason | after a refused step | count |",
+             "|---|---|---|---|---|---|---:|"]
+    lines += [f"| {p} | {e} | {k} | {d} | {r} | {'yes' if late else 'no'} | {n} |"
+              for (p, e, k, d, r, late), n in sorted(count.items(), key=lambda kv: (kv[0][0], -kv[1], kv[0]))]
+    return "\n".join(lines)
 
 
 def _solve_line(d: PackQueries) -> str:

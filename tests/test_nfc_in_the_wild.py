@@ -90,7 +90,8 @@ def test_a_resolution_that_does_not_load_is_skipped_or_falls_back(wild):
 def test_seeds_and_generalisations_with_a_cache(wild, tmp_path, monkeypatch, capsys):
     cache = tmp_path / "wild.pkl"
     quick = ["--packs", "regrasp", "--resolutions", "0.1", "--time-limit", "120", "--cache", str(cache)]
-    assert wild.main([*quick, "--seeds", "0", "1", "--generalisation", "relevant", "state"]) == 0
+    assert wild.main([*quick, "--seeds", "0", "1", "--generalisation", "relevant", "state", "--errors",
+                      "--breakdown"]) == 0
     first = capsys.readouterr().out
     assert "0 of 4 solves read, 4 to run" in first
     assert "(relevant, seed 1)" in first and "(state, seed 0)" in first
@@ -98,6 +99,15 @@ def test_seeds_and_generalisations_with_a_cache(wild, tmp_path, monkeypatch, cap
     asked, kept = int(line.split()[1]), int(line.split(", ")[1].split()[0])
     assert "over 4 solves" in line and 0 < kept <= asked
     assert f"| regrasp (0.1 m) | {kept} " in first and "false infeasible [95 % CI]" in first
+    # the breakdown's kinds add up to the pack; the error table counts the listed errors
+    rows = {x.split(" | ")[0][2:]: int(x.split(" | ")[1].split()[0]) for x in first.splitlines()
+            if x.startswith("| regrasp: ")}
+    assert rows["regrasp: pick"] + rows["regrasp: place"] == kept
+    assert rows["regrasp: first asked under relevant"] + rows["regrasp: first asked under state"] == kept
+    listed = sum(x.startswith("- regrasp: ") for x in first.splitlines())
+    counted = sum(int(x.rsplit(" | ", 1)[1].rstrip(" |")) for x in first.splitlines()
+                  if x.startswith("| regrasp | false "))
+    assert listed == counted > 0
 
     # every solve in the cache: nothing is solved again, and the tables are the same
     calls = []
@@ -108,7 +118,8 @@ def test_seeds_and_generalisations_with_a_cache(wild, tmp_path, monkeypatch, cap
         return real(*a, **k)
 
     monkeypatch.setattr(wild, "collect", counted)
-    assert wild.main([*quick, "--seeds", "1", "0", "--generalisation", "relevant", "state"]) == 0
+    assert wild.main([*quick, "--seeds", "1", "0", "--generalisation", "relevant", "state", "--errors",
+                      "--breakdown"]) == 0
     second = capsys.readouterr().out
     assert not calls and "4 of 4 solves read, 0 to run" in second
     assert second.split("**", 1)[1] == first.split("**", 1)[1]
