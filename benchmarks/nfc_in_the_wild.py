@@ -416,7 +416,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--beta", type=float, default=0.5, help="a step is feasible when p(feasible) > beta")
     ap.add_argument("--errors", action="store_true", help="list the queries each checkpoint misjudges")
     ap.add_argument("--breakdown", action="store_true",
-                    help="per pack, by the query's kind and by whether it follows a refused step")
+                    help="per pack, by the query's kind, by whether it follows a refused step and by the "
+                         "generalisation of the solve that first asked it")
     ap.add_argument("--time-limit", type=float, default=300.0, help="seconds per solve")
     ap.add_argument("--cache", help="a file for each solve's labelled queries: solves found there are read, "
                                     "the others run and added")
@@ -465,7 +466,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             ans = answers(solves_of[p], uniq[p], ckpt)
             all_answers += ans
             res = sorted({d.resolution for d in solves_of[p]})
-            label = f"{p} ({', '.join(f'{r:g}' for r in res)} m)"
+            label = f"{p} ({', '.join(f'{r:g}' for r in res)} m)" if res else p
             rows.append((label, scores(ans, args.beta)))
             used.append((label, scores(ans, args.beta, used=True)))
             for sub, keep in (("pick", lambda a: a.query.kind == "pick"), ("place", lambda a: a.query.kind == "place"),
