@@ -473,7 +473,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                               ("before any refusal", lambda a: not a.after_failure),
                               ("after a refused step", lambda a: a.after_failure),
                               *((f"first asked under {g}", lambda a, g=g: a.generalisation == g)
-                                for g in args.generalisation if len(args.generalisation) > 1)):
+                                for g in sorted(set(args.generalisation), key=GENERALISATIONS.index)
+                                if len(set(args.generalisation)) > 1)):
                 brk.append((f"{p}: {sub}", scores([a for a in ans if keep(a)], args.beta)))
             wrong += [f"- {a.pack}: {_describe(a.query)}: motion {'feasible' if a.label else 'infeasible'}, "
                       f"p = {a.p:.3f}" + (f" ({a.reason})" if a.reason else "")

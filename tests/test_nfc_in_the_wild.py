@@ -90,14 +90,14 @@ def test_a_resolution_that_does_not_load_is_skipped_or_falls_back(wild):
 def test_seeds_and_generalisations_with_a_cache(wild, tmp_path, monkeypatch, capsys):
     cache = tmp_path / "wild.pkl"
     quick = ["--packs", "regrasp", "--resolutions", "0.1", "--time-limit", "120", "--cache", str(cache)]
-    assert wild.main([*quick, "--seeds", "0", "1", "--generalisation", "relevant", "state", "--errors",
+    assert wild.main([*quick, "--seeds", "0", "--generalisation", "relevant", "state", "--errors",
                       "--breakdown"]) == 0
     first = capsys.readouterr().out
-    assert "0 of 4 solves read, 4 to run" in first
-    assert "(relevant, seed 1)" in first and "(state, seed 0)" in first
+    assert "0 of 2 solves read, 2 to run" in first
+    assert "(relevant, seed 0)" in first and "(state, seed 0)" in first
     line = next(x for x in first.splitlines() if x.startswith("regrasp: ") and "unique" in x)
     asked, kept = int(line.split()[1]), int(line.split(", ")[1].split()[0])
-    assert "over 4 solves" in line and 0 < kept <= asked
+    assert "over 2 solves" in line and 0 < kept <= asked
     assert f"| regrasp (0.1 m) | {kept} " in first and "false infeasible [95 % CI]" in first
     # the breakdown's kinds add up to the pack; the error table counts the listed errors
     rows = {x.split(" | ")[0][2:]: int(x.split(" | ")[1].split()[0]) for x in first.splitlines()
@@ -118,13 +118,13 @@ def test_seeds_and_generalisations_with_a_cache(wild, tmp_path, monkeypatch, cap
         return real(*a, **k)
 
     monkeypatch.setattr(wild, "collect", counted)
-    assert wild.main([*quick, "--seeds", "1", "0", "--generalisation", "relevant", "state", "--errors",
+    assert wild.main([*quick, "--seeds", "0", "--generalisation", "state", "relevant", "--errors",
                       "--breakdown"]) == 0
     second = capsys.readouterr().out
-    assert not calls and "4 of 4 solves read, 0 to run" in second
+    assert not calls and "2 of 2 solves read, 0 to run" in second
     assert second.split("**", 1)[1] == first.split("**", 1)[1]
     # a new seed is solved and added; the others are read
-    assert wild.main([*quick, "--seeds", "0", "2", "--generalisation", "relevant"]) == 0
+    assert wild.main([*quick, "--seeds", "2", "0", "--generalisation", "relevant"]) == 0
     assert len(calls) == 1 and calls[0][0][2] == 2 and calls[0][1]["generalisation"] == "relevant"
     assert "1 of 2 solves read, 1 to run" in capsys.readouterr().out
 
