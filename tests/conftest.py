@@ -146,3 +146,21 @@ def classical_problems(include_unsolvable: bool = False) -> list[tuple[str, Path
                 continue
             out.append((dom.parent.name, dom, prob))
     return out
+
+
+def reachable_states(task, limit: int) -> list[frozenset[int]]:
+    """States of a ground task reachable from its initial state, breadth first, until limit are found."""
+    from collections import deque
+
+    seen, frontier = {task.init}, deque([task.init])
+    order = [task.init]
+    while frontier and len(seen) < limit:
+        s = frontier.popleft()
+        for a in task.actions:
+            if task.applicable(a, s):
+                n = task.apply(a, s)
+                if n not in seen:
+                    seen.add(n)
+                    order.append(n)
+                    frontier.append(n)
+    return order

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import CLASSICAL
+from conftest import CLASSICAL, reachable_states
 from tampkit import config
 from tampkit.pddl.problem import load_problem, validate_plan
 from tampkit.planning.classical import Constraint, classical_plan
@@ -221,16 +221,7 @@ def test_ground_premise_simplification_means_the_same_in_every_reachable_state(p
     task = _task(CLASSICAL / "blocksworld" / "domain.pddl", CLASSICAL / "blocksworld" / problem)
     enc = GroundEncoding(task, Environment())
     assert enc.stats["invariant_groups"] > 0
-    reachable, frontier = {task.init}, [task.init]
-    while frontier and len(reachable) < 3000:
-        state = frontier.pop()
-        for a in task.actions:
-            if task.applicable(a, state):
-                nxt = task.apply(a, state)
-                if nxt not in reachable:
-                    reachable.add(nxt)
-                    frontier.append(nxt)
-    states = sorted(reachable, key=sorted)
+    states = sorted(reachable_states(task, 3000), key=sorted)
     shrunk = 0
     for premise_state in states[::max(1, len(states) // 40)]:
         full = tuple((i, i in premise_state) for i in range(len(task.atoms)))

@@ -84,8 +84,7 @@ def test_no_command_pays_for_unified_plannings_configspace(tmp_path):
             "assert isinstance(space, ConfigSpace.ConfigurationSpace) and isinstance(space, Deferred); "
             "assert sys.modules['ConfigSpace'] is ConfigSpace and hasattr(ConfigSpace, 'CategoricalHyperparameter'); "
             "print('ok')")
-    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
-    assert p.returncode == 0 and p.stdout.strip() == "ok", p.stderr[-3000:]
+    _prints_ok(code)
 
 
 def test_no_command_pays_for_unified_plannings_networkx(tmp_path):
@@ -106,11 +105,16 @@ def test_no_command_pays_for_unified_plannings_networkx(tmp_path):
             "assert isinstance(graph, sys.modules['unified_planning.model.problem'].nx.DiGraph); "
             "assert sys.modules['networkx'] is networkx and len(list(order.all_sequential_plans())) == 1; "
             "print('ok')")
-    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
-    assert p.returncode == 0 and p.stdout.strip() == "ok", p.stderr[-3000:]
+    _prints_ok(code)
 
 
 def test_the_test_would_see_a_heavy_import(tmp_path):
     """The probe is not blind: a command that uses pybullet is seen importing it."""
     got, p = imported_by(["solve", "unpack", "resolution=0.1", "max_horizon=2"], tmp_path)
     assert "pybullet" in got and "ompl" in got, (got, p.stderr[-2000:])
+
+
+def _prints_ok(code: str) -> None:
+    """Run code in a fresh interpreter; it must exit 0 having printed "ok"."""
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0 and p.stdout.strip() == "ok", p.stderr[-3000:]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from conftest import CLASSICAL, DATA, classical_problems
+from conftest import CLASSICAL, DATA, classical_problems, reachable_states
 from oracle import bfs_plan_length
 from tampkit.pddl.problem import load_problem, validate_plan
 import sys
@@ -157,8 +157,6 @@ def test_horizon_deepens_in_one_solver():
 
 def test_h2_mutexes_are_true_invariants():
     """Every mutex pair is never true together in any reachable state (explicit enumeration)."""
-    from collections import deque
-
     from tampkit.planning.mutex import h2_mutexes, mutex_groups
 
     for name in ("gripper", "blocksworld", "negation", "logistics"):
@@ -166,19 +164,10 @@ def test_h2_mutexes_are_true_invariants():
         task = _task(dom, CLASSICAL / name / "p03.pddl")
         mutex = h2_mutexes(task)
         assert mutex is not None and mutex.any()
-        seen = {task.init}
-        frontier = deque([task.init])
-        while frontier and len(seen) < 20000:
-            s = frontier.popleft()
+        for s in reachable_states(task, 20000):
             l = sorted(s)
             for i in l:
                 assert not mutex[i, l].any(), f"{name}: {task.atom_str(i)} marked mutex in a reachable state"
-            for a in task.actions:
-                if task.applicable(a, s):
-                    n = task.apply(a, s)
-                    if n not in seen:
-                        seen.add(n)
-                        frontier.append(n)
         groups, pairs = mutex_groups(mutex)
         for g in groups:
             assert all(mutex[i, j] for i in g for j in g if i != j)
