@@ -120,8 +120,14 @@ def compile_constraints(task: GroundTask, constraints: Sequence[Constraint]):
     return up, copies
 
 
+def _literal(c) -> bool:
+    """Whether a goal conjunct is a fluent or a negated fluent."""
+    return c.is_fluent_exp() or (c.is_not() and c.arg(0).is_fluent_exp())
+
+
 def compile_goal(up, copies: dict):
-    """The problem with each quantified or disjunctive goal conjunct reached by an action of its own.
+    """up (changed in place, and returned) with each quantified or disjunctive goal conjunct reached
+    by an action of its own.
 
     Fast Downward's translator turns a goal into one axiom over every variable of its conjuncts:
     Pack's six "(exists (?l) (and (in ?l tray) (at bI ?l)))" become one rule in six location
@@ -136,9 +142,8 @@ def compile_goal(up, copies: dict):
     conjuncts = []
     for g in up.goals:
         conjuncts.extend(g.args if g.is_and() else [g])
-    if all(c.is_fluent_exp() or (c.is_not() and c.arg(0).is_fluent_exp()) for c in conjuncts):
+    if all(_literal(c) for c in conjuncts):
         return up
-    up = up.clone()
     em = up.environment.expression_manager
     ending = Fluent("tk-ending", BoolType(), [], up.environment)
     up.add_fluent(ending, default_initial_value=False)
@@ -151,7 +156,7 @@ def compile_goal(up, copies: dict):
     copies[end.name] = None
     up.clear_goals()
     for j, c in enumerate(conjuncts):
-        if c.is_fluent_exp() or (c.is_not() and c.arg(0).is_fluent_exp()):
+        if _literal(c):
             up.add_goal(c)
             continue
         variables = list(c.variables()) if c.is_exists() else []
