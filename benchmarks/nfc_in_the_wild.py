@@ -22,12 +22,12 @@ whatever order the options list them in); the script says how many queries were 
 checker labelled otherwise than the first time (its answers depend on the solve's seed).
 
 Each checkpoint's network then answers the same queries (threshold --beta, 0.5; every query
-answered, none abstained), and the benchmark prints a Markdown table per checkpoint: unique queries,
+answered, none abstained, no occupancy rule), and the benchmark prints a Markdown table per checkpoint: unique queries,
 feasible share, accuracy with its 95 % Wilson interval, false feasible, and false infeasible with its
 interval (fractions of all of the pack's queries), and the share the `nfc` checker would abstain on
 (outside the card's trained ranges: passed to the refiner unscreened), per pack and overall; then
-the same for what the checker tells the planner in a solve (an abstained query passed on as
-feasible). --breakdown adds a table per pack by the query's kind (pick, place), by whether it was
+the same for what the checker tells the planner in a solve (a placing pose that meets another body
+refused by geometry, `checkers.nfc.occupancy`; an abstained query passed on as feasible). --breakdown adds a table per pack by the query's kind (pick, place), by whether it was
 asked after a refused step of its plan, and by the generalisation of the solve that first asked it; --errors lists every misjudged query.
 
 A pack whose grid is too large at a resolution (a size limit, or grounding past --time-limit) is
@@ -309,23 +309,25 @@ def verdicts(data: PackQueries, checkpoint: str, beta: float = 0.5) -> list[bool
 
 
 def probabilities(data: PackQueries, checkpoint: str) -> list[float]:
-    """The network's p(feasible) for each of the pack's queries, in one batch (none abstained)."""
-    return [float(r.probability) for r in _answers(data, checkpoint, abstain=False)]
+    """The network's p(feasible) for each of the pack's queries, in one batch (none abstained, no occupancy rule)."""
+    return [float(r.probability) for r in _answers(data, checkpoint, abstain=False, occupancy=False)]
 
 
-def abstentions(data: PackQueries, checkpoint: str) -> list[bool]:
-    """Which of the pack's queries the checker abstains on (outside the card's trained ranges)."""
-    return [bool(r.details.get("abstained")) for r in _answers(data, checkpoint, abstain=True)]
+def checker_answers(data: PackQueries, checkpoint: str) -> list[tuple[bool, bool]]:
+    """(abstained, refused as occupied) for each of the pack's queries, as the `nfc` checker answers in a solve."""
+    return [(bool(r.details.get("abstained")), bool(r.details.get("occupied")))
+            for r in _answers(data, checkpoint, abstain=True)]
 
 
-def _answers(data: PackQueries, checkpoint: str, abstain: bool) -> list:
+def _answers(data: PackQueries, checkpoint: str, abstain: bool, occupancy: bool = True) -> list:
     from tampkit.core.feasibility import CheckerContext
     from tampkit.plugins.manager import registry
 
     if not data.queries:
         return []
     spec = registry().get("checkers", "nfc", key="checkers")
-    checker = spec.factory(CheckerContext(data.scene, {"checkpoint": checkpoint, "abstain": abstain}, 0))
+    checker = spec.factory(CheckerContext(data.scene, {"checkpoint": checkpoint, "abstain": abstain,
+                                                       "occupancy": occupancy}, 0))
     try:
         return checker.check_batch(data.queries)
     finally:
@@ -364,25 +366,29 @@ class Answer:
     abstained: bool
     solve: str              # the first solve that asked it, in a few words
     generalisation: str = ""    # that solve's generalisation
+    occupied: bool = False      # the checker refuses it by geometry (a placing pose that meets a body)
 
 
 def answers(solves: Sequence[PackQueries], u: Unique, checkpoint: str) -> list[Answer]:
     """The checkpoint's answers on a pack's unique queries (each solve's queries in one batch)."""
     probs = [probabilities(d, checkpoint) for d in solves]
-    passed = [abstentions(d, checkpoint) for d in solves]
+    used = [checker_answers(d, checkpoint) for d in solves]
     out = []
     for si, qi in u.kept:
         d = solves[si]
+        abstained, occupied = used[si][qi]
         out.append(Answer(d.pack, d.queries[qi], d.labels[qi], d.after_failure[qi], d.reasons[qi],
-                          probs[si][qi], passed[si][qi], _solve_name(d), d.generalisation))
+                          probs[si][qi], abstained, _solve_name(d), d.generalisation, occupied))
     return out
 
 
 def scores(rows: Sequence[Answer], beta: float, used: bool = False) -> Scores:
-    """The Scores of answers: the network alone, or as the checker answers (used: abstained passed as feasible)."""
+    """The Scores of answers: the network alone, or as the checker answers (used: occupied placing poses
+    refused by geometry, abstained queries passed as feasible)."""
     s = Scores()
     for a in rows:
-        s.add(a.label, (used and a.abstained) or a.p > beta, a.abstained, a.after_failure)
+        verdict = (not a.occupied and (a.abstained or a.p > beta)) if used else a.p > beta
+        s.add(a.label, verdict, a.abstained, a.after_failure)
     return s
 
 
@@ -486,8 +492,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print()
         print(table(rows, f"checkpoint: {name} (threshold {args.beta:g}), the network alone"))
         print()
-        print(table(used, f"checkpoint: {name}, as the `nfc` checker answers in a solve (abstained "
-                          "queries passed on as feasible)"))
+        print(table(used, f"checkpoint: {name}, as the `nfc` checker answers in a solve (placing poses that "
+                          "meet a body refused by geometry, abstained queries passed on as feasible)"))
         if args.breakdown:
             print()
             print(table(brk, f"checkpoint: {name}, the network alone, by kind and by place in the plan", "subset"))

@@ -48,6 +48,54 @@ def small(tmp_path_factory):
 # -- the sampler ---------------------------------------------------------------------------------
 
 
+def test_walls_and_posts_stand_on_something_and_meet_no_box(defaults):
+    s, setup = defaults
+    walls = posts = slots = 0
+    for i in range(600):
+        scene = sample_scene(np.random.default_rng(i), s, setup)
+        target = scene.body("target")
+        boxes = [b for b in scene.bodies if b.movable]
+        statics = [b for b in scene.bodies if not b.movable and b.name not in ("mount", "table")]
+        tops = [b.pose.position[2] + b.half_extents[2] for b in scene.bodies if not b.movable] + [0.0]
+        bottoms = [b.pose.position[2] - b.half_extents[2] for b in scene.bodies if not b.movable]
+        near = []
+        for b in statics:
+            (x, y, z), (hx, hy, hz) = b.pose.position, b.half_extents
+            bottom, top = z - hz, z + hz
+            wall = min(hx, hy) <= s["wall_thickness"][1] / 2 + 1e-6 and 2 * hz <= s["wall_height"][1] + 1e-6
+            post = abs(hx - hy) < 1e-6 and s["post_size"][0] / 2 - 1e-6 <= hx <= s["post_size"][1] / 2 + 1e-6 \
+                and any(abs(top - o) < 1e-5 for o in bottoms)
+            if not (wall or post):
+                continue
+            walls += wall
+            posts += post
+            near += [b] if wall else []
+            assert any(abs(bottom - t) <= PLACE_CLEARANCE + 1e-5 for t in tops)   # standing on something, or the floor
+            for o in boxes:
+                (ox, oy, oz), (ohx, ohy, ohz) = o.pose.position, o.half_extents
+                apart = max(abs(ox - x) - ohx - hx, abs(oy - y) - ohy - hy)
+                assert apart >= 0.001 - 1e-6 or oz - ohz >= top - 1e-5 or oz + ohz <= bottom + 1e-5, (i, b.name, o.name)
+        t = target.pose.position
+        slots += len(near) == 2 and len({round(abs(w.pose.position[0] - t[0]) > abs(w.pose.position[1] - t[1]))
+                                          for w in near}) == 1
+    assert walls > 50 and posts > 60 and slots > 10, (walls, posts, slots)
+
+
+def test_without_walls_and_posts_a_seed_gives_the_earlier_samplers_scenes(defaults):
+    import hashlib
+
+    s, setup = defaults
+    off = {**s, "wall_fraction": 0.0, "post_fraction": 0.0}
+    h = hashlib.sha256()
+    for i in range(200):
+        boxes, roles = scene_arrays(sample_scene(np.random.default_rng(i), off, setup))
+        assert not roles[14:].any()                                     # the earlier sampler's 14 rows
+        h.update(boxes[:14].tobytes())
+        h.update(roles[:14].tobytes())
+    # the first 200 scenes of tampkit's sampler before walls and posts (commit b997a9d)
+    assert h.hexdigest() == "fd7c83843833d4dea7b30c0168a05d8e3351652b442281de5c485cdfd123aa81"
+
+
 def test_sampler_respects_its_ranges(defaults):
     s, setup = defaults
     base = setup.robot.base_pose.position
@@ -262,7 +310,7 @@ def test_manifest_and_checksums(small):
     for k, d in enumerate(m["directions"]):
         assert m["feasible_rate"][d] == data.arrays["feasible"][:, k].mean()
     assert ds.verify(folder) == []
-    assert data.nbytes / len(data) < 500          # bytes per scene in memory: images are rendered, not stored
+    assert data.nbytes / len(data) < 600          # bytes per scene in memory: images are rendered, not stored
     # each scene's seed is a function of (dataset seed, index)
     assert list(data.arrays["seed"][:3]) == [scene_seed(7, i) for i in range(3)]
 

@@ -17,7 +17,7 @@ from conftest import DOMAINS
 from tampkit.core.failure import Failure, Stage
 from tampkit.core.feasibility import FeasibilityResult
 from tampkit.core.geometry import Box, penetration
-from tampkit.strategies.idtmp_learning import (CONFLICT_DEPTH, conflicting_locations, full_premise, lessons,
+from tampkit.strategies.idtmp_learning import (CONFLICT_DEPTH, confirmed_occupied, conflicting_locations, full_premise, lessons,
                                                minimal_hitting_sets, premise_of, relevant_premise)
 from tampkit.strategies.scene_facts import SceneFacts
 from tampkit.tamp.problem import build_problem
@@ -166,6 +166,31 @@ def test_a_held_body_conflicts_with_no_location(problem):
     iface = problem.interface
     plan, trace, query, _ = _pick_then_place(problem, "red", "region2_0_0")
     assert conflicting_locations(iface, "green", query.target_pose.orientation, "red", query.state) == []
+
+
+def test_a_screens_occupied_verdict_is_confirmed_by_geometry_before_it_is_learned_as_the_refiners(problem):
+    from tampkit.feasibility.learned import LearnedChecker
+    from tampkit.core.feasibility import CheckerContext
+
+    iface = problem.interface
+    _, _, free, _ = _pick_then_place(problem, "green", "region2_0_0")
+    red = free.state.poses["red"]
+    spot = next(loc for loc in conflicting_locations(iface, "green", free.target_pose.orientation, "red", free.state))
+    _, _, query, _ = _pick_then_place(problem, "green", spot)
+    nfc = LearnedChecker("nfc", CheckerContext(problem.scene, {}, 0))
+    said, clear = nfc.check_batch([query, free])
+    assert not said.feasible and said.failure is not None and said.failure.stage is Stage.OCCUPIED
+    assert said.failure.collisions == ("red",) and said.culprits == ("red",)
+    assert "occupied" not in clear.details                          # a free placing pose goes to the network
+    assert confirmed_occupied(iface, query, said)
+    # a claim the geometry does not bear out stays a screen's verdict
+    wrong = FeasibilityResult(False, "nfc", failure=Failure(Stage.OCCUPIED, "occupied", None, ("blue",)))
+    assert not confirmed_occupied(iface, query, wrong)
+    assert not confirmed_occupied(iface, free, said)
+    guess = FeasibilityResult(False, "nfc", probability=0.1, culprits=("red",))
+    assert not confirmed_occupied(iface, query, guess)
+    assert penetration(Box(problem.scene.body("green").half_extents, query.target_pose),
+                       Box(problem.scene.body("red").half_extents, red)) > 0
 
 
 def test_minimal_hitting_sets_are_hitting_and_minimal():

@@ -198,6 +198,40 @@ def test_the_batched_domain_check_gives_each_views_own_answer():
     assert len(reasons) >= 5 and "" in singles, reasons      # inside and outside, for several reasons
 
 
+def test_the_occupancy_rule_agrees_with_pybullets_contacts():
+    """occupied_rows against pybullet's penetration depths, boxes upright and turned, near touching."""
+    import pybullet as pb
+    from tampkit.core.pose import quat_from_euler
+
+    client = pb.connect(pb.DIRECT)
+    try:
+        rng = np.random.default_rng(5)
+        rows, agree, hits = [], 0, 0
+        for k in range(400):
+            ha, hb = rng.uniform(0.01, 0.08, 3), rng.uniform(0.01, 0.08, 3)
+            d = (ha + hb) * rng.choice([-1, 1], 3) + rng.uniform(-0.02, 0.005, 3) * rng.choice([-1, 1], 3)
+            d[2] = rng.uniform(-1, 1) * (ha[2] + hb[2])           # level with each other, mostly
+            yaw = [0.0, 0.0] if k % 3 else list(rng.uniform(-0.8, 0.8, 2) * (rng.uniform(size=2) < 0.7))
+            ids = [pb.createMultiBody(1, pb.createCollisionShape(pb.GEOM_BOX, halfExtents=h.tolist(),
+                                                                 physicsClientId=client),
+                                      basePosition=p, baseOrientation=quat_from_euler(0, 0, y), physicsClientId=client)
+                   for h, p, y in ((ha, [0, 0, 1], yaw[0]), (hb, [d[0], d[1], 1 + d[2]], yaw[1]))]
+            pb.performCollisionDetection(physicsClientId=client)
+            depth = -min([c[8] for c in pb.getContactPoints(ids[0], ids[1], physicsClientId=client)], default=1.0)
+            for i in ids:
+                pb.removeBody(i, physicsClientId=client)
+            if abs(depth - learned.OCCUPIED_DEPTH) < 2e-4:
+                continue                                 # too close to the threshold to call
+            boxes = np.array([[0, 0, 1, *ha, yaw[0]], [d[0], d[1], 1 + d[2], *hb, yaw[1]]])
+            said = learned.occupied_rows(boxes[None], np.array([[3, 4]], np.int8))[0] == (1,)
+            agree += said == (depth > learned.OCCUPIED_DEPTH)
+            hits += said
+            rows.append(k)
+        assert agree == len(rows) and 0.15 * len(rows) < hits < 0.85 * len(rows), (agree, hits, len(rows))
+    finally:
+        pb.disconnect(client)
+
+
 def _reject_all(tmp_path):
     meta, tensors = _shipped_tensors()
     last = max(int(k.split(".")[1]) for k in tensors if k.startswith("dense."))

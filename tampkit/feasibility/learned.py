@@ -10,6 +10,12 @@ The culprits of a rejection are the movable bodies inside the image's window: th
 nothing else that can move, so while the target and those bodies stay where they are it would
 answer the same, which is what IDTMP's `relevant` generalisation needs.
 
+A place whose placing pose meets another body (deeper than OCCUPIED_DEPTH) is not asked of the
+network: it is infeasible whatever the robot does, the motion checker refuses it outright and the
+datasets label it so without planning ("occupied"). The checker answers it by geometry, with the
+refiner's typed failure (stage and kind `occupied`, the bodies met), which the planner confirms
+and then learns as it learns the refiner's (docs/learning.md).
+
 The network runs in numpy (tampkit/feasibility/inference.py) on the checkpoint's arrays: loading a
 checker imports no torch. A query outside the ranges the model card records (tampkit/feasibility/
 domain.py) is not screened: the answer is "feasible" with `details["abstained"]` set, so the refiner
@@ -17,7 +23,8 @@ decides it. A checkpoint whose card marks it degenerate (one class everywhere, o
 the floor) is refused unless `allow_degenerate` is set.
 
 Settings: `checkers.nfc.checkpoint` (default: the NFC shipped with tampkit), `checkers.nfc.beta`,
-`checkers.nfc.threads`, `checkers.nfc.abstain`, `checkers.nfc.allow_degenerate`; the same for `dvh`
+`checkers.nfc.threads`, `checkers.nfc.abstain`, `checkers.nfc.occupancy`, `checkers.nfc.allow_degenerate`; the
+same for `dvh`
 (default: the 0.8 x 0.6 m DVH of the nfc_vs_dvh experiment; `tampkit run +experiment=train_dvh` trains others).
 """
 
@@ -31,8 +38,11 @@ import numpy as np
 
 from tampkit.core.errors import InputError
 from tampkit.feasibility import images, symmetry
-from tampkit.feasibility.sampler import NEIGHBOUR
+from tampkit.feasibility.sampler import NEIGHBOUR, TARGET
+from tampkit.core.failure import Failure, FailureKind, Stage
 from tampkit.core.feasibility import CheckerContext, FeasibilityQuery, FeasibilityResult
+from tampkit.core.geometry import Box, penetration
+from tampkit.core.pose import Pose, quat_from_euler
 from tampkit.core.settings import build, defaults_of
 from tampkit.feasibility.settings import MAX_THREADS, LearnedSettings  # noqa: F401 - MAX_THREADS: its old home
 from tampkit.world.scene import DIRECTIONS
@@ -41,6 +51,9 @@ CHECKPOINTS = Path(__file__).resolve().parent / "checkpoints"
 # the DVH: Table I's 0.8 x 0.6 m baseline (checkpoints/dvh.md); dvh_wide.safetensors beside it is the 1.6 x 1.2 m one
 SHIPPED = {"nfc": CHECKPOINTS / "nfc.safetensors", "dvh": CHECKPOINTS / "dvh.safetensors"}
 CENTRES = {"nfc": "target", "dvh": "support"}
+# a placing pose that meets a body deeper than this is occupied; the motion checker's own collision
+# tolerance is finer, so the rule never refuses a pose the refiner would accept
+OCCUPIED_DEPTH = 1e-4
 
 
 DEFAULTS = defaults_of(LearnedSettings)   # deprecated: LearnedSettings holds the defaults (kept for older code)
@@ -98,7 +111,8 @@ class LearnedChecker:
         self.threads = int(self.settings.threads)
         self.abstained = 0
         # the same view gives the same answer: IDTMP asks the same steps again in every plan that shares them
-        self._answers: dict[tuple, tuple[str, np.ndarray]] = {}   # view -> (why outside, probabilities)
+        # view -> (why outside, probabilities, rows the target meets)
+        self._answers: dict[tuple, tuple[str, np.ndarray, tuple[int, ...]]] = {}
         self.load_time = time.perf_counter() - t0
 
     def close(self) -> None:
@@ -138,9 +152,11 @@ class LearnedChecker:
         new = list({keys[k]: k for k, a in enumerate(answers) if a is None}.values())
         if new:
             boxes, roles = images.stack_views([views[k] for k in new])
+            met = occupied_rows(boxes, roles) if self.settings.occupancy else [()] * len(new)
             why = (self.domain.outside_batch(boxes, roles, self.base.position) if self.domain is not None
                    else [""] * len(new))
-            inside = [i for i, w in enumerate(why) if not w]
+            # an occupied pose is answered by geometry; the network sees the rest, unless outside its ranges
+            inside = [i for i, w in enumerate(why) if not w and not met[i]]
             p = np.zeros((len(new), len(DIRECTIONS)), np.float64)
             if inside:
                 arch = self.ckpt.arch
@@ -151,7 +167,7 @@ class LearnedChecker:
                 p[inside] = _sigmoid(self.net(img, feat))
                 if g is not None:
                     p[inside] = symmetry.to_original(p[inside], g)
-            fresh = {keys[k]: (why[i], p[i]) for i, k in enumerate(new)}
+            fresh = {keys[k]: (why[i], p[i], met[i]) for i, k in enumerate(new)}
             if len(self._answers) > self.MAX_ANSWERS:
                 self._answers.clear()
             self._answers.update(fresh)
@@ -160,7 +176,10 @@ class LearnedChecker:
         out = []
         for k, q in enumerate(queries):
             direction = DIRECTIONS[dirs[k]]
-            why, probs = answers[k]
+            why, probs, met = answers[k]
+            if met and q.kind == "place":
+                out.append(self._occupied(q, direction, [names[k][r] for r in met], views[k][1], met, dt))
+                continue
             if why:
                 self.abstained += 1
                 out.append(FeasibilityResult(True, self.name, time=dt,
@@ -175,6 +194,15 @@ class LearnedChecker:
                 reason="" if ok else f"{self.name}: p(feasible) = {p:.3f} <= beta {self.beta:g}",
                 details={"direction": direction}))
         return out
+
+    def _occupied(self, q: FeasibilityQuery, direction: str, met: list[str], roles: np.ndarray,
+                  rows: tuple[int, ...], dt: float) -> FeasibilityResult:
+        """The answer for a placing pose that meets bodies: infeasible, with the refiner's typed failure."""
+        movable = tuple(sorted(n for n, r in zip(met, rows) if roles[r] == NEIGHBOUR))
+        return FeasibilityResult(False, self.name, probability=0.0, culprits=movable, time=dt,
+                                 reason=f"{self.name}: the placing pose of {q.body} meets {', '.join(sorted(met))}",
+                                 details={"direction": direction, "occupied": sorted(met)},
+                                 failure=Failure(Stage.OCCUPIED, FailureKind.OCCUPIED, None, tuple(sorted(met))))
 
     def direction(self, q: FeasibilityQuery) -> str:
         """The grasp direction asked about: a place uses the direction the body is held with."""
@@ -203,6 +231,34 @@ class LearnedChecker:
             if role == NEIGHBOUR and abs(row[0] - centre[0]) <= hw + r and abs(row[1] - centre[1]) <= hh + r:
                 out.append(name)
         return tuple(sorted(out))
+
+
+def occupied_rows(boxes: np.ndarray, roles: np.ndarray, depth: float = OCCUPIED_DEPTH) -> list[tuple[int, ...]]:
+    """Per view of a batch (boxes (N, K, 7), roles (N, K)), the rows whose body the target meets deeper than depth."""
+    n = len(boxes)
+    t = np.argmax(roles == TARGET, axis=1)
+    target = boxes[np.arange(n), t]                                    # (N, 7)
+    overlap = target[:, None, 3:6] + boxes[:, :, 3:6] - np.abs(boxes[:, :, 0:3] - target[:, None, 0:3])
+    level = (target[:, None, 6] == 0.0) & (boxes[:, :, 6] == 0.0)
+    # upright boxes turned about z alone: for two unturned ones the smallest overlap is the depth;
+    # a turned one is tested exactly (separating axes) where its bounding circle comes near
+    reach = np.hypot(target[:, None, 3], target[:, None, 4]) + np.hypot(boxes[:, :, 3], boxes[:, :, 4])
+    near = (np.hypot(*(boxes[:, :, 0:2] - target[:, None, 0:2]).transpose(2, 0, 1)) < reach) & (overlap[:, :, 2] > depth)
+    hit = np.where(level, overlap.min(axis=2) > depth, near)
+    hit &= (roles != 0)
+    hit[np.arange(n), t] = False
+    out = []
+    for v in range(n):
+        rows = np.flatnonzero(hit[v])
+        if len(rows) and not level[v, rows].all():
+            rows = [r for r in rows if level[v, r] or penetration(_box(target[v]), _box(boxes[v, r])) > depth]
+        out.append(tuple(int(r) for r in rows))
+    return out
+
+
+def _box(row: np.ndarray) -> Box:
+    return Box(tuple(float(v) for v in row[3:6]),
+               Pose(tuple(float(v) for v in row[0:3]), quat_from_euler(0.0, 0.0, float(row[6]))))
 
 
 def _sigmoid(x: np.ndarray) -> np.ndarray:

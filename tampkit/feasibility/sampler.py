@@ -5,7 +5,8 @@ support at a random position and height (a table, or a shelf board over a table)
 it (or on a box on it: a tower) and up to eight neighbouring boxes inside the target's window: either
 scattered, placed preferentially a few millimetres from it (the critical cases; now and then one
 overlapping the target's footprint, as a placing pose on another box), or filling cells of a 3 x 3
-block around it; and perhaps a board overhead. These are the situations the shipped packs ask about
+block around it; perhaps thin static walls beside it (a slot between walls), a board overhead, and
+posts under a board's edge. These are the situations the shipped packs ask about
 (docs/datasets.md has the table). Every scene is an ordinary tampkit `Scene`: it can be written as
 scene.yaml (with a one-location region under the target and pick bindings for the five grasp
 directions), opened with `tampkit check`, solved and replayed.
@@ -16,7 +17,7 @@ scene that was labelled. A scene is a function of its random generator alone.
 
 Body names and roles are fixed: `mount` (static, under the robot), `table` (the support, a shelf
 board too), `target` (movable), `neighbour1` ... (movable; a box under the target too), `staticN`
-(the table under a shelf, a board overhead). `scene_arrays` / `scene_from_arrays` convert between a
+(the table under a shelf, a board overhead, its posts, walls). `scene_arrays` / `scene_from_arrays` convert between a
 Scene and the compact rows a shard stores: one row per body, [x, y, z, hx, hy, hz, yaw] with a role
 code.
 """
@@ -35,8 +36,9 @@ from tampkit.world.scene import (PLACE_CLEARANCE, ActionBinding, Bindings, BodyS
                                  Scene)
 
 MAX_NEIGHBOURS = 8                         # beside the target: the 8 cells of a 3 x 3 block at most
-# mount, support, target, the neighbours, a box under the target, the table under a shelf, a board overhead
-MAX_BODIES = 3 + MAX_NEIGHBOURS + 3
+# mount, support, target, the neighbours, a box under the target, the table under a shelf, a board
+# overhead, two posts under a board, two walls
+MAX_BODIES = 3 + MAX_NEIGHBOURS + 7
 # role codes of the rows of a shard's `boxes` array
 EMPTY, STATIC, SUPPORT, TARGET, NEIGHBOUR = 0, 1, 2, 3, 4
 ROLES = ("empty", "static", "support", "target", "neighbour")
@@ -46,9 +48,9 @@ _COLORS = {STATIC: (0.35, 0.35, 0.38, 1.0), SUPPORT: (0.76, 0.6, 0.42, 1.0), TAR
            NEIGHBOUR: (0.15, 0.35, 0.9, 1.0)}
 _RANGES = ("target_xy", "support_height", "support_size", "target_size", "target_height", "neighbour_size",
            "neighbour_height", "close_gap", "far_gap", "shelf_size", "shelf_thickness", "shelf_drop", "stack_height",
-           "overhead_gap")
+           "overhead_gap", "wall_thickness", "wall_height", "wall_length", "wall_gap", "post_size")
 _SHARES = ("close_fraction", "block_fraction", "overlap_fraction", "shelf_fraction", "stack_fraction",
-           "overhead_fraction")
+           "overhead_fraction", "wall_fraction", "post_fraction")
 
 
 @dataclass(frozen=True)
@@ -94,7 +96,7 @@ def check_sampler(settings: Mapping[str, Any], key: str = "dataset.sampler") -> 
     """The sampler settings as plain values, every range and share checked (InputError naming the key)."""
     s = dict(settings)
     for name in _RANGES:
-        lo, hi = _numbers(s[name], 2, f"{key}.{name}")
+        lo, hi = _numbers(s.get(name, _OFF_RANGES.get(name)), 2, f"{key}.{name}")
         if lo > hi:
             raise InputError(f"expected [low, high] with low <= high, got {[lo, hi]}", source=f"{key}.{name}")
         if name not in ("target_xy", "support_height") and lo <= 0:
@@ -106,7 +108,7 @@ def check_sampler(settings: Mapping[str, Any], key: str = "dataset.sampler") -> 
                          source=f"{key}.neighbour_weights")
     s["neighbour_weights"] = tuple(v / sum(w) for v in w)
     for name in _SHARES:
-        v = s[name]
+        v = s.get(name, 0.0)      # a share an earlier tampkit did not have: off, as it was
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 <= float(v) <= 1:
             raise InputError(f"expected a share from 0 to 1, got {v!r}", source=f"{key}.{name}")
         s[name] = float(v)
@@ -121,6 +123,11 @@ def check_sampler(settings: Mapping[str, Any], key: str = "dataset.sampler") -> 
     if s["target_size"][1] / 2 >= min(s["desk_window"]) / 2:
         raise InputError("targets this large do not fit inside desk_window", source=f"{key}.target_size")
     return s
+
+
+# ranges of the walls and posts an earlier tampkit's settings lack (their shares are then 0: unused)
+_OFF_RANGES = {"wall_thickness": [0.01, 0.01], "wall_height": [0.1, 0.1], "wall_length": [0.2, 0.2],
+               "wall_gap": [0.01, 0.01], "post_size": [0.03, 0.03]}
 
 
 def _numbers(value: Any, n: int, key: str) -> tuple[float, ...]:
@@ -208,10 +215,21 @@ def sample_scene(rng: np.random.Generator, settings: Mapping[str, Any], setup: R
                 placed.append(box)
                 boxes.append(box)
     rows += [(NEIGHBOUR, b) for b in boxes]
+    # the draws below are skipped when their share is 0, so such settings give an earlier sampler's scenes
+    walls = []
+    if s["wall_fraction"] and rng.uniform() < s["wall_fraction"]:
+        walls = _walls(rng, s, target, table, placed + boxes)
+        rows += [(STATIC, w) for w in walls]
+    board = None
     if rng.uniform() < s["overhead_fraction"]:
-        board = _overhead(rng, s, target, rows)
+        board = _overhead(rng, s, target, rows, walls)
         if board is not None:
             rows.append((STATIC, board))
+    if s["post_fraction"] and rng.uniform() < s["post_fraction"]:
+        # posts hold up the board overhead, or else the shelf board the target stands on
+        held = board if board is not None else table if shelf else None
+        if held is not None:
+            rows += [(STATIC, p) for p in _posts(rng, s, held, rows)]
     return scene_from_rows(rows, setup)
 
 
@@ -291,8 +309,8 @@ def _block(rng: np.random.Generator, s: Mapping[str, Any], target, table, placed
     return out
 
 
-def _overhead(rng: np.random.Generator, s: Mapping[str, Any], target, rows) -> tuple[float, ...] | None:
-    """A static board above the target (a shelf over it), clear of every body, or None."""
+def _overhead(rng: np.random.Generator, s: Mapping[str, Any], target, rows, walls) -> tuple[float, ...] | None:
+    """A static board above the target (a shelf over it), clear of every box and wall, or None."""
     thick = rng.uniform(*s["shelf_thickness"])
     half = (rng.uniform(*s["shelf_size"]) / 2, rng.uniform(*s["shelf_size"]) / 2)
     # it covers the target, or part of it, seen from above
@@ -301,9 +319,57 @@ def _overhead(rng: np.random.Generator, s: Mapping[str, Any], target, rows) -> t
     board = (x, y, 0.0, half[0], half[1], 0.0, 0.0)
     bottom = target[2] + target[5] + rng.uniform(*s["overhead_gap"])
     under = [r[2] + r[5] for role, r in rows if role == NEIGHBOUR and _footprint_gap(r, board) < 0]
+    under += [w[2] + w[5] for w in walls if _footprint_gap(w, board) < 0]
     if under and bottom < max(under) + 0.005:
-        return None                   # it would cut through a neighbour
+        return None                   # it would cut through a neighbour or a wall
     return (_f32(x), _f32(y), _f32(bottom + thick / 2), _f32(half[0]), _f32(half[1]), _f32(thick / 2), 0.0)
+
+
+def _walls(rng: np.random.Generator, s: Mapping[str, Any], target, table, movable) -> list[tuple[float, ...]]:
+    """One or two thin static walls on the support beside the target (two: a slot between them), clear of every box."""
+    axis = int(rng.integers(2))                   # the walls' normal: x or y
+    sides = (-1.0, 1.0) if rng.uniform() < 0.6 else ((1.0,) if rng.uniform() < 0.5 else (-1.0,))
+    length, height = rng.uniform(*s["wall_length"]), rng.uniform(*s["wall_height"])
+    shift = rng.uniform(-0.5, 0.5) * max(0.0, length - 2 * target[4 - axis])    # along the wall, the target within it
+    out = []
+    for sign in sides:
+        thick = rng.uniform(*s["wall_thickness"])
+        he = [0.0, 0.0, height / 2]
+        he[axis], he[1 - axis] = thick / 2, length / 2
+        centre = [target[0], target[1]]
+        centre[axis] += sign * (target[3 + axis] + rng.uniform(*s["wall_gap"]) + thick / 2)
+        centre[1 - axis] += shift
+        wall = _neighbour_box(s, target, table, he, centre[0], centre[1])
+        if wall is None or any(_footprint_gap(wall, b) < MIN_GAP for b in movable + out):
+            continue
+        out.append(wall)
+    return out
+
+
+def _posts(rng: np.random.Generator, s: Mapping[str, Any], board, rows) -> list[tuple[float, ...]]:
+    """Two posts under the corners of one edge of board, each standing on what lies below it (or the floor),
+    clear of every other body."""
+    axis, sign = int(rng.integers(2)), (1.0 if rng.uniform() < 0.5 else -1.0)
+    side = rng.uniform(*s["post_size"]) / 2
+    bottom = board[2] - board[5]
+    out = []
+    for end in (-1.0, 1.0):
+        centre = [board[0], board[1]]
+        centre[axis] += sign * (board[3 + axis] - side)
+        centre[1 - axis] += end * (board[4 - axis] - side)
+        spot = (centre[0], centre[1], 0.0, side, side, 0.0, 0.0)
+        below = [r[2] + r[5] for role, r in rows if role in (STATIC, SUPPORT) and r is not board
+                 and r[2] + r[5] <= bottom and _footprint_gap(spot, r) < 0]
+        base = max(below, default=0.0)
+        if bottom - base < 0.01:
+            continue
+        post = (_f32(centre[0]), _f32(centre[1]), _f32((bottom + base) / 2), _f32(side), _f32(side),
+                _f32((bottom - base) / 2), 0.0)
+        if any(_footprint_gap(post, r) < MIN_GAP and r[2] - r[5] < bottom - 1e-4 and r[2] + r[5] > base + 1e-4
+               for role, r in rows if r is not board):
+            continue                      # it would meet a box, a wall or the target
+        out.append(post)
+    return out
 
 
 def _footprint_gap(a, b) -> float:

@@ -8,7 +8,8 @@
             plan, and what is learned from it is a soft constraint, together with the sibling
             steps the screen rejects from the same state (the body in its other directions, at
             its other locations); once audits have found a screen wrong, the refiner checks
-            each plan it rejects as well
+            each plan it rejects as well. A rejection the planner confirms by geometry (a placing
+            pose that meets the bodies the screen names) is learned as the refiner's failure
         the refiner (motion planner) checks its steps in order from the state each starts in,
             reusing prefixes refined before
         at the first infeasible step: a constraint goes back to the planner
@@ -56,7 +57,8 @@ from tampkit.core.limits import LimitReached
 from tampkit.core.plan import PlanStep, SolveResult, SolveStats
 from tampkit.pddl.grounding import GroundAction
 from tampkit.planning.smt import SmtPlanner
-from tampkit.strategies.idtmp_learning import Generalisation, full_premise, lessons, relevant_premise
+from tampkit.strategies.idtmp_learning import (Generalisation, confirmed_occupied, full_premise, lessons,
+                                               relevant_premise)
 from tampkit.strategies.scene_facts import stop_if_scene_forbids
 from tampkit.tamp.pipeline import FeasibilityPipeline
 from tampkit.tamp.problem import TampProblem
@@ -536,6 +538,9 @@ class Idtmp:
             rejections = pipeline.screen_all(queries)
             joint = joint_probability([r for _, r in rejections])
             for i, rejected in rejections:
+                if confirmed_occupied(iface, queries[i], rejected):
+                    # geometry, not a guess: learned as the refiner's failure would be
+                    return _Failure(i, queries[i], rejected, atoms[i], trace=atoms)
                 failure = _Failure(i, queries[i], rejected, atoms[i], screened=True, trace=atoms, joint=joint)
                 if (self._key(plan, failure, iface) not in self._readmitted
                         and plan[i].index not in self._refiner_decides):

@@ -100,6 +100,34 @@ def lessons(iface: TaskMotionInterface, plan: list[GroundAction], index: int, tr
     return [(plan[index].index, premise_of(iface, trace[index], (query.body, *g, *extra))) for g in groups]
 
 
+# a screen's "occupied" is confirmed where the placed body meets each body it names at least this deep
+CONFIRM_DEPTH = 1e-4
+
+
+def confirmed_occupied(iface: TaskMotionInterface, query: FeasibilityQuery | None, result: FeasibilityResult) -> bool:
+    """Whether a screen's rejection is the geometric fact it claims: the placing pose meets the bodies it names.
+
+    A screen may answer such a place by geometry, with the refiner's typed failure (stage
+    `occupied`, `collisions` naming the bodies). Checked here box against box, it is no guess, so
+    the planner learns it as the refiner's failure (by cause, not soft); any other rejection, or a
+    claim the geometry does not bear out, stays a screen's verdict.
+    """
+    f = result.failure
+    if query is None or query.kind != "place" or f is None or f.stage is not Stage.OCCUPIED or not f.collisions:
+        return False
+    scene = iface.scene
+    placed = Box(scene.body(query.body).half_extents, query.target_pose)
+    for name in f.collisions:
+        try:
+            spec = scene.body(name)
+        except KeyError:
+            return False
+        pose = query.state.poses.get(name) if spec.movable else spec.pose
+        if name == query.body or pose is None or penetration(placed, Box(spec.half_extents, pose)) < CONFIRM_DEPTH:
+            return False
+    return True
+
+
 def pair_conflicts(iface: TaskMotionInterface, action: GroundAction, query: FeasibilityQuery,
                    other: str) -> list[Lesson]:
     """The failed place of body at L conflicts with other at every location near L, both ways round.
