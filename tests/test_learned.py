@@ -247,6 +247,13 @@ def test_train_and_evaluate_experiments(data, tmp_path, tampkit_cli):
     assert m["accuracy"] + m["false_feasible_rate"] + m["false_infeasible_rate"] == pytest.approx(1.0)
     assert set(m["per_direction"]) == {"+x", "-x", "+y", "-y", "+z"} and "roc_auc" in m
     assert len(m["sweep"]) == 101 and (ev / "evaluation.png").is_file()
+    # the rates without the occupied scenes (answered by geometry in use), and the errors by label
+    occupied = (data.arrays["failure"] == 7).all(axis=1)
+    assert m["without_occupied_scenes"] == int((~occupied).sum())
+    share = {k: v for k, v in m["wrong_by_label"].items()}
+    assert set(share) <= {"feasible", "reach", "ik", "collision", "approach", "path", "other", "occupied"}
+    assert "feasible" in share and all(0.0 <= v <= 1.0 for v in share.values())
+    assert "occupied scenes" in (ev / "summary.md").read_text()
     # an absent dataset with a size and seed is generated first
     fresh = tmp_path / "fresh"
     r = tampkit_cli("run", "+experiment=evaluate_nfc", f"dataset.path={fresh}", "dataset.size=12",

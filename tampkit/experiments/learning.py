@@ -308,6 +308,7 @@ def run_evaluate(ctx: RunContext) -> int:
 
     from tampkit.feasibility.checkpoint import load_checkpoint, urdf_sha256
     from tampkit.feasibility.evaluation import degenerate, evaluation_figure, metrics, predict, sweep
+    from tampkit.feasibility.labels import FAILURES
     from tampkit.feasibility.learned import checker_settings, resolve_checkpoint
 
     cfg = ctx.cfg
@@ -327,7 +328,15 @@ def run_evaluate(ctx: RunContext) -> int:
     beta = float(settings.beta)
     m = metrics(probs, labels, beta)
     bad = degenerate(probs, labels, beta)
-    report = {**_flat(m), "sweep": sweep(probs, labels), "dataset": str(data.path), "scenes": len(data),
+    # an occupied scene (the target inside another body) is answered by geometry in use, not by the network
+    failures = data.arrays["failure"]
+    asked = ~(failures == FAILURES.index("occupied")).all(axis=1)
+    m_asked = metrics(probs[asked], labels[asked], beta) if asked.any() and not asked.all() else m
+    report = {**_flat(m), "sweep": sweep(probs, labels), "without_occupied": _flat(m_asked),
+              "without_occupied_scenes": int(asked.sum()),
+              "wrong_by_label": {kind: float(np.mean((probs[failures == k] > beta) != labels[failures == k].astype(bool)))
+                                 for k, kind in enumerate(FAILURES) if (failures == k).any()},
+              "dataset": str(data.path), "scenes": len(data),
               "dataset_seed": data.manifest["seed"], "dataset_manifest_sha256": data.checksum(),
               "checkpoint": ckpt.path, "seconds": round(time.perf_counter() - t0, 3), "degenerate": bad}
     write_json(ctx.out_dir / "metrics.json", finite(report))
@@ -352,6 +361,17 @@ def run_evaluate(ctx: RunContext) -> int:
     for d, v in m["per_direction"].items():
         lines.append(f"| {d} | {100 * v['accuracy']:.2f} % | {100 * v['false_feasible_rate']:.2f} % | "
                      f"{100 * v['false_infeasible_rate']:.2f} % | {v['roc_auc']:.4f} |")
+    a = m_asked["overall"]
+    lines.append(f"| all but the {len(data) - int(asked.sum())} occupied scenes ({int(asked.sum())} scenes) | "
+                 f"{100 * a['accuracy']:.2f} % | {100 * a['false_feasible_rate']:.2f} % | "
+                 f"{100 * a['false_infeasible_rate']:.2f} % | {a['roc_auc']:.4f} |")
+    lines += ["", "Occupied scenes (the target inside another body) are placing poses the `nfc` and `dvh` checkers "
+              "refuse by geometry without asking the network (`checkers.NAME.occupancy`).", "",
+              "Wrong answers by the motion checker's label:", "", "| label | samples | wrong |", "|---|---:|---:|"]
+    for k, kind in enumerate(FAILURES):
+        n = int((failures == k).sum())
+        if n:
+            lines.append(f"| {kind} | {n} | {100 * report['wrong_by_label'][kind]:.2f} % |")
     if bad:
         lines += ["", f"**Warning: the model is degenerate on this data**: {bad}."]
     lines += ["", "The paper's NFC: 93.6 % accuracy, 3.65 % false feasible, 2.74 % false infeasible.", "",

@@ -11,17 +11,18 @@ A shard holds, per scene i (arrays of its `size` rows):
     index    int64 (n,)           the scene's index in the dataset
     seed     int64 (n,)           the motion checker's run seed for this scene (`tampkit check ... seed=S`
                                   reproduces its labels)
-    boxes    float32 (n, 14, 7)   one row per body: x y z hx hy hz yaw (metres, radians; world frame)
-    roles    int8 (n, 14)         0 empty, 1 static (the robot's mount, a table under a shelf, a board
-                                  overhead), 2 support, 3 target, 4 neighbour (datasets of earlier
-                                  samplers: 6 rows, read and padded with empty rows)
+    boxes    float32 (n, 18, 7)   one row per body: x y z hx hy hz yaw (metres, radians; world frame)
+    roles    int8 (n, 18)         0 empty, 1 static (the robot's mount, a table under a shelf, a board
+                                  overhead, its posts, walls), 2 support, 3 target, 4 neighbour
+                                  (datasets of earlier samplers: 6 or 14 rows, read and padded with
+                                  empty rows)
     feasible uint8 (n, 5)         the labels, directions +x -x +y -y +z
     failure  uint8 (n, 5)         why not (labels.FAILURES: 0 feasible, 1 reach, 2 ik, 3 collision,
                                   4 approach, 5 path, 6 other, 7 occupied)
     hits     uint8 (n, 5)         what IK answers collided with (labels.HIT_BITS: 1 support, 2 neighbour,
                                   4 target, 8 robot, 16 static)
 Images are not stored: they are rendered from the rows when needed (tampkit.feasibility.images), so
-a scene costs 437 bytes in memory (205 with 6 body rows) and less on disk (compressed).
+a scene costs 553 bytes in memory and less on disk (compressed).
 
 manifest.json keys: format, format_version, size, seed, shard_size, config (robot, sampler, motion:
 the settings that produced it), settings_sha256 (of seed and config), shapes (each array's dtype and
@@ -535,7 +536,7 @@ def write_shard(folder: Path, index: int, arrays: dict[str, np.ndarray], extra: 
 
 @dataclass
 class FeasibilityDataset:
-    """A dataset in memory: its manifest and the concatenated shard arrays (437 bytes a scene)."""
+    """A dataset in memory: its manifest and the concatenated shard arrays (553 bytes a scene)."""
 
     path: Path
     manifest: dict[str, Any]
