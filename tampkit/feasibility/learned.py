@@ -51,8 +51,8 @@ CHECKPOINTS = Path(__file__).resolve().parent / "checkpoints"
 # the DVH: Table I's 0.8 x 0.6 m baseline (checkpoints/dvh.md); dvh_wide.safetensors beside it is the 1.6 x 1.2 m one
 SHIPPED = {"nfc": CHECKPOINTS / "nfc.safetensors", "dvh": CHECKPOINTS / "dvh.safetensors"}
 CENTRES = {"nfc": "target", "dvh": "support"}
-# a placing pose that meets a body deeper than this is occupied; the motion checker's own collision
-# tolerance is finer, so the rule never refuses a pose the refiner would accept
+# a placing pose that meets a body deeper than this is occupied: coarser than the motion checker's
+# default collision tolerance, so the rule refuses no pose that checker would accept
 OCCUPIED_DEPTH = 1e-4
 
 

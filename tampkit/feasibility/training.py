@@ -218,7 +218,7 @@ def train(data: FeasibilityDataset, arch: Architecture, settings: Mapping[str, A
         val_labels = labels[val_idx].astype(np.float32)
         with torch.no_grad():
             val_loss = float(loss_fn(torch.from_numpy(logits), torch.from_numpy(val_labels)))
-        c = confusion(1.0 / (1.0 + np.exp(-logits)), labels[val_idx], 0.5)
+        c = confusion(0.5 * (1.0 + np.tanh(0.5 * logits)), labels[val_idx], 0.5)   # the logistic, no overflow
         row = {"epoch": epoch, "train_loss": total / len(train_idx), "val_loss": val_loss,
                "val_accuracy": c["accuracy"], "val_false_feasible_rate": c["false_feasible_rate"],
                "val_false_infeasible_rate": c["false_infeasible_rate"], "seconds": epoch_seconds,
