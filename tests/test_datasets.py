@@ -85,7 +85,7 @@ def test_without_walls_and_posts_a_seed_gives_the_earlier_samplers_scenes(defaul
     import hashlib
 
     s, setup = defaults
-    off = {**s, "wall_fraction": 0.0, "post_fraction": 0.0, "overhead_fraction": 0.12}   # the earlier defaults
+    off = {**s, "wall_fraction": 0.0, "post_fraction": 0.0}
     h = hashlib.sha256()
     for i in range(200):
         boxes, roles = scene_arrays(sample_scene(np.random.default_rng(i), off, setup))
