@@ -170,7 +170,7 @@ def test_a_held_body_conflicts_with_no_location(problem):
 
 def test_a_screens_occupied_verdict_is_confirmed_by_geometry_before_it_is_learned_as_the_refiners(problem):
     from tampkit.feasibility.learned import LearnedChecker
-    from tampkit.core.feasibility import CheckerContext
+    from tampkit.core.feasibility import CheckerContext, FeasibilityQuery
 
     iface = problem.interface
     _, _, free, _ = _pick_then_place(problem, "green", "region2_0_0")
@@ -191,6 +191,16 @@ def test_a_screens_occupied_verdict_is_confirmed_by_geometry_before_it_is_learne
     assert not confirmed_occupied(iface, query, guess)
     assert penetration(Box(problem.scene.body("green").half_extents, query.target_pose),
                        Box(problem.scene.body("red").half_extents, red)) > 0
+    # the same view asked as a pick (green standing there) is the network's to answer, cached or not
+    from dataclasses import replace
+
+    there = replace(query.state, poses={**query.state.poses, "green": query.target_pose}, held=None, grasp=None)
+    pick = FeasibilityQuery("pick", "green", "+z", query.target_pose, there, "(pick-up green ...)")
+    plain = LearnedChecker("nfc", CheckerContext(problem.scene, {"occupancy": False}, 0))
+    want = plain.check(pick)
+    for got in (nfc.check(pick), LearnedChecker("nfc", CheckerContext(problem.scene, {}, 0)).check(pick)):
+        assert got.failure is None and "occupied" not in got.details
+        assert got.probability == pytest.approx(want.probability, abs=1e-6) and got.feasible == want.feasible
 
 
 def test_minimal_hitting_sets_are_hitting_and_minimal():

@@ -332,9 +332,10 @@ def run_evaluate(ctx: RunContext) -> int:
     failures = data.arrays["failure"]
     asked = ~(failures == FAILURES.index("occupied")).all(axis=1)
     m_asked = metrics(probs[asked], labels[asked], beta) if asked.any() and not asked.all() else m
+    wrong = (probs > beta) != labels.astype(bool)
     report = {**_flat(m), "sweep": sweep(probs, labels), "without_occupied": _flat(m_asked),
               "without_occupied_scenes": int(asked.sum()),
-              "wrong_by_label": {kind: float(np.mean((probs[failures == k] > beta) != labels[failures == k].astype(bool)))
+              "wrong_by_label": {kind: float(wrong[failures == k].mean())
                                  for k, kind in enumerate(FAILURES) if (failures == k).any()},
               "dataset": str(data.path), "scenes": len(data),
               "dataset_seed": data.manifest["seed"], "dataset_manifest_sha256": data.checksum(),
@@ -366,7 +367,7 @@ def run_evaluate(ctx: RunContext) -> int:
                  f"{100 * a['accuracy']:.2f} % | {100 * a['false_feasible_rate']:.2f} % | "
                  f"{100 * a['false_infeasible_rate']:.2f} % | {a['roc_auc']:.4f} |")
     lines += ["", "Occupied scenes (the target inside another body) are placing poses the `nfc` and `dvh` checkers "
-              "refuse by geometry without asking the network (`checkers.NAME.occupancy`).", "",
+              "refuse by geometry, whatever the network answers (`checkers.NAME.occupancy`).", "",
               "Wrong answers by the motion checker's label:", "", "| label | samples | wrong |", "|---|---:|---:|"]
     for k, kind in enumerate(FAILURES):
         n = int((failures == k).sum())

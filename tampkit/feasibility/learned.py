@@ -10,8 +10,8 @@ The culprits of a rejection are the movable bodies inside the image's window: th
 nothing else that can move, so while the target and those bodies stay where they are it would
 answer the same, which is what IDTMP's `relevant` generalisation needs.
 
-A place whose placing pose meets another body (deeper than OCCUPIED_DEPTH) is not asked of the
-network: it is infeasible whatever the robot does, the motion checker refuses it outright and the
+A place whose placing pose meets another body (deeper than OCCUPIED_DEPTH) is not the network's
+to answer: it is infeasible whatever the robot does, the motion checker refuses it outright and the
 datasets label it so without planning ("occupied"). The checker answers it by geometry, with the
 refiner's typed failure (stage and kind `occupied`, the bodies met), which the planner confirms
 and then learns as it learns the refiner's (docs/learning.md).
@@ -155,8 +155,9 @@ class LearnedChecker:
             met = occupied_rows(boxes, roles) if self.settings.occupancy else [()] * len(new)
             why = (self.domain.outside_batch(boxes, roles, self.base.position) if self.domain is not None
                    else [""] * len(new))
-            # an occupied pose is answered by geometry; the network sees the rest, unless outside its ranges
-            inside = [i for i, w in enumerate(why) if not w and not met[i]]
+            # the network answers every view inside its ranges, occupied ones too: a cached view may
+            # be asked again as a pick, which the occupancy rule does not decide
+            inside = [i for i, w in enumerate(why) if not w]
             p = np.zeros((len(new), len(DIRECTIONS)), np.float64)
             if inside:
                 arch = self.ckpt.arch

@@ -71,7 +71,7 @@ class LearnedSettings:
     beta: float = 0.5                   # feasible when the predicted probability exceeds beta
     threads: int = 1                    # BLAS threads for the forward pass
     abstain: bool = True                # queries outside the card's trained ranges go to the refiner unscreened
-    occupancy: bool = True              # a placing pose that meets another body is refused by geometry, not asked of the network
+    occupancy: bool = True              # a placing pose that meets another body is refused by geometry, whatever the network answers
     allow_degenerate: bool = False      # use a checkpoint whose card marks it degenerate
 
     def __post_init__(self) -> None:
