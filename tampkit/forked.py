@@ -3,8 +3,9 @@
 Two kinds of work use it: a sweep's run, so that every run starts from the same heap, and reading
 a large scene file, whose C parser neither a time-limit check nor the alarm can reach. The child
 shares this process's memory copy-on-write, so it costs milliseconds; its answer comes back
-through a pipe. The child ends at SIGTERM (it writes nothing); the parent, which holds what must
-be kept, turns its own signals into an interrupt and kills the child on the way out. A parent
+through a pipe. The child ends at SIGTERM or SIGINT (it writes nothing), from the moment it exists;
+the parent, which holds what must be kept, turns its own signals and such an end of the child into
+an interrupt, and kills the child on the way out. A parent
 that is killed outright (SIGKILL) takes the child with it: the kernel ends the child then.
 """
 
@@ -23,6 +24,7 @@ from tampkit.core.limits import LimitReached, TimeLimitOverrun
 
 
 _PR_SET_PDEATHSIG = 1          # linux/prctl.h
+_STOP = {signal.SIGINT, signal.SIGTERM}
 
 
 def _die_with(parent: int) -> None:
@@ -73,7 +75,14 @@ def run_forked(fn: Callable[[], Any], timeout: float | None = None, what: str = 
     parent = os.getpid()
 
     def child() -> None:
+        # SIGINT and SIGTERM are blocked from before the fork until here: one that came earlier (in
+        # multiprocessing's start-up, or in an at-fork hook, where Python ignores exceptions) would
+        # have ended the child with a traceback or been lost. Now both end it at once, also inside
+        # C code, and the parent, which sees how it ended, raises the interrupt.
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+            signal.signal(signal.SIGINT, signal.SIG_DFL)
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         _die_with(parent)
         try:
             send.send(("ok", fn()))
@@ -91,7 +100,11 @@ def run_forked(fn: Callable[[], Any], timeout: float | None = None, what: str = 
             send.send(("crash", (f"{type(exc).__name__}: {exc}", traceback.format_exc())))
 
     proc = ctx.Process(target=child, daemon=True)
-    proc.start()
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP)
+    try:
+        proc.start()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
     send.close()
     try:
         if timeout is not None and not receive.poll(max(timeout, 0.0)):

@@ -142,6 +142,47 @@ def test_a_forked_run_dies_with_its_killed_parent(tmp_path):
     assert not alive, "the forked child outlived its parent"
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_a_signal_to_a_forked_run_the_moment_it_exists_is_an_interrupt(tmp_path, sig):
+    """A signal that reaches the child while multiprocessing starts it, or while Python runs its
+    at-fork hooks (which ignore exceptions), once ended it with a traceback ("died (exit status
+    1)") or was lost, and the run went on to its end."""
+    script = tmp_path / "parent.py"
+    script.write_text(textwrap.dedent(f"""
+        import os, signal, threading, time
+        from pathlib import Path
+        from tampkit import interrupts
+        from tampkit.forked import run_forked
+
+        def first_child(me):
+            while True:
+                for stat in Path("/proc").glob("[0-9]*/stat"):
+                    try:
+                        if int(stat.read_text().rsplit(")", 1)[1].split()[1]) == me:
+                            return int(stat.parent.name)
+                    except (OSError, IndexError, ValueError):
+                        pass
+
+        interrupts.install()
+        for _ in range(5):
+            shooter = threading.Thread(target=lambda: os.kill(first_child(os.getpid()), signal.{sig}))
+            shooter.start()
+            t0 = time.time()
+            try:
+                run_forked(lambda: time.sleep(60), what="a sweep run")
+                print("finished", flush=True)
+            except KeyboardInterrupt:
+                print("interrupt %.1f" % (time.time() - t0), flush=True)
+            shooter.join()
+    """))
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr[-3000:]
+    outcomes = r.stdout.split("\n")[:-1]
+    assert [o.split()[0] for o in outcomes] == ["interrupt"] * 5, r.stdout
+    assert all(float(o.split()[1]) < 10 for o in outcomes), r.stdout
+
+
 def test_a_signal_after_the_command_is_done_changes_nothing(tmp_path):
     # the last moments of the process: Python puts its own handlers back to the defaults as it
     # shuts down, where a SIGTERM would kill a command that succeeded

@@ -77,7 +77,11 @@ def test_an_interrupted_sweep_run_writes_no_row(tmp_path, how):
             break
         time.sleep(0.1)
     assert p.poll() is None, p.communicate()[1][-3000:]
-    time.sleep(4)                      # the slow run is now deep in the motion planner / z3
+    # the slow run's child exists once its problem is loaded (seconds on a loaded machine); a few
+    # seconds later it is deep in the motion planner / z3
+    while time.time() < deadline and p.poll() is None and not children(p.pid):
+        time.sleep(0.05)
+    time.sleep(3)
     t0 = time.time()
     if how == "sigterm":
         p.send_signal(signal.SIGTERM)
