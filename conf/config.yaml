@@ -16,7 +16,7 @@ max_ground_actions: 1000000 # stop grounding past this many ground actions (abou
 generalisation: null        # shortcut for strategy.generalisation: plan | state | relevant (null: the strategy's)
 max_horizon: null           # shortcut for strategy.max_horizon, the deepest horizon tried (null: the strategy's)
 quick: false                # experiments: a reduced run (smoke tests, CI)
-verbose: false              # print every rejected plan while solving
+verbose: false              # print every rejected plan while solving, and each audit of a screen
 
 # checkers.NAME.KEY: settings of each registered checker, filled with their defaults
 # (e.g. checkers.motion.planner=RRTstar checkers.motion.planning_time=0.5).

@@ -219,7 +219,19 @@ def cmd_solve(argv: list[str]) -> int:
 
     def progress(ev: dict) -> None:
         if cfg.verbose:
-            if ev.get("failed") is not None:
+            p = "" if ev.get("probability") is None else f" (p = {ev['probability']:.3f})"
+            if ev.get("outcome") == "audited":
+                at, why = ev["refiner_step"], ev["refiner_reason"]
+                found = {"confirmed": f"the refiner fails it too ({why})",
+                         "falsified": "the refiner finds it feasible" + (
+                             f"; step {at + 1} fails ({why})" if at is not None else ", and the whole plan"),
+                         "inconclusive": f"the refiner fails step {(at or 0) + 1} before it ({why})"}[ev["verdict"]]
+                print(f"  audit    (horizon {ev['horizon']}): {ev['checker']}'s rejection of {ev['failed']}{p} "
+                      f"{ev['verdict']}: {found}", file=sys.stderr)
+            elif ev.get("outcome") == "screened":
+                print(f"  plan {ev['plans_tried']:4d} (horizon {ev['horizon']}): {ev['failed']} rejected by "
+                      f"{ev['checker']}{p}", file=sys.stderr)
+            elif ev.get("failed") is not None:
                 print(f"  plan {ev['plans_tried']:4d} (horizon {ev['horizon']}): {ev['failed']} infeasible: "
                       f"{ev['reason']}", file=sys.stderr)
             elif ev.get("outcome") == "refused":

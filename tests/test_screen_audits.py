@@ -131,3 +131,29 @@ def test_a_confident_screen_is_not_audited_where_it_is_right():
            for f in (0.5, 0.0)]
     assert [r.stats.screen_audits for r in rel] == [rel[1].stats.screen_audits] * 2 and rel[1].stats.screen_audits > 0
     assert rel[0].stats.plans_refined == rel[1].stats.plans_refined
+
+
+def test_every_audit_is_told_with_the_screens_verdict_and_the_refiners():
+    # Regrasp at 0.02 m: the shipped NFC rejects a side grasp the refiner finds feasible (a falsified
+    # audit), and its confident rejections of put-downs between the walls are confirmed
+    problem = api.load_problem("regrasp", resolution=0.02, seed=0)
+    events = []
+    result = api.solve(problem, checkers=["nfc", "motion"], seed=0, progress=events.append)
+    assert result.solved
+    audits = [e for e in events if e["outcome"] == "audited"]
+    assert len(audits) == result.stats.screen_audits > 0
+    verdicts = [e["verdict"] for e in audits]
+    assert verdicts.count("falsified") == result.stats.screen_falsified > 0 and "confirmed" in verdicts
+    for e in audits:
+        assert e["checker"] == "nfc" and 0.0 <= e["probability"] < 0.5 and e["failed"] == e["plan"][e["step"]]
+        at = e["refiner_step"]
+        if e["verdict"] == "confirmed":
+            assert at == e["step"] and e["refiner_reason"]
+        elif e["verdict"] == "inconclusive":
+            assert at < e["step"] and e["refiner_reason"]
+        else:
+            assert at is None or at > e["step"]
+    screened = [e for e in events if e["outcome"] == "screened"]
+    assert screened and all(e["checker"] == "nfc" and 0.0 <= e["probability"] < 0.5 for e in screened)
+    refined = [e for e in events if e["outcome"] == "infeasible"]
+    assert refined and all(e["checker"] == "motion" and e["probability"] in (None, 0.0) for e in refined)

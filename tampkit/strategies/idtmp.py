@@ -268,8 +268,8 @@ class Idtmp:
                             # refiner checks this plan too; a doubted step it finds feasible is the
                             # refiner's to decide from then on
                             step, at = plan[outcome.index].index, outcome.index
-                            outcome = self._audit_plan(problem, pipeline, plan, outcome, cache, stats, deadline,
-                                                       notes)
+                            outcome = self._audit_plan(problem, pipeline, planner, plan, outcome, cache, stats,
+                                                       deadline, notes)
                             if again and outcome is not None:
                                 if isinstance(outcome, _Failure) and outcome.index == at:
                                     self._uncertain_confirmed.add(step)    # the screen was right about it
@@ -355,7 +355,7 @@ class Idtmp:
         return SolveResult(solved, steps or [], stats, {}, "" if solved else reason, notes=notes)
 
     def _event(self, stats: SolveStats, planner, plan: list[GroundAction], outcome: str,
-               failure: _Failure | None = None, notes: list[str] | None = None) -> None:
+               failure: _Failure | None = None, notes: list[str] | None = None, **more: Any) -> None:
         """Tell on_plan how a candidate plan was decided; a STOP it returns ends the solve."""
         event = {"plans_tried": stats.plans_tried, "horizon": planner.k,
                  "solver_calls": planner.stats.solver_calls, "plan": [str(a) for a in plan], "outcome": outcome,
@@ -364,7 +364,9 @@ class Idtmp:
                  "checker": failure.result.checker if failure is not None else None,
                  "reason": failure.result.reason if failure is not None else
                  (notes[-1] if outcome == "refused" and notes else ""),
-                 "culprits": list(failure.result.culprits) if failure is not None else []}
+                 "culprits": list(failure.result.culprits) if failure is not None else [],
+                 "probability": failure.result.probability if failure is not None else None,
+                 **more}
         if self.on_plan(event) is STOP:
             self.stop()
 
@@ -436,7 +438,7 @@ class Idtmp:
         return [(plan, f) for plan, f in screened
                 if f.joint is None or f.joint >= floor * self._threshold(pipeline, f.result.checker)]
 
-    def _audit_plan(self, problem: TampProblem, pipeline: FeasibilityPipeline, plan: list[GroundAction],
+    def _audit_plan(self, problem: TampProblem, pipeline: FeasibilityPipeline, planner, plan: list[GroundAction],
                     screened: _Failure, cache: dict, stats: SolveStats, deadline: float,
                     notes: list[str]) -> _Failure | list[PlanStep] | None:
         """The refiner's answer to a plan a screen rejected (at screened.index), counted as an audit.
@@ -454,6 +456,11 @@ class Idtmp:
         else:
             verdict = "falsified"
         self._audits[verdict] += 1
+        # the screen's verdict (step, checker, probability) and what the refiner found (refiner_*)
+        found = outcome if isinstance(outcome, _Failure) else None
+        self._event(stats, planner, plan, "audited", screened, verdict=verdict,
+                    refiner_step=found.index if found is not None else None,
+                    refiner_reason=found.result.reason if found is not None else "")
         a = self._audits
         distrust = int(self.settings.screen_distrust)
         if (self._screens_on and verdict == "falsified" and distrust and a["falsified"] >= distrust
@@ -482,7 +489,7 @@ class Idtmp:
             if here and not audited:
                 self._unaudited_horizons += 1
             for plan, screened in audited[: int(self.settings.screen_audits)]:
-                outcome = self._audit_plan(problem, pipeline, plan, screened, cache, stats, deadline, notes)
+                outcome = self._audit_plan(problem, pipeline, planner, plan, screened, cache, stats, deadline, notes)
                 if outcome is None:
                     return None
                 if isinstance(outcome, _Failure):
