@@ -29,6 +29,11 @@ interval (fractions of all of the pack's queries), and the share the `nfc` check
 the same for what the checker tells the planner in a solve (a placing pose that meets another body
 refused by geometry, `checkers.nfc.occupancy`; an abstained query passed on as feasible). --breakdown adds a table per pack by the query's kind (pick, place), by whether it was
 asked after a refused step of its plan, and by the generalisation of the solve that first asked it; --errors lists every misjudged query.
+--as-labelled asks each query the network misjudges again as a dataset labels a scene: the body
+picked at the query's target pose in the same direction, from the robot's initial configuration with
+nothing in hand (the checkpoint card's motion settings). It tells apart the errors that are the
+network's own (it is wrong about what it was trained to answer) from those where the step differs from
+what a dataset asks (the arm elsewhere, a body in hand), which no training on such datasets can fix.
 
 A pack whose grid is too large at a resolution (a size limit, or grounding past --time-limit) is
 solved at its default resolution instead, and says so; where that default is one of --resolutions
@@ -49,7 +54,7 @@ import math
 import sys
 import time
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Iterator, Sequence
 
 PACKS = ("unpack", "clutter", "regrasp", "pack", "stack")
@@ -367,6 +372,8 @@ class Answer:
     solve: str              # the first solve that asked it, in a few words
     generalisation: str = ""    # that solve's generalisation
     occupied: bool = False      # the checker refuses it by geometry (a placing pose that meets a body)
+    scene: object = None        # that solve's scene and seed
+    seed: int = 0
 
 
 def answers(solves: Sequence[PackQueries], u: Unique, checkpoint: str) -> list[Answer]:
@@ -378,7 +385,7 @@ def answers(solves: Sequence[PackQueries], u: Unique, checkpoint: str) -> list[A
         d = solves[si]
         abstained, occupied = used[si][qi]
         out.append(Answer(d.pack, d.queries[qi], d.labels[qi], d.after_failure[qi], d.reasons[qi],
-                          probs[si][qi], abstained, _solve_name(d), d.generalisation, occupied))
+                          probs[si][qi], abstained, _solve_name(d), d.generalisation, occupied, d.scene, d.seed))
     return out
 
 
@@ -424,6 +431,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--breakdown", action="store_true",
                     help="per pack, by the query's kind, by whether it follows a refused step and by the "
                          "generalisation of the solve that first asked it")
+    ap.add_argument("--as-labelled", action="store_true",
+                    help="ask each misjudged query again as a dataset labels a scene (the body picked at its "
+                         "target pose from the initial configuration, nothing in hand): how many of the "
+                         "network's errors are the training label's own answer")
     ap.add_argument("--time-limit", type=float, default=300.0, help="seconds per solve")
     ap.add_argument("--cache", help="a file for each solve's labelled queries: solves found there are read, "
                                     "the others run and added")
@@ -497,6 +508,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.breakdown:
             print()
             print(table(brk, f"checkpoint: {name}, the network alone, by kind and by place in the plan", "subset"))
+        if args.as_labelled:
+            per = []
+            for p in args.packs:
+                bad = [a for a in all_answers if a.pack == p and (a.p > args.beta) != a.label]
+                print(f"asking {len(bad)} misjudged {p} queries as a dataset asks them ...", file=sys.stderr, flush=True)
+                per.append((p, bad, as_labelled(bad, ckpt)))
+            print()
+            print(as_labelled_table(per, f"checkpoint: {name}, the network's wrong answers asked again as a "
+                                         "dataset labels a scene (a pick from the initial configuration)"))
         if args.errors and wrong:
             print()
             print(error_table([a for a in all_answers if (a.p > args.beta) != a.label],
@@ -504,6 +524,48 @@ def main(argv: Sequence[str] | None = None) -> int:
             print()
             print("\n".join(wrong))
     return 0
+
+
+def as_labelled(wrong: Sequence[Answer], checkpoint: str) -> list[bool]:
+    """The motion checker's answer to each query asked as a dataset asks it: the body picked where the
+    query would leave it (its target pose), in the same direction, the other bodies where they are, from
+    the robot's initial configuration with nothing in hand; the checkpoint card's motion settings, the
+    solve's seed."""
+    from tampkit.core.feasibility import CheckerContext
+    from tampkit.core.state import WorldState
+    from tampkit.feasibility.checkpoint import read_checkpoint
+    from tampkit.feasibility.learned import SHIPPED
+    from tampkit.feasibility.motion import MotionChecker
+
+    motion = {**read_checkpoint(checkpoint or SHIPPED["nfc"]).card.get("motion", {}), "culprit_analysis": False}
+    checkers: dict[int, MotionChecker] = {}
+    out = []
+    try:
+        for a in wrong:
+            q, scene = a.query, a.scene
+            checker = checkers.get(id(scene))
+            if checker is None:
+                checker = checkers[id(scene)] = MotionChecker(CheckerContext(scene, motion, a.seed))
+            checker.use_scene(scene, a.seed)
+            state = WorldState({**q.state.poses, q.body: q.target_pose}, tuple(scene.robot.initial_configuration))
+            out.append(bool(checker.check(replace(q, kind="pick", state=state, held=None)).feasible))
+    finally:
+        for c in checkers.values():
+            c.close()
+    return out
+
+
+def as_labelled_table(rows: list[tuple[str, Sequence[Answer], list[bool]]], title: str) -> str:
+    """Per pack: the network's wrong answers, and how many of them match the label a dataset would give."""
+    lines = [f"**{title}**", "", "| pack | false infeasible | ... infeasible as a dataset asks it | false feasible "
+             "| ... feasible as a dataset asks it |", "|---|---:|---:|---:|---:|"]
+    for name, wrong, again in rows:
+        fi = [g for a, g in zip(wrong, again) if a.label]
+        ff = [g for a, g in zip(wrong, again) if not a.label]
+        share = lambda k, n: f"{k} ({100 * k / n:.0f} %)" if n else "0"      # noqa: E731
+        lines.append(f"| {name} | {len(fi)} | {share(fi.count(False), len(fi))} | {len(ff)} | "
+                     f"{share(ff.count(True), len(ff))} |")
+    return "\n".join(lines)
 
 
 def error_table(wrong: Sequence[Answer], title: str) -> str:

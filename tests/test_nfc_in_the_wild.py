@@ -141,3 +141,19 @@ def test_seeds_and_generalisations_with_a_cache(wild, tmp_path, monkeypatch, cap
     old.write_bytes(pickle.dumps(({"packs": ["regrasp"]}, [])))
     assert wild.main([*quick[:-1], str(old), "--seeds", "0"]) == 2
     assert "older version" in capsys.readouterr().err
+
+
+def test_a_misjudged_query_is_asked_again_as_a_dataset_asks_it(wild):
+    d = wild.collect("regrasp", 0.1, seed=0, time_limit=120.0)
+    u = wild.unique([d])
+    ans = wild.answers([d], u, "")
+    # a pick from the initial configuration is already asked as a dataset asks it: the same answer
+    first = [a for a in ans if a.query.kind == "pick" and not a.query.state.held
+             and a.query.state.configuration == tuple(d.scene.robot.initial_configuration)]
+    places = [a for a in ans if a.query.kind == "place"][:3]
+    assert first and places
+    assert wild.as_labelled(first, "") == [a.label for a in first]
+    again = wild.as_labelled(places, "")
+    assert len(again) == len(places) and all(isinstance(v, bool) for v in again)
+    text = wild.as_labelled_table([("regrasp", places, again)], "t")
+    assert text.count("\n|") == 3 and "| regrasp | " in text
