@@ -101,6 +101,7 @@ class SamplerConfig:
     wall_gap: List[float] = field(default_factory=lambda: [0.003, 0.05])        # ... this far from the target's footprint
     post_fraction: float = 0.7             # share of scenes with a board (overhead, else the shelf) whose edge stands on two posts ...
     post_size: List[float] = field(default_factory=lambda: [0.02, 0.05])        # ... this wide, each side
+    board_wall_fraction: float = 0.0       # share of scenes with a board overhead and no walls beside the target whose walls stand on that board
     window: float = 0.5                    # neighbours lie inside this target-centred square (the NFC image)
     desk_window: List[float] = field(default_factory=lambda: [0.8, 0.6])        # the target lies inside this table-centred window (the small DVH image)
     mount_clearance: float = 0.02          # the table keeps this far from the robot's mount

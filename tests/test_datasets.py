@@ -81,6 +81,40 @@ def test_walls_and_posts_stand_on_something_and_meet_no_box(defaults):
     assert walls > 50 and posts > 60 and slots > 10, (walls, posts, slots)
 
 
+def test_walls_on_a_board_overhead_stand_on_it_beside_the_target(defaults):
+    s, setup = defaults
+    loaded = {**s, "overhead_fraction": 1.0, "board_wall_fraction": 1.0}
+    on_boards = 0
+    for i in range(300):
+        scene = sample_scene(np.random.default_rng(i), loaded, setup)
+        t = scene.body("target")
+        top = t.pose.position[2] + t.half_extents[2]
+        statics = [b for b in scene.bodies if not b.movable and b.name not in ("mount", "table")]
+        boards = [b for b in statics if b.pose.position[2] - b.half_extents[2] > top
+                  and min(b.half_extents[:2]) >= s["shelf_size"][0] / 2 - 1e-6]
+        for w in statics:
+            (x, y, z), (hx, hy, hz) = w.pose.position, w.half_extents
+            if min(hx, hy) > s["wall_thickness"][1] / 2 + 1e-6:
+                continue
+            board = next((b for b in boards if abs(z - hz - (b.pose.position[2] + b.half_extents[2])) <= PLACE_CLEARANCE + 1e-5
+                          and b is not w), None)
+            if board is None:
+                continue
+            on_boards += 1
+            (bx, by, _), (bhx, bhy, _) = board.pose.position, board.half_extents
+            assert abs(x - bx) + hx <= bhx + 1e-6 and abs(y - by) + hy <= bhy + 1e-6, (i, w.name)   # on it
+            # beside the target seen from above, not over it
+            tx, ty, _ = t.pose.position
+            assert max(abs(x - tx) - hx - t.half_extents[0], abs(y - ty) - hy - t.half_extents[1]) > 0, (i, w.name)
+    assert on_boards > 100, on_boards
+    # with the share 0 nothing is drawn for it: the scenes are those of the sampler before it
+    plain = {**s, "overhead_fraction": 1.0}
+    for i in range(50):
+        a = scene_arrays(sample_scene(np.random.default_rng(i), plain, setup))
+        b = scene_arrays(sample_scene(np.random.default_rng(i), {**plain, "board_wall_fraction": 0.0}, setup))
+        assert all(np.array_equal(x, y) for x, y in zip(a, b))
+
+
 def test_without_walls_and_posts_a_seed_gives_the_earlier_samplers_scenes(defaults):
     import hashlib
 

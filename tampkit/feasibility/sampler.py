@@ -50,7 +50,7 @@ _RANGES = ("target_xy", "support_height", "support_size", "target_size", "target
            "neighbour_height", "close_gap", "far_gap", "shelf_size", "shelf_thickness", "shelf_drop", "stack_height",
            "overhead_gap", "wall_thickness", "wall_height", "wall_length", "wall_gap", "post_size")
 _SHARES = ("close_fraction", "block_fraction", "overlap_fraction", "shelf_fraction", "stack_fraction",
-           "overhead_fraction", "wall_fraction", "post_fraction")
+           "overhead_fraction", "wall_fraction", "post_fraction", "board_wall_fraction")
 
 
 @dataclass(frozen=True)
@@ -225,6 +225,15 @@ def sample_scene(rng: np.random.Generator, settings: Mapping[str, Any], setup: R
         board = _overhead(rng, s, target, rows, walls)
         if board is not None:
             rows.append((STATIC, board))
+    if s["board_wall_fraction"] and board is not None and not walls and rng.uniform() < s["board_wall_fraction"]:
+        # the walls stand on the board overhead instead, beside the target seen from above (Regrasp's
+        # slot on its shelf, over the parcel): a height image shows them as it would show walls
+        # beside the target, which leave the grasps under the board alone
+        for _ in range(int(s["max_tries"])):      # they must fit on the board, which may cover little of the window
+            walls = _walls(rng, s, target, board, placed + boxes)
+            if walls:
+                break
+        rows += [(STATIC, w) for w in walls]
     if s["post_fraction"] and rng.uniform() < s["post_fraction"]:
         # posts hold up the board overhead, or else the shelf board the target stands on
         held = board if board is not None else table if shelf else None
