@@ -530,7 +530,7 @@ def as_labelled(wrong: Sequence[Answer], checkpoint: str) -> list[bool]:
     """The motion checker's answer to each query asked as a dataset asks it: the body picked where the
     query would leave it (its target pose), in the same direction, the other bodies where they are, from
     the robot's initial configuration with nothing in hand; the checkpoint card's motion settings, the
-    solve's seed."""
+    solve's seed. A place that would put the body inside another is infeasible (a dataset's `occupied`)."""
     from tampkit.core.feasibility import CheckerContext
     from tampkit.core.state import WorldState
     from tampkit.feasibility.checkpoint import read_checkpoint
@@ -548,6 +548,11 @@ def as_labelled(wrong: Sequence[Answer], checkpoint: str) -> list[bool]:
                 checker = checkers[id(scene)] = MotionChecker(CheckerContext(scene, motion, a.seed))
             checker.use_scene(scene, a.seed)
             state = WorldState({**q.state.poses, q.body: q.target_pose}, tuple(scene.robot.initial_configuration))
+            if q.kind == "place":
+                checker.world.set_state(state)
+                if checker.world.body_collisions(q.body, q.target_pose):
+                    out.append(False)     # put inside another body: a dataset labels it occupied, not planned
+                    continue
             out.append(bool(checker.check(replace(q, kind="pick", state=state, held=None)).feasible))
     finally:
         for c in checkers.values():
