@@ -157,3 +157,51 @@ def test_every_audit_is_told_with_the_screens_verdict_and_the_refiners():
     assert screened and all(e["checker"] == "nfc" and 0.0 <= e["probability"] < 0.5 for e in screened)
     refined = [e for e in events if e["outcome"] == "infeasible"]
     assert refined and all(e["checker"] == "motion" and e["probability"] in (None, 0.0) for e in refined)
+
+
+SIDE_SCENE = """
+robot: {urdf: iiwa_gripper, base_position: [0.0, 0.0, 0.6]}
+bodies:
+  - {name: pedestal, size: [0.2, 0.2, 0.6], position: [0.0, 0.0, 0.3]}
+  - {name: table, size: [0.5, 0.9, 0.6], position: [0.5, 0.0, 0.3]}
+  - {name: board, size: [0.3, 0.4, 0.02], position: [0.59, 0.25, 0.84]}
+  - {name: post_left, size: [0.03, 0.03, 0.23], position: [0.725, 0.065, 0.715]}
+  - {name: post_right, size: [0.03, 0.03, 0.23], position: [0.725, 0.435, 0.715]}
+  - {name: parcel, size: [0.05, 0.05, 0.16], position: [0.5, 0.25, 0.68], movable: true}
+regions:
+  - {name: start, support: table, center: [0.5, 0.25], size: [0.1, 0.1]}
+  - {name: bench, support: table, center: [0.45, -0.2], size: [0.2, 0.2]}
+bindings:
+  location_type: location
+  location_facts: ["(in {location} {region})"]
+  body_facts: ["(at {body} {location})"]
+  directions: {px: "+x", nx: "-x", py: "+y", ny: "-y", pz: "+z"}
+  actions:
+    pick-up: {kind: pick, body: b, location: l, direction: d}
+    put-down: {kind: place, body: b, location: l, direction: d}
+"""
+
+SIDE_PROBLEM = """(define (problem side-grasp) (:domain regrasp)
+  (:objects parcel - box start bench - region px nx py ny pz - direction)
+  (:init (handempty))
+  (:goal (exists (?l - location) (and (in ?l bench) (at parcel ?l)))))
+"""
+
+
+def test_a_wrong_sibling_rejection_is_audited_before_the_search_deepens(tmp_path):
+    # Regrasp's parcel under its board, to be put down in the open (2 actions): the screen rejects
+    # the top grasp the planner proposes, rightly, and with it every side grasp, learned as
+    # siblings. No plan ever proposes a sibling; audited only among proposed plans, the wrong side
+    # grasps stood until the last horizon (103 solver calls at seed 2, plain IDTMP 7)
+    (tmp_path / "domain.pddl").write_text((DOMAINS / "regrasp" / "domain.pddl").read_text())
+    (tmp_path / "problem.pddl").write_text(SIDE_PROBLEM)
+    (tmp_path / "scene.yaml").write_text(SIDE_SCENE)
+    problem = api.load_problem(str(tmp_path), resolution=0.04, seed=2)
+    events = []
+    nfc = api.solve(problem, checkers=["nfc", "motion"], seed=2, progress=events.append)
+    plain = api.solve(problem, checkers=["motion"], seed=2)
+    assert nfc.solved and plain.solved and len(nfc.steps) == len(plain.steps) == 2
+    audited = [e for e in events if e["outcome"] == "audited"]
+    assert any(e["verdict"] == "falsified" and e["failed"].startswith("(pick-up parcel") for e in audited)
+    assert nfc.stats.solver_calls <= 3 * plain.stats.solver_calls, (nfc.stats.solver_calls, plain.stats.solver_calls)
+    assert not any("exhausted" in n for n in nfc.notes)

@@ -96,6 +96,7 @@ class _Failure:
     trace: list[frozenset[int]] | None = None   # the symbolic state before every step of the plan
     joint: float | None = None     # a screen's verdict: the product of p(feasible) over every step the
                                    # screens rejected in the plan (None where a screen gives no probability)
+    sibling: bool = False          # a sibling's rejection: its plan is the prefix that ends at that step
 
 
 @dataclass
@@ -476,7 +477,11 @@ class Idtmp:
         """At a horizon the screens' verdicts made unsatisfiable: audit the likeliest rejections.
 
         The rejected plans of this horizon with the highest p(feasible) at the rejected step (up
-        to screen_audits, among audit_candidates) go to the refiner. A feasible one that passes
+        to screen_audits, among audit_candidates) go to the refiner. Where those audits leave
+        some of screen_audits and found nothing wrong, the likeliest sibling rejections learned
+        with them (screen_siblings) take the rest: the planner never proposes a sibling, so a wrong
+        one would otherwise stand until the last horizon (a body whose every grasp the screen
+        rejects, one of them wrongly, kept from horizon to horizon). A feasible plan that passes
         verification is returned ((plan, steps)); if any rejection is falsified, the screens' verdicts are lifted and the
         horizon is searched again (the refiner decides what they rejected); otherwise the search
         deepens with the verdicts kept. Returns () when the search goes on, None at the deadline.
@@ -485,21 +490,31 @@ class Idtmp:
         falsified = False
         if pipeline is not None and self._screens_on:
             here.sort(key=lambda pf: -(pf[1].result.probability or 0.0))
-            audited = self.audit_candidates(pipeline, here)
-            if here and not audited:
+            left, audited_any = int(self.settings.screen_audits), False
+            for group in ([x for x in here if not x[1].sibling], [x for x in here if x[1].sibling]):
+                if falsified or left <= 0:
+                    break
+                audited = self.audit_candidates(pipeline, group)[:left]
+                left -= len(audited)
+                audited_any |= bool(audited)
+                for plan, screened in audited:
+                    outcome = self._audit_plan(problem, pipeline, planner, plan, screened, cache, stats, deadline,
+                                               notes)
+                    if outcome is None:
+                        return None
+                    if isinstance(outcome, _Failure):
+                        falsified |= outcome.index > screened.index
+                        self._learn(planner, plan, outcome, problem.interface)
+                        continue
+                    if screened.sibling:
+                        falsified = True      # the rejected sibling is feasible: a prefix, not a plan to return
+                        continue
+                    if self.verify(problem, plan, outcome, stats, notes):
+                        return plan, outcome
+                    planner.block_plan(plan)
+                    falsified = True
+            if here and not audited_any:
                 self._unaudited_horizons += 1
-            for plan, screened in audited[: int(self.settings.screen_audits)]:
-                outcome = self._audit_plan(problem, pipeline, planner, plan, screened, cache, stats, deadline, notes)
-                if outcome is None:
-                    return None
-                if isinstance(outcome, _Failure):
-                    falsified |= outcome.index > screened.index
-                    self._learn(planner, plan, outcome, problem.interface)
-                    continue
-                if self.verify(problem, plan, outcome, stats, notes):
-                    return plan, outcome
-                planner.block_plan(plan)
-                falsified = True
         if falsified or not self._screens_on:
             n = len(self._soft)
             self._readmitted.update(self._soft)
@@ -661,10 +676,15 @@ class Idtmp:
             self._spotty = True
         for i, res in rejected:
             a, sq = siblings[i]
-            sib = _Failure(failure.index, sq, res, failure.atoms, screened=True, trace=failure.trace)
-            key = self._key([*plan[:failure.index], a], sib, iface)
+            sib = _Failure(failure.index, sq, res, failure.atoms, screened=True, trace=failure.trace,
+                           joint=res.probability, sibling=True)
+            prefix = [*plan[:failure.index], a]
+            key = self._key(prefix, sib, iface)
             if key not in self._readmitted and key not in self._soft_keys:
-                self._learn(planner, [*plan[:failure.index], a], sib, iface)
+                self._learn(planner, prefix, sib, iface)
+                # an audit candidate as the plan's own rejection is: no plan proposes a step that
+                # was learned with its sibling, so the audits would never see a wrong one
+                self._screened_here.append((prefix, sib))
         screened = sum(st.time for st in pipeline.stats.values()) - screen0
         self._check_time += time.perf_counter() - t0 - (self._learn_time - learn0)
         self._feasibility_in_check += screened
