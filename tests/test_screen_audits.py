@@ -205,3 +205,15 @@ def test_a_wrong_sibling_rejection_is_audited_before_the_search_deepens(tmp_path
     assert any(e["verdict"] == "falsified" and e["failed"].startswith("(pick-up parcel") for e in audited)
     assert nfc.stats.solver_calls <= 3 * plain.stats.solver_calls, (nfc.stats.solver_calls, plain.stats.solver_calls)
     assert not any("exhausted" in n for n in nfc.notes)
+
+
+def test_a_step_an_audit_found_feasible_is_the_refiners_and_counts_once():
+    # Clutter at 0.04 m, seed 1: the shipped NFC wrongly rejects a put-down of e; found feasible,
+    # it was screened, audited and counted against the screen again in the next plans, and the
+    # screens were switched off for two wrong verdicts counted three times
+    problem = api.load_problem("clutter", resolution=0.04, seed=1)
+    events = []
+    result = api.solve(problem, checkers=["nfc", "motion"], seed=1, progress=events.append)
+    assert result.solved and len(result.steps) == 10
+    wrong = [e["failed"] for e in events if e["outcome"] == "audited" and e["verdict"] == "falsified"]
+    assert wrong and len(wrong) == len(set(wrong)) == result.stats.screen_falsified, wrong

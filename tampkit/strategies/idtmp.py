@@ -457,6 +457,10 @@ class Idtmp:
         else:
             verdict = "falsified"
         self._audits[verdict] += 1
+        if verdict == "falsified":
+            # the screen was wrong about this step: the refiner's from now on, so one wrong verdict
+            # is not asked, audited and counted against the screen again plan after plan
+            self._refiner_decides.add(plan[screened.index].index)
         # the screen's verdict (step, checker, probability) and what the refiner found (refiner_*)
         found = outcome if isinstance(outcome, _Failure) else None
         self._event(stats, planner, plan, "audited", screened, verdict=verdict,
