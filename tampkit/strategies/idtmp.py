@@ -266,16 +266,13 @@ class Idtmp:
                         again = self._rejected_again(plan, outcome, pipeline)
                         if again or self._in_doubt():
                             # the screen keeps doubting the same step, or has been wrong lately: the
-                            # refiner checks this plan too; a doubted step it finds feasible is the
-                            # refiner's to decide from then on
+                            # refiner checks this plan too (a doubted step it finds feasible is the
+                            # refiner's to decide from then on: _audit_plan)
                             step, at = plan[outcome.index].index, outcome.index
                             outcome = self._audit_plan(problem, pipeline, planner, plan, outcome, cache, stats,
                                                        deadline, notes)
-                            if again and outcome is not None:
-                                if isinstance(outcome, _Failure) and outcome.index == at:
-                                    self._uncertain_confirmed.add(step)    # the screen was right about it
-                                elif not isinstance(outcome, _Failure) or outcome.index > at:
-                                    self._refiner_decides.add(step)        # it was wrong: the refiner's now
+                            if again and isinstance(outcome, _Failure) and outcome.index == at:
+                                self._uncertain_confirmed.add(step)    # the screen was right about it
                     if outcome is None:
                         reason = f"time limit reached while refining a plan at horizon {planner.k}"
                         break
