@@ -217,3 +217,23 @@ def test_a_step_an_audit_found_feasible_is_the_refiners_and_counts_once():
     assert result.solved and len(result.steps) == 10
     wrong = [e["failed"] for e in events if e["outcome"] == "audited" and e["verdict"] == "falsified"]
     assert wrong and len(wrong) == len(set(wrong)) == result.stats.screen_falsified, wrong
+
+
+def test_one_wrong_verdict_re_admits_the_uncertain_rejections_and_keeps_the_rest(tmp_path):
+    # Random Unpack scene 0 of scene seed 5 at 0.04 m, `state`: the shipped NFC rightly rejects
+    # picking green beside blue in state after state, and confidently (p ~ 0) the put-downs of red
+    # out of reach; one audit finds a put-down of red it rejected at p ~ 0.3 feasible. Re-admitting
+    # every verdict of the horizon for that left the refiner 69 plans to refine (plain IDTMP: 77)
+    from tampkit.experiments.random_scenes import generate, write_pack
+
+    pack = write_pack(generate(5, 0), tmp_path / "scene")
+    problem = api.load_problem(str(pack), resolution=0.04, seed=0)
+    events = []
+    nfc = api.solve(problem, checkers=["nfc", "motion"], settings=STATE, seed=0, progress=events.append)
+    plain = api.solve(problem, checkers=["motion"], settings=STATE, seed=0)
+    assert nfc.solved and plain.solved and len(nfc.steps) == len(plain.steps) == 6
+    wrong = [e for e in events if e["outcome"] == "audited" and e["verdict"] == "falsified"]
+    assert wrong and nfc.stats.screen_falsified == len(wrong)
+    assert any("re-admitted" in n and "kept (strategy.screen_keep)" in n for n in nfc.notes), nfc.notes
+    assert plain.stats.plans_refined >= 50 and nfc.stats.plans_refined <= plain.stats.plans_refined / 4, (
+        nfc.stats.plans_refined, plain.stats.plans_refined)

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Iterable, Sequence
+from typing import Callable, Iterable, Sequence
 
 from pysmt.environment import Environment
 from pysmt.logics import QF_BV
@@ -451,10 +451,24 @@ class SmtPlanner:
         self.paused = False
         self.k += 1
 
-    def readmit_here(self) -> int:
-        """After a pause: lift the screens' verdicts and search this horizon again; returns how many were lifted."""
+    def readmit_here(self, keep: Callable[[Forbid], bool] | None = None) -> int:
+        """After a pause: lift the screens' verdicts and search this horizon again; returns how many were lifted.
+
+        keep(forbid): whether a verdict (one that forbid returned) stays in force; the kept ones
+        stay soft, under a fresh guard.
+        """
         self.paused = False
-        n = self.lift_soft()
+        kept = [fb for fb in self._soft.forbids if keep is not None and keep(fb)]
+        n = self.soft_count - len(kept)
+        self.solver.add_assertion(self.mgr.Not(self._soft.guard))
+        self._soft = _Learned(self._new_guard())
+        t0 = time.perf_counter()
+        for fb in kept:
+            self._soft.forbids.append(fb)
+            for t in range(self.steps):
+                self._assert_forbid(fb, t, self._soft)
+        self.stats.encode_time += time.perf_counter() - t0
+        self.stats.lifted += n
         self._floor, self._floor_screened = self.k, False
         return n
 

@@ -26,8 +26,10 @@
     before the search deepens past a horizon that the soft constraints made unsatisfiable, the
     refiner audits the likeliest screen rejections of that horizon (under state and plan
     generalisation only uncertain ones, unless the screens reject nearly everything or were
-    found wrong already): one found feasible re-admits them all and the horizon is searched again; a screen found wrong as often as right (and at
-    least screen_distrust times) is switched off
+    found wrong already): one found feasible re-admits the others, all but those of steps an
+    audit found the screens right about and those they were much surer of (screen_keep), and
+    the horizon is searched again; a screen found wrong as often as right (and at least
+    screen_distrust times) is switched off
     when the last horizon is exhausted, the soft constraints (the screens' verdicts) are lifted
     first: the actions the screens rejected are re-admitted, the refiner alone decides them from
     then on, and the search restarts from the shortest horizon with the refiner's constraints
@@ -189,14 +191,16 @@ class Idtmp:
         self._screened_here: list[tuple] = []  # (plan, screened failure) since the search reached this horizon
         self._audits = {"confirmed": 0, "falsified": 0, "inconclusive": 0}
         self._unaudited_horizons = 0           # horizons deepened past on confident screen rejections alone
-        self._soft: list[tuple] = []          # what the screens rejected, while it is a soft constraint
-        self._soft_keys: set[tuple] = set()
+        # what the screens rejected, while it is a soft constraint: key -> (the planner's Forbid, p(feasible))
+        self._soft: dict[tuple, tuple[Any, float | None]] = {}
         self._siblings: dict[tuple, list] = {}
         self._place_rejections: dict[tuple, int] = {}
         self._spotty = False                   # the screen rejects places spot by spot: no more place batches
         self._uncertain: dict[int, int] = {}   # uncertain screen rejections per ground action
         self._refiner_decides: set[int] = set()  # ground actions the screens no longer judge
         self._uncertain_confirmed: set[int] = set()  # ... and those an audit found the screens right about
+        self._screens_right: set[int] = set()  # ground actions an audit found a screen's rejection of right
+        self._lifted: dict[tuple, float | None] = {}   # verdicts an audit round re-admitted: key -> p
         self._task = task
         self._readmitted: set[tuple] = set()   # ... and once lifted: the refiner decides these alone
         self._screen_rejections = 0
@@ -239,12 +243,12 @@ class Idtmp:
                     # The last horizon was exhausted with screens' verdicts in force: the actions they
                     # rejected are re-admitted, and the refiner decides them from now on.
                     lifts_seen = planner.stats.lifts
+                    self._lifted = {}          # the refiner decides them all from now on
                     self._readmitted.update(self._soft)
-                    self._soft_keys = set()
                     if self._soft:
                         notes.append(f"horizon {planner.max_horizon} exhausted: {len(self._soft)} screen "
                                      "rejection(s) re-admitted, the refiner decides them")
-                    self._soft = []
+                    self._soft = {}
                 if planner.stats.cleared != cleared_seen:
                     # Constraints were cleared at the last horizon: plans excluded by an over-general
                     # premise or a blocked prefix come back, failed steps are asked again, and what the
@@ -454,6 +458,9 @@ class Idtmp:
         else:
             verdict = "falsified"
         self._audits[verdict] += 1
+        if verdict == "confirmed":
+            self._screens_right.add(plan[screened.index].index)
+            self._restore(planner, plan[screened.index].index)
         if verdict == "falsified":
             # the screen was wrong about this step: the refiner's from now on, so one wrong verdict
             # is not asked, audited and counted against the screen again plan after plan
@@ -483,12 +490,14 @@ class Idtmp:
         with them (screen_siblings) take the rest: the planner never proposes a sibling, so a wrong
         one would otherwise stand until the last horizon (a body whose every grasp the screen
         rejects, one of them wrongly, kept from horizon to horizon). A feasible plan that passes
-        verification is returned ((plan, steps)); if any rejection is falsified, the screens' verdicts are lifted and the
-        horizon is searched again (the refiner decides what they rejected); otherwise the search
-        deepens with the verdicts kept. Returns () when the search goes on, None at the deadline.
+        verification is returned ((plan, steps)); if any rejection is falsified, the screens' verdicts
+        are lifted but those _verdicts_kept keeps, and the horizon is searched again (the refiner
+        decides what they rejected); otherwise the search deepens with the verdicts kept. Returns () when the search goes on, None at the deadline.
         """
         here, self._screened_here = self._screened_here, []
         falsified = False
+        wrong: list[float] = []              # p(feasible) of the rejections found wrong here
+        audited_here: set[int] = set()
         if pipeline is not None and self._screens_on:
             here.sort(key=lambda pf: -(pf[1].result.probability or 0.0))
             left, audited_any = int(self.settings.screen_audits), False
@@ -499,34 +508,74 @@ class Idtmp:
                 left -= len(audited)
                 audited_any |= bool(audited)
                 for plan, screened in audited:
+                    audited_here.add(id(screened))
                     outcome = self._audit_plan(problem, pipeline, planner, plan, screened, cache, stats, deadline,
                                                notes)
                     if outcome is None:
                         return None
                     if isinstance(outcome, _Failure):
-                        falsified |= outcome.index > screened.index
+                        if outcome.index > screened.index:
+                            falsified = True
+                            wrong.append(screened.result.probability or 0.0)
                         self._learn(planner, plan, outcome, problem.interface)
                         continue
+                    falsified = True
+                    wrong.append(screened.result.probability or 0.0)
                     if screened.sibling:
-                        falsified = True      # the rejected sibling is feasible: a prefix, not a plan to return
-                        continue
+                        continue              # the rejected sibling is feasible: a prefix, not a plan to return
                     if self.verify(problem, plan, outcome, stats, notes):
                         return plan, outcome
                     planner.block_plan(plan)
-                    falsified = True
             if here and not audited_any:
                 self._unaudited_horizons += 1
         if falsified or not self._screens_on:
-            n = len(self._soft)
-            self._readmitted.update(self._soft)
-            self._soft, self._soft_keys = [], set()
-            planner.readmit_here()
-            if n:
-                notes.append(f"horizon {planner.k}: {n} screen rejection(s) re-admitted (an audit found a rejected "
-                             "step feasible, or the screens are off): the refiner decides them")
+            keep = self._verdicts_kept(min(wrong) if wrong else None)
+            lifted = [k for k in self._soft if k not in keep]
+            self._readmitted.update(lifted)
+            self._lifted.update((k, self._soft[k][1]) for k in lifted if k[0] == "forbid")
+            self._soft = {k: v for k, v in self._soft.items() if k in keep}
+            kept_forbids = {v[0] for v in self._soft.values()}
+            planner.readmit_here(lambda fb: fb in kept_forbids)
+            # the kept verdicts stay audit candidates at this horizon (those not audited yet)
+            self._screened_here = [(plan, f) for plan, f in here if id(f) not in audited_here
+                                   and self._key(plan, f, problem.interface) in keep]
+            if lifted:
+                notes.append(f"horizon {planner.k}: {len(lifted)} screen rejection(s) re-admitted (an audit found a "
+                             "rejected step feasible, or the screens are off): the refiner decides them"
+                             + (f"; {len(keep)} kept (strategy.screen_keep)" if keep else ""))
         else:
             planner.deepen()
         return ()
+
+    def _restore(self, planner, action: int) -> None:
+        """An audit found a screen right about this step: its verdicts an audit round lifted stand again.
+
+        Under `state`, one rejection is asked again in state after state (its view the same), and
+        a round that found the screen wrong elsewhere re-admitted them all for the refiner to fail
+        one by one. Restored soft, as they were; never a step the refiner decides.
+        """
+        if not self._screens_on or action in self._refiner_decides:
+            return
+        for key in [k for k in self._lifted if k[1] == action]:
+            p = self._lifted.pop(key)
+            self._readmitted.discard(key)
+            self._soft[key] = (planner.forbid(key[1], key[2], soft=True), p)
+
+    def _verdicts_kept(self, wrong_p: float | None) -> set[tuple]:
+        """Which screen verdicts stay when an audit has found a screen wrong at p(feasible) wrong_p.
+
+        One wrong verdict does not make the screen wrong about the steps audits found it right
+        about, nor about rejections it was much surer of (p below strategy.screen_keep x wrong_p):
+        those stay, soft as before (lifted at the last horizon); the rest go to the refiner. None
+        stay once the screens are off, nor any of a step the refiner decides.
+        """
+        if not self._screens_on:
+            return set()
+        ratio = float(self.settings.screen_keep)
+        return {k for k, (fb, p) in self._soft.items()
+                if fb is not None and k[1] not in self._refiner_decides
+                and (k[1] in self._screens_right
+                     or (wrong_p is not None and p is not None and p < ratio * wrong_p))}
 
     # -- checking one plan -------------------------------------------------------------------
     def _check(self, problem: TampProblem, pipeline: FeasibilityPipeline, plan: list[GroundAction],
@@ -629,13 +678,13 @@ class Idtmp:
                                            failure.result):
                 planner.forbid(action, premise)
             return
+        fb = None
         if key[0] == "plan":
             planner.block_plan(key[1], soft=failure.screened)
         else:
-            planner.forbid(key[1], key[2], soft=failure.screened)
+            fb = planner.forbid(key[1], key[2], soft=failure.screened)
         if failure.screened:
-            self._soft.append(key)
-            self._soft_keys.add(key)
+            self._soft[key] = (fb, failure.result.probability)
             self._screen_rejections += 1
 
     def _learn_siblings(self, planner: SmtPlanner, plan: list[GroundAction], failure: _Failure, iface,
@@ -681,7 +730,7 @@ class Idtmp:
                            joint=res.probability, sibling=True)
             prefix = [*plan[:failure.index], a]
             key = self._key(prefix, sib, iface)
-            if key not in self._readmitted and key not in self._soft_keys:
+            if key not in self._readmitted and key not in self._soft:
                 self._learn(planner, prefix, sib, iface)
                 # an audit candidate as the plan's own rejection is: no plan proposes a step that
                 # was learned with its sibling, so the audits would never see a wrong one

@@ -64,8 +64,8 @@ class IdtmpSettings:
     screen_audits: int = 2              # before the search deepens past a horizon that the screens' verdicts
                                         # made unsatisfiable, the refiner re-checks up to this many of their
                                         # uncertain rejections there (screen_audit_floor; likeliest first); one
-                                        # found feasible re-admits them all at that horizon. 0: trust the
-                                        # screens until the last horizon
+                                        # found feasible re-admits the others at that horizon (but screen_keep's).
+                                        # 0: trust the screens until the last horizon
     screen_audit_floor: float = 0.5     # under state and plan generalisation, a horizon's screen rejection is
                                         # audited only when uncertain: the screens' p(feasible) that all the
                                         # plan's rejected steps are feasible (their product) at least this x the
@@ -77,6 +77,10 @@ class IdtmpSettings:
                                         # answered on the problem is suspect: its confident rejections are audited
     screen_distrust: int = 3            # switch the screens off once this many audited rejections were found
                                         # feasible and they are at least as many as the confirmed ones (0: never)
+    screen_keep: float = 0.5            # where an audit found a rejection wrong at p(feasible) p, the verdicts
+                                        # kept: those of steps audits found the screens right about, and those
+                                        # below this x p (the screens were much surer of them). 0: of the
+                                        # confirmed steps only
     screen_siblings: bool = True        # a screen's rejection also learns the sibling queries it rejects in the
                                         # same batch: the body picked in its other directions, placed at its
                                         # other locations, from the same state
@@ -88,7 +92,7 @@ class IdtmpSettings:
         _choice(self.upper_bound_planner, PLANNERS, "upper_bound_planner")
         for key in ("screen_audits", "screen_distrust"):
             _whole(getattr(self, key), 0, 1000, key)
-        for key in ("screen_audit_floor", "screen_suspect"):
+        for key in ("screen_audit_floor", "screen_suspect", "screen_keep"):
             value = getattr(self, key)
             if not 0.0 <= value <= 1.0:
                 raise InputError(f"must be a number from 0 to 1, got {value!r}", source=key)
@@ -111,6 +115,7 @@ class ReplanSettings:
     screen_audits: ClassVar[int] = IdtmpSettings.screen_audits
     screen_distrust: ClassVar[int] = IdtmpSettings.screen_distrust
     screen_siblings: ClassVar[bool] = IdtmpSettings.screen_siblings
+    screen_keep: ClassVar[float] = IdtmpSettings.screen_keep
     screen_audit_floor: ClassVar[float] = IdtmpSettings.screen_audit_floor
     screen_suspect: ClassVar[float] = IdtmpSettings.screen_suspect
 
