@@ -219,14 +219,18 @@ def test_a_step_an_audit_found_feasible_is_the_refiners_and_counts_once():
     assert wrong and len(wrong) == len(set(wrong)) == result.stats.screen_falsified, wrong
 
 
-def test_one_wrong_verdict_re_admits_the_uncertain_rejections_and_keeps_the_rest(tmp_path):
-    # Random Unpack scene 0 of scene seed 5 at 0.04 m, `state`: the shipped NFC rightly rejects
-    # picking green beside blue in state after state, and confidently (p ~ 0) the put-downs of red
-    # out of reach; one audit finds a put-down of red it rejected at p ~ 0.3 feasible. Re-admitting
-    # every verdict of the horizon for that left the refiner 69 plans to refine (plain IDTMP: 77)
+@pytest.mark.parametrize("scene_seed,index", [(5, 0), (9, 15)])
+def test_one_wrong_verdict_re_admits_the_uncertain_rejections_and_keeps_the_rest(tmp_path, scene_seed, index):
+    # Random Unpack scenes at 0.04 m, `state`: the shipped NFC rightly rejects picking green beside
+    # blue in state after state (the same view each time), and confidently (p ~ 0) the put-downs of
+    # red out of reach; one audit finds a put-down of red it rejected at p ~ 0.3-0.4 feasible.
+    # Re-admitting every verdict of the horizon for that left the refiner 69 plans to refine in
+    # scene 0 of seed 5 (plain IDTMP: 77). In scene 15 of seed 9 no audit had confirmed green's pick
+    # by then, and its verdicts (p 0.24) were re-admitted with the wrong one: 48 plans refined
+    # (plain: 80) until a later confirmation restored them
     from tampkit.experiments.random_scenes import generate, write_pack
 
-    pack = write_pack(generate(5, 0), tmp_path / "scene")
+    pack = write_pack(generate(scene_seed, index), tmp_path / "scene")
     problem = api.load_problem(str(pack), resolution=0.04, seed=0)
     events = []
     nfc = api.solve(problem, checkers=["nfc", "motion"], settings=STATE, seed=0, progress=events.append)
