@@ -55,6 +55,40 @@ def _rotation(q) -> np.ndarray:
 
 def penetration(a: Box, b: Box) -> float:
     """How deep two boxes interpenetrate (the smallest separating overlap, separating axis test); <= 0: apart or touching."""
+    qa, qb = a.pose.orientation, b.pose.orientation
+    if qa[0] == qa[1] == qb[0] == qb[1] == 0.0:
+        return _upright_penetration(a, b)
+    return _penetration(a, b)
+
+
+def _upright_penetration(a: Box, b: Box) -> float:
+    """penetration() of two boxes turned about z only, in plain floats.
+
+    Their separating axes are z and the four axes in the plane (every cross product of two of
+    their axes is z or one of those four), so five projections decide, where the general test
+    takes fifteen numpy ones; the learned lessons test a box at every grid location this way.
+    """
+    (_, _, za, wa), (_, _, zb, wb) = a.pose.orientation, b.pose.orientation
+    ca, sa = 1.0 - 2.0 * za * za, 2.0 * za * wa         # the yaw's cosine and sine
+    cb, sb = 1.0 - 2.0 * zb * zb, 2.0 * zb * wb
+    (ax, ay, az), (bx, by, bz) = a.half_extents, b.half_extents
+    pa, pb = a.pose.position, b.pose.position
+    dx, dy = pb[0] - pa[0], pb[1] - pa[1]
+    depth = az + bz - abs(pb[2] - pa[2])
+    if depth <= 0:
+        return depth
+    for ux, uy in ((ca, sa), (-sa, ca), (cb, sb), (-sb, cb)):
+        overlap = (ax * abs(ca * ux + sa * uy) + ay * abs(ca * uy - sa * ux)
+                   + bx * abs(cb * ux + sb * uy) + by * abs(cb * uy - sb * ux) - abs(dx * ux + dy * uy))
+        if overlap < depth:
+            depth = overlap
+            if depth <= 0:
+                return depth
+    return depth
+
+
+def _penetration(a: Box, b: Box) -> float:
+    """penetration() of any two boxes: the separating axis test over their 15 axes."""
     ra, rb = a.axes(), b.axes()
     ea, eb = np.asarray(a.half_extents), np.asarray(b.half_extents)
     d = np.asarray(b.pose.position) - np.asarray(a.pose.position)
