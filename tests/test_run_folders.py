@@ -155,28 +155,36 @@ def test_a_signal_to_a_forked_run_the_moment_it_exists_is_an_interrupt(tmp_path,
         from tampkit import interrupts
         from tampkit.forked import run_forked
 
-        def first_child(me):
+        me, comm, shot = os.getpid(), Path("/proc/self/comm").read_text(), set()
+
+        def first_child():
+            # a fork of this process (its name), alive, not one shot before: not a helper that an
+            # import ran (ldconfig, say), nor a child on its way out
             while True:
                 for stat in Path("/proc").glob("[0-9]*/stat"):
                     try:
-                        if int(stat.read_text().rsplit(")", 1)[1].split()[1]) == me:
-                            return int(stat.parent.name)
+                        state, ppid = stat.read_text().rsplit(")", 1)[1].split()[:2]
+                        pid = int(stat.parent.name)
+                        if (int(ppid) == me and state != "Z" and pid not in shot
+                                and (stat.parent / "comm").read_text() == comm):
+                            shot.add(pid)
+                            return pid
                     except (OSError, IndexError, ValueError):
                         pass
 
         interrupts.install()
         for _ in range(5):
-            shooter = threading.Thread(target=lambda: os.kill(first_child(os.getpid()), signal.{sig}))
+            shooter = threading.Thread(target=lambda: os.kill(first_child(), signal.{sig}))
             shooter.start()
             t0 = time.time()
             try:
-                run_forked(lambda: time.sleep(60), what="a sweep run")
+                run_forked(lambda: time.sleep(20), what="a sweep run")
                 print("finished", flush=True)
             except KeyboardInterrupt:
                 print("interrupt %.1f" % (time.time() - t0), flush=True)
             shooter.join()
     """))
-    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=150)
     assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr[-3000:]
     outcomes = r.stdout.split("\n")[:-1]
     assert [o.split()[0] for o in outcomes] == ["interrupt"] * 5, r.stdout
