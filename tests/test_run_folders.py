@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import run_tampkit
+from conftest import as_from_a_terminal, run_tampkit
 from tampkit.errors import InputError
 
 # a sweep of two one-second runs on the classical gripper pack (quick: the relevant variant at 0.1 and 0.06)
@@ -184,7 +184,10 @@ def test_a_signal_to_a_forked_run_the_moment_it_exists_is_an_interrupt(tmp_path,
                 print("interrupt %.1f" % (time.time() - t0), flush=True)
             shooter.join()
     """))
-    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=150)
+    # started as from a shell: a parent that ignores SIGINT (a job started in the background, as a
+    # CI run may be) passes that on to its runs by design
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=150,
+                       preexec_fn=as_from_a_terminal)
     assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr[-3000:]
     outcomes = r.stdout.split("\n")[:-1]
     assert [o.split()[0] for o in outcomes] == ["interrupt"] * 5, r.stdout
