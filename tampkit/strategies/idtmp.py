@@ -492,7 +492,8 @@ class Idtmp:
         rejects, one of them wrongly, kept from horizon to horizon). A feasible plan that passes
         verification is returned ((plan, steps)); if any rejection is falsified, the screens' verdicts
         are lifted but those _verdicts_kept keeps, and the horizon is searched again (the refiner
-        decides what they rejected); otherwise the search deepens with the verdicts kept. Returns () when the search goes on, None at the deadline.
+        decides what they rejected); otherwise the search deepens with the verdicts kept. Returns
+        () when the search goes on, None at the deadline.
         """
         here, self._screened_here = self._screened_here, []
         falsified = False
