@@ -45,13 +45,15 @@ def sweep_copy(done_sweep, tmp_path) -> Path:
 
 
 def children(pid: int) -> list[int]:
+    """The live child processes of pid (not a child that has exited and waits to be reaped: a signal
+    to that one is lost)."""
     out = []
     for stat in Path("/proc").glob("[0-9]*/stat"):
         try:
             fields = stat.read_text().rsplit(")", 1)[1].split()
         except OSError:
             continue
-        if int(fields[1]) == pid:
+        if int(fields[1]) == pid and fields[0] != "Z":
             out.append(int(stat.parent.name))
     return out
 
@@ -89,10 +91,20 @@ def test_an_interrupted_sweep_run_writes_no_row(tmp_path, how):
         os.killpg(p.pid, signal.SIGINT)
     else:                              # only the forked run is interrupted (inside OMPL or z3)
         kids = children(p.pid)
+        while not kids and time.time() < deadline and p.poll() is None:
+            time.sleep(0.05)          # the first child seen was the last run's, or a file reader's
+            kids = children(p.pid)
         assert kids
         for k in kids:
             os.kill(k, signal.SIGINT)
-    out, err = p.communicate(timeout=60)
+    try:
+        out, err = p.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        left = {k: (Path(f"/proc/{k}/stat").read_text()[:80] if Path(f"/proc/{k}/stat").exists() else "gone")
+                for k in (kids if how == "sigint-to-the-run" else [])}
+        os.killpg(p.pid, signal.SIGKILL)
+        p.communicate()
+        pytest.fail(f"the sweep did not end within 60 s of the signal ({how}); signalled children: {left}")
     assert time.time() - t0 < 20       # the busy child is killed, not waited for
     assert p.returncode == 130, err[-3000:]
     assert "interrupted" in err and "Traceback" not in err
