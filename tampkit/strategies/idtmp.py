@@ -127,6 +127,7 @@ class Idtmp:
         self.seed = seed
         self._stopped = False
         self._audits = {"confirmed": 0, "falsified": 0, "inconclusive": 0}   # per solve (reset there)
+        self._trusted, self._empty_horizons = 1.0, 0                          # likewise
         self._progress: Callable[[dict], Any] | None = None
 
     # -- the hooks a subclass overrides ------------------------------------------------------
@@ -189,8 +190,12 @@ class Idtmp:
         audited_solution = False
         self._screens_on = True
         self._screened_here: list[tuple] = []  # (plan, screened failure) since the search reached this horizon
+        self._unaudited: list[tuple] = []      # ... and every one so far, while not audited (see _audit_horizon)
+        self._audited_ids: set[int] = set()    # id() of the screened failures audited
+        self._empty_horizons = 0               # horizons in a row exhausted under verdicts with no plan proposed
         self._audits = {"confirmed": 0, "falsified": 0, "inconclusive": 0}
         self._unaudited_horizons = 0           # horizons deepened past on confident screen rejections alone
+        self._trusted = 1.0                    # the screens' p that every rejection so trusted is right
         # what the screens rejected, while it is a soft constraint: key -> (the planner's Forbid, p(feasible))
         self._soft: dict[tuple, tuple[Any, float | None]] = {}
         self._siblings: dict[tuple, list] = {}
@@ -297,6 +302,7 @@ class Idtmp:
                 self._event(stats, planner, plan, "screened" if failure.screened else "infeasible", failure)
                 if failure.screened:
                     self._screened_here.append((plan, failure))
+                    self._unaudited.append((plan, failure))
                     self._learn_siblings(planner, plan, failure, iface, pipeline)
                 else:
                     t_facts = time.perf_counter()
@@ -417,6 +423,16 @@ class Idtmp:
                 out.append(c.name)
         return out
 
+    def _screens_doubted(self, pipeline: FeasibilityPipeline) -> bool:
+        """Whether the screens' confident rejections lose their trust: an audit found one wrong, a
+        screen is suspect, the rejections trusted so far are by the screens' own account likelier
+        than screen_audit_floor x beta to hold a wrong one (many confident verdicts add up), or two
+        horizons in a row were exhausted under their verdicts without a plan proposed."""
+        floor = float(self.settings.screen_audit_floor)
+        beta = max((self._threshold(pipeline, c.name) for c in pipeline.screens), default=0.5)
+        return (self._audits["falsified"] > 0 or bool(self.suspect_screens(pipeline))
+                or 1.0 - self._trusted >= floor * beta or self._empty_horizons >= 2)
+
     def audit_candidates(self, pipeline: FeasibilityPipeline, screened: list[tuple]) -> list[tuple]:
         """Which of a horizon's screen rejections ((plan, failure), likeliest first) may be audited.
 
@@ -424,9 +440,12 @@ class Idtmp:
         account that is the chance that every step they rejected in it is feasible (joint). A
         confident rejection, joint below screen_audit_floor x the screen's threshold, is trusted:
         an audit would almost always confirm it, at the price of a refined plan (at threshold 0.5
-        and floor 0.5: one rejected step at p 0.3 is audited, two at 0.4 and 0.3 are not). Every rejection is a candidate while a screen is suspect (it rejects
-        nearly everything: suspect_screens), once an audit has found a screen wrong on this
-        problem, and with screen_audit_floor 0 (the policy before the floor).
+        and floor 0.5: one rejected step at p 0.3 is audited, two at 0.4 and 0.3 are not). Every
+        rejection is a candidate while a screen is suspect (it rejects nearly everything:
+        suspect_screens), once an audit has found a screen wrong on this problem, once the
+        rejections trusted so far are by the screens' own account likelier than the floor to hold
+        a wrong one (1 - the product of 1 - joint over the horizons deepened past unaudited: many
+        confident verdicts add up), and with screen_audit_floor 0 (the policy before the floor).
 
         Under `relevant` generalisation every rejection stays a candidate: there an audit also
         buys the refiner's lesson by cause (hitting sets of blockers, a departure, an occupied
@@ -435,7 +454,7 @@ class Idtmp:
         """
         floor = float(self.settings.screen_audit_floor)
         if (floor <= 0.0 or self.settings.generalisation == Generalisation.relevant.value
-                or self._audits["falsified"] > 0 or self.suspect_screens(pipeline)):
+                or self._screens_doubted(pipeline)):
             return list(screened)
         return [(plan, f) for plan, f in screened
                 if f.joint is None or f.joint >= floor * self._threshold(pipeline, f.result.checker)]
@@ -498,7 +517,14 @@ class Idtmp:
         here, self._screened_here = self._screened_here, []
         falsified = False
         wrong: list[float] = []              # p(feasible) of the rejections found wrong here
-        audited_here: set[int] = set()
+        self._empty_horizons = 0 if here else self._empty_horizons + 1
+        if not here and pipeline is not None and self._screens_on and self._screens_doubted(pipeline):
+            # no plan reached this horizon: what makes it unsatisfiable may be verdicts kept from
+            # earlier horizons (none of which a plan here could propose again); while the screens
+            # are in doubt, the likeliest of those not audited yet, nor on steps found right, are
+            self._unaudited = [(plan, f) for plan, f in self._unaudited if id(f) not in self._audited_ids
+                               and self._key(plan, f, problem.interface) in self._soft]
+            here = [(plan, f) for plan, f in self._unaudited if plan[f.index].index not in self._screens_right]
         if pipeline is not None and self._screens_on:
             here.sort(key=lambda pf: -(pf[1].result.probability or 0.0))
             left, audited_any = int(self.settings.screen_audits), False
@@ -509,7 +535,7 @@ class Idtmp:
                 left -= len(audited)
                 audited_any |= bool(audited)
                 for plan, screened in audited:
-                    audited_here.add(id(screened))
+                    self._audited_ids.add(id(screened))
                     outcome = self._audit_plan(problem, pipeline, planner, plan, screened, cache, stats, deadline,
                                                notes)
                     if outcome is None:
@@ -529,6 +555,9 @@ class Idtmp:
                     planner.block_plan(plan)
             if here and not audited_any:
                 self._unaudited_horizons += 1
+                for _, f in here:
+                    p = f.joint if f.joint is not None else f.result.probability
+                    self._trusted *= 1.0 - (p if p is not None else 1.0)
         if falsified or not self._screens_on:
             keep = self._verdicts_kept(min(wrong) if wrong else None)
             lifted = [k for k in self._soft if k not in keep]
@@ -538,7 +567,7 @@ class Idtmp:
             kept_forbids = {v[0] for v in self._soft.values()}
             planner.readmit_here(lambda fb: fb in kept_forbids)
             # the kept verdicts stay audit candidates at this horizon (those not audited yet)
-            self._screened_here = [(plan, f) for plan, f in here if id(f) not in audited_here
+            self._screened_here = [(plan, f) for plan, f in here if id(f) not in self._audited_ids
                                    and self._key(plan, f, problem.interface) in keep]
             if lifted:
                 notes.append(f"horizon {planner.k}: {len(lifted)} screen rejection(s) re-admitted (an audit found a "
@@ -736,6 +765,7 @@ class Idtmp:
                 # an audit candidate as the plan's own rejection is: no plan proposes a step that
                 # was learned with its sibling, so the audits would never see a wrong one
                 self._screened_here.append((prefix, sib))
+                self._unaudited.append((prefix, sib))
         screened = sum(st.time for st in pipeline.stats.values()) - screen0
         self._check_time += time.perf_counter() - t0 - (self._learn_time - learn0)
         self._feasibility_in_check += screened
