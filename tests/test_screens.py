@@ -253,6 +253,33 @@ def test_a_screen_that_rejects_everything_is_audited_and_switched_off(tmp_path, 
     assert s["cleared_constraints"] == 0
 
 
+def _inverted(tmp_path):
+    """The shipped NFC with its answers turned round: p(feasible) becomes 1 - p."""
+    meta, tensors = _shipped_tensors()
+    last = max(int(k.split(".")[1]) for k in tensors if k.startswith("dense."))
+    for part in ("weight", "bias"):
+        tensors[f"dense.{last}.{part}"] = -tensors[f"dense.{last}.{part}"]
+    return _write(tmp_path / "inverted.safetensors", tensors, meta)
+
+
+def test_a_screen_wrong_everywhere_does_not_deepen_the_search_to_the_last_horizon(tmp_path, tampkit_cli):
+    # Unpack at 0.04 m under `state`: the inverted NFC's verdicts, kept as confident or as not yet
+    # audited, made every horizon past 4 unsatisfiable with no plan proposed there to audit; the
+    # search deepened to horizon 100 before lifting them (199 solver calls, 60 s; plain: 86, 3 s)
+    docs = {}
+    for name, extra in (("plain", []), ("inverted", ["feasibility=nfc", f"checkers.nfc.checkpoint={_inverted(tmp_path)}"])):
+        out = tmp_path / f"{name}.json"
+        r = tampkit_cli("solve", "unpack", "resolution=0.04", "generalisation=state", *extra, "--json", str(out))
+        assert r.returncode == 0, r.stdout + r.stderr
+        docs[name] = json.loads(out.read_text())
+    inv, plain = docs["inverted"], docs["plain"]
+    assert len(inv["plan"]) == len(plain["plan"]) == 6
+    assert inv["stats"]["screen_falsified"] > 0
+    assert not any("exhausted" in n for n in inv["notes"]), inv["notes"]
+    assert inv["stats"]["solver_calls"] <= 1.5 * plain["stats"]["solver_calls"], (
+        inv["stats"]["solver_calls"], plain["stats"]["solver_calls"])
+
+
 def test_total_time_is_the_sum_of_its_phases(tmp_path, tampkit_cli):
     out = tmp_path / "plan.json"
     r = tampkit_cli("solve", "unpack", "resolution=0.06", "feasibility=nfc", "--json", str(out))
