@@ -518,10 +518,10 @@ class Idtmp:
         falsified = False
         wrong: list[float] = []              # p(feasible) of the rejections found wrong here
         self._empty_horizons = 0 if here else self._empty_horizons + 1
-        if not here and pipeline is not None and self._screens_on and self._screens_doubted(pipeline):
-            # no plan reached this horizon: what makes it unsatisfiable may be verdicts kept from
-            # earlier horizons (none of which a plan here could propose again); while the screens
-            # are in doubt, the likeliest of those not audited yet, nor on steps found right, are
+        if not here and pipeline is not None and self._screens_on and self._empty_horizons >= 2:
+            # no plan reached this horizon nor the one before: what makes them unsatisfiable can be
+            # verdicts kept from earlier horizons, which no plan here proposes again; the likeliest
+            # of those not audited yet, nor on steps found right, are audited here
             self._unaudited = [(plan, f) for plan, f in self._unaudited if id(f) not in self._audited_ids
                                and self._key(plan, f, problem.interface) in self._soft]
             here = [(plan, f) for plan, f in self._unaudited if plan[f.index].index not in self._screens_right]
