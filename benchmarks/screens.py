@@ -4,6 +4,7 @@
     python benchmarks/screens.py --packs unpack clutter --resolution 0.04
     python benchmarks/screens.py --checkpoint reject.safetensors  # a screen that is wrong (see --reject-all)
     python benchmarks/screens.py --reject-all                     # the shipped NFC doctored to reject every query
+    python benchmarks/screens.py --inverted                       # ... or to answer 1 - p (wrong where surest)
 
 Each run is a whole `tampkit solve` process (a fresh interpreter, as a user runs it) writing its plan
 document; the table reports medians over the seeds of the document's `total_time` (parse, ground,
@@ -27,8 +28,12 @@ from pathlib import Path
 PACKS = ("unpack", "clutter", "regrasp", "pack", "stack")
 
 
-def _doctored(path: Path) -> Path:
-    """The shipped NFC with its output layer set to answer p(feasible) = 2e-9 to everything."""
+_DOCTORED = {"reject-all": "doctored to reject every query", "inverted": "doctored to answer 1 - p"}
+
+
+def _doctored(path: Path, how: str = "reject-all") -> Path:
+    """The shipped NFC with its output layer set to answer p(feasible) = 2e-9 to everything
+    ("reject-all"), or 1 - p where it answers p ("inverted": its surest answers are its wrong ones)."""
     import numpy as np
     from safetensors import safe_open
     from safetensors.numpy import save_file
@@ -38,8 +43,12 @@ def _doctored(path: Path) -> Path:
     with safe_open(str(SHIPPED["nfc"]), framework="numpy") as f:
         meta, tensors = f.metadata(), {k: f.get_tensor(k) for k in f.keys()}
     last = max(int(k.split(".")[1]) for k in tensors if k.startswith("dense."))
-    tensors[f"dense.{last}.weight"] = np.zeros_like(tensors[f"dense.{last}.weight"])
-    tensors[f"dense.{last}.bias"] = np.full_like(tensors[f"dense.{last}.bias"], -20.0)
+    if how == "inverted":
+        tensors[f"dense.{last}.weight"] = -tensors[f"dense.{last}.weight"]
+        tensors[f"dense.{last}.bias"] = -tensors[f"dense.{last}.bias"]
+    else:
+        tensors[f"dense.{last}.weight"] = np.zeros_like(tensors[f"dense.{last}.weight"])
+        tensors[f"dense.{last}.bias"] = np.full_like(tensors[f"dense.{last}.bias"], -20.0)
     save_file(tensors, str(path), metadata=meta)
     return path
 
@@ -67,6 +76,7 @@ def main() -> None:
     ap.add_argument("--generalisation", default="relevant")
     ap.add_argument("--checkpoint", help="checkers.nfc.checkpoint for the NFC runs (default: the shipped one)")
     ap.add_argument("--reject-all", action="store_true", help="use the shipped NFC doctored to reject everything")
+    ap.add_argument("--inverted", action="store_true", help="use the shipped NFC doctored to answer 1 - p")
     ap.add_argument("--timeout", type=float, default=300.0)
     ap.add_argument("--nfc-overrides", nargs="*", default=[], help="more overrides for the NFC runs, e.g. "
                     "strategy.screen_audits=0 (the screens' verdicts trusted until the last horizon)")
@@ -74,7 +84,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as t:
         tmp = Path(t)
         nfc = ["feasibility=nfc"]
-        ckpt = _doctored(tmp / "reject.safetensors") if args.reject_all else args.checkpoint
+        doctored = "reject-all" if args.reject_all else "inverted" if args.inverted else None
+        ckpt = _doctored(tmp / f"{doctored}.safetensors", doctored) if doctored else args.checkpoint
         if ckpt:
             nfc.append(f"checkers.nfc.checkpoint={ckpt}")
         nfc += args.nfc_overrides
@@ -89,7 +100,7 @@ def main() -> None:
                     print(f"{pack} seed {seed} {name}: {res}", file=sys.stderr, flush=True)
             rows.append((pack, runs))
     print(f"\n{len(args.packs)} packs at {args.resolution} m, `{args.generalisation}`, {args.seeds} seeds, "
-          f"medians; NFC: {'doctored to reject every query' if args.reject_all else ckpt or 'shipped'}"
+          f"medians; NFC: {_DOCTORED.get(doctored) or ckpt or 'shipped'}"
           f"{' with ' + ' '.join(args.nfc_overrides) if args.nfc_overrides else ''}; "
           f"{os.cpu_count()} cores\n")
     print("| pack | plain: total s / refined / motion s / actions | NFC: total s / refined / motion s / actions "
