@@ -253,11 +253,24 @@ class SmtPlanner:
 
     def lift_soft(self) -> int:
         """Drop the soft constraints (the screens' verdicts); returns how many were dropped."""
-        n = self.soft_count
+        n = self._retire_soft(None)
+        self.stats.lifts += 1
+        return n
+
+    def _retire_soft(self, keep: Callable[[Forbid], bool] | None) -> int:
+        """Retire the soft constraints' guard; those keep keeps are asserted again under a fresh one.
+        Returns how many were dropped."""
+        kept = [fb for fb in self._soft.forbids if keep is not None and keep(fb)]
+        n = self.soft_count - len(kept)
         self.solver.add_assertion(self.mgr.Not(self._soft.guard))
         self._soft = _Learned(self._new_guard())
+        t0 = time.perf_counter()
+        for fb in kept:
+            self._soft.forbids.append(fb)
+            for t in range(self.steps):
+                self._assert_forbid(fb, t, self._soft)
+        self.stats.encode_time += time.perf_counter() - t0
         self.stats.lifted += n
-        self.stats.lifts += 1
         return n
 
     @property
@@ -458,17 +471,7 @@ class SmtPlanner:
         stay soft, under a fresh guard.
         """
         self.paused = False
-        kept = [fb for fb in self._soft.forbids if keep is not None and keep(fb)]
-        n = self.soft_count - len(kept)
-        self.solver.add_assertion(self.mgr.Not(self._soft.guard))
-        self._soft = _Learned(self._new_guard())
-        t0 = time.perf_counter()
-        for fb in kept:
-            self._soft.forbids.append(fb)
-            for t in range(self.steps):
-                self._assert_forbid(fb, t, self._soft)
-        self.stats.encode_time += time.perf_counter() - t0
-        self.stats.lifted += n
+        n = self._retire_soft(keep)
         self._floor, self._floor_screened = self.k, False
         return n
 

@@ -99,6 +99,7 @@ class _Failure:
     joint: float | None = None     # a screen's verdict: the product of p(feasible) over every step the
                                    # screens rejected in the plan (None where a screen gives no probability)
     sibling: bool = False          # a sibling's rejection: its plan is the prefix that ends at that step
+    audited: bool = False          # a screen's verdict the refiner has audited
 
 
 @dataclass
@@ -191,7 +192,6 @@ class Idtmp:
         self._screens_on = True
         self._screened_here: list[tuple] = []  # (plan, screened failure) since the search reached this horizon
         self._unaudited: list[tuple] = []      # ... and every one so far, while not audited (see _audit_horizon)
-        self._audited_ids: set[int] = set()    # id() of the screened failures audited
         self._empty_horizons = 0               # horizons in a row exhausted under verdicts with no plan proposed
         self._audits = {"confirmed": 0, "falsified": 0, "inconclusive": 0}
         self._unaudited_horizons = 0           # horizons deepened past on confident screen rejections alone
@@ -522,8 +522,8 @@ class Idtmp:
             # no plan reached this horizon nor the one before: what makes them unsatisfiable can be
             # verdicts kept from earlier horizons, which no plan here proposes again; the likeliest
             # of those not audited yet, nor on steps found right, are audited here
-            self._unaudited = [(plan, f) for plan, f in self._unaudited if id(f) not in self._audited_ids
-                               and self._key(plan, f, problem.interface) in self._soft]
+            self._unaudited = [(plan, f) for plan, f in self._unaudited
+                               if not f.audited and self._key(plan, f, problem.interface) in self._soft]
             here = [(plan, f) for plan, f in self._unaudited if plan[f.index].index not in self._screens_right]
         if pipeline is not None and self._screens_on:
             here.sort(key=lambda pf: -(pf[1].result.probability or 0.0))
@@ -535,7 +535,7 @@ class Idtmp:
                 left -= len(audited)
                 audited_any |= bool(audited)
                 for plan, screened in audited:
-                    self._audited_ids.add(id(screened))
+                    screened.audited = True
                     outcome = self._audit_plan(problem, pipeline, planner, plan, screened, cache, stats, deadline,
                                                notes)
                     if outcome is None:
@@ -567,8 +567,8 @@ class Idtmp:
             kept_forbids = {v[0] for v in self._soft.values()}
             planner.readmit_here(lambda fb: fb in kept_forbids)
             # the kept verdicts stay audit candidates at this horizon (those not audited yet)
-            self._screened_here = [(plan, f) for plan, f in here if id(f) not in self._audited_ids
-                                   and self._key(plan, f, problem.interface) in keep]
+            self._screened_here = [(plan, f) for plan, f in here
+                                   if not f.audited and self._key(plan, f, problem.interface) in keep]
             if lifted:
                 notes.append(f"horizon {planner.k}: {len(lifted)} screen rejection(s) re-admitted (an audit found a "
                              "rejected step feasible, or the screens are off): the refiner decides them"
