@@ -128,7 +128,7 @@ class ModelConfig:
     """A learned checker's network: a preset by name, any size overridden (null: the preset's)."""
 
     name: str = "nfc"                         # nfc | dvh | dvh_wide
-    image: Optional[str] = None               # object | desk | wide_desk
+    image: Optional[str] = None               # object | object_64 | desk | wide_desk
     filters: Optional[List[int]] = None       # channels of each convolution
     kernels: Optional[List[int]] = None       # kernel size of each convolution
     strides: Optional[List[int]] = None       # stride of each convolution

@@ -288,6 +288,47 @@ def test_analytic_and_pybullet_renderers_agree(defaults):
                     assert np.abs(a[c] - p[c])[~bad].max() < 1e-4      # heights agree to 0.1 mm
 
 
+def _per_pixel(boxes, roles, spec):
+    """The image by its definition, pixel by pixel: the top-most box over each pixel centre, per channel."""
+    cols, rows = spec.pixels
+    t = int(np.flatnonzero(roles == TARGET)[0])
+    cx, cy = images.window_centre(boxes, roles, spec)
+    xs = cx - spec.size[0] / 2 + (np.arange(cols) + 0.5) * spec.size[0] / cols
+    ys = cy - spec.size[1] / 2 + (np.arange(rows) + 0.5) * spec.size[1] / rows
+    floor = -spec.floor_clip / spec.height_scale
+    img = np.stack([np.zeros((rows, cols)), np.full((rows, cols), floor)])
+    ref = boxes[t, 2] - boxes[t, 5]
+    for k, (b, r) in enumerate(zip(boxes, roles)):
+        if r == 0:
+            continue
+        c, s = np.cos(b[6]), np.sin(b[6])
+        dx, dy = xs[None, :] - b[0], ys[:, None] - b[1]
+        inside = (np.abs(c * dx + s * dy) <= b[3] + 1e-9) & (np.abs(-s * dx + c * dy) <= b[4] + 1e-9)
+        ch = 0 if k == t else 1
+        img[ch][inside] = np.maximum(img[ch][inside], max((b[2] + b[5] - ref) / spec.height_scale, floor))
+    return img
+
+
+def test_a_batch_of_views_is_painted_as_each_view_by_its_definition():
+    """The batched painter gives every view of a batch what a per-pixel test of every box gives, turned boxes too."""
+    rng = np.random.default_rng(7)
+    n, k = 40, 8
+    boxes = np.zeros((n, k, 7))
+    boxes[:, :, 0:2] = rng.uniform(-0.4, 0.4, (n, k, 2))
+    boxes[:, :, 2] = rng.uniform(0.6, 0.9, (n, k))
+    boxes[:, :, 3:6] = rng.uniform(0.01, 0.2, (n, k, 3))
+    boxes[:, :, 6] = np.where(rng.random((n, k)) < 0.25, rng.uniform(-3.0, 3.0, (n, k)), 0.0)
+    roles = rng.choice([0, 1, 2, NEIGHBOUR], (n, k)).astype(np.int8)
+    roles[:, 0] = TARGET
+    for spec in (images.OBJECT_IMAGE, images.COARSE_OBJECT_IMAGE, images.DESK_IMAGE):
+        batch = images.render(boxes, roles, spec, channels_last=False)
+        for v in range(n):
+            want = _per_pixel(boxes[v], roles[v], spec)
+            # a pixel centre within 1e-9 m of an edge may fall either way: none does in these draws
+            assert np.array_equal(batch[v], want.astype(np.float32)), (spec.name, v)
+            assert np.array_equal(images.render(boxes[v], roles[v], spec), batch[v])
+
+
 def test_image_conventions(defaults):
     _, setup = defaults
     scene = _scene(setup, (0.5, 0.0, 0.05, 0.05, 0.1), [(0.5 + 0.1, 0.0, 0.05, 0.05, 0.2)])

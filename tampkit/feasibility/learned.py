@@ -226,12 +226,10 @@ class LearnedChecker:
         hw = hh = max(spec.size) / 2
         if not self.ckpt.arch.canonical:
             hw, hh = spec.size[0] / 2, spec.size[1] / 2
-        out = []
-        for row, role, name in zip(boxes, roles, names):
-            r = float(np.hypot(row[3], row[4]))        # a turned body's footprint lies within this radius
-            if role == NEIGHBOUR and abs(row[0] - centre[0]) <= hw + r and abs(row[1] - centre[1]) <= hh + r:
-                out.append(name)
-        return tuple(sorted(out))
+        r = np.hypot(boxes[:, 3], boxes[:, 4])        # a turned body's footprint lies within this radius
+        meets = ((roles == NEIGHBOUR) & (np.abs(boxes[:, 0] - centre[0]) <= hw + r)
+                 & (np.abs(boxes[:, 1] - centre[1]) <= hh + r))
+        return tuple(sorted(names[k] for k in np.flatnonzero(meets).tolist()))
 
 
 def occupied_rows(boxes: np.ndarray, roles: np.ndarray, depth: float = OCCUPIED_DEPTH) -> list[tuple[int, ...]]:
@@ -248,12 +246,12 @@ def occupied_rows(boxes: np.ndarray, roles: np.ndarray, depth: float = OCCUPIED_
     hit = np.where(level, overlap.min(axis=2) > depth, near)
     hit &= (roles != 0)
     hit[np.arange(n), t] = False
-    out = []
-    for v in range(n):
+    out: list[tuple[int, ...]] = [()] * n
+    for v in np.flatnonzero(hit.any(axis=1)).tolist():        # most views meet nothing
         rows = np.flatnonzero(hit[v])
-        if len(rows) and not level[v, rows].all():
+        if not level[v, rows].all():
             rows = [r for r in rows if level[v, r] or penetration(_box(target[v]), _box(boxes[v, r])) > depth]
-        out.append(tuple(int(r) for r in rows))
+        out[v] = tuple(int(r) for r in rows)
     return out
 
 
