@@ -310,7 +310,7 @@ def _per_pixel(boxes, roles, spec):
 
 
 def test_a_batch_of_views_is_painted_as_each_view_by_its_definition():
-    """The batched painter gives every view of a batch what a per-pixel test of every box gives, turned boxes too."""
+    """render gives every view of a batch what a per-pixel test of every box gives, turned boxes too."""
     rng = np.random.default_rng(7)
     n, k = 40, 8
     boxes = np.zeros((n, k, 7))

@@ -79,18 +79,12 @@ IMAGES = {s.name: s for s in (OBJECT_IMAGE, COARSE_OBJECT_IMAGE, DESK_IMAGE, WID
 class ViewBuilder:
     """Views of one scene's queries; the static bodies' rows are built once."""
 
-    CACHE = 100_000         # rows and supports remembered before the caches start again
-
     def __init__(self, scene):
         self.scene = scene
         self._static = [(b.name, _row(b.pose, b.half_extents)) for b in scene.bodies if not b.movable]
         self._movable = [(b.name, b.half_extents) for b in scene.bodies if b.movable]
         self._static_list = [r for _, r in self._static]
         self._static_names = [n for n, _ in self._static]
-        # a body's row at a pose, and the support under a target's bottom centre: a planner asks
-        # about the same few poses again and again
-        self._rows: dict[tuple[str, Pose], list[float]] = {}
-        self._supports: dict[tuple[float, float, float], int | None] = {}
 
     def view(self, target: str, target_pose: Pose, poses: Mapping[str, Pose] | None = None,
              exclude: Sequence[str] = ()) -> tuple[np.ndarray, np.ndarray, list[str]]:
@@ -105,27 +99,15 @@ class ViewBuilder:
                 continue                      # held, or not in the world state
             else:
                 pose = poses[name]
-            row = self._rows.get((name, pose))
-            if row is None:
-                if len(self._rows) > self.CACHE:
-                    self._rows.clear()
-                row = self._rows[(name, pose)] = _row(pose, he)
-            rows.append(row)
+            rows.append(_row(pose, he))
             roles.append(TARGET if name == target else NEIGHBOUR)
             names.append(name)
         if TARGET not in roles:
             static = {n for n, _ in self._static}
             raise ValueError(f"images: the target {target!r} is {'a static body' if target in static else 'no body'}")
-        t = len(self._static) + roles.index(TARGET)
         rows = self._static_list + rows
         role = [STATIC] * len(self._static) + roles
-        tb = rows[t]
-        key = (tb[0], tb[1], tb[2] - tb[5])            # only statics can support: the target's bottom centre decides
-        s = self._supports.get(key, -1)
-        if s == -1:
-            if len(self._supports) > self.CACHE:
-                self._supports.clear()
-            s = self._supports[key] = _support_index(rows, role, t)
+        s = _support_index(rows, role, len(self._static) + roles.index(TARGET))
         if s is not None:
             role[s] = SUPPORT
         boxes = np.array(rows, np.float64).reshape(-1, 7)
@@ -275,7 +257,8 @@ def render(boxes, roles, spec: ImageSpec = OBJECT_IMAGE, channels_last: bool = T
     buf = np.empty(shape, np.float32)
     buf[:] = _blank(spec, channels_last)          # a whole image at a time: numpy copies it at memory speed
     pixels = buf if channels_last else buf.transpose(0, 2, 3, 1)      # (N, rows, columns, 2) either way
-    _paint(pixels, boxes, roles, spec)
+    for v, (bl, rl) in enumerate(zip(boxes.tolist(), roles.tolist())):
+        _paint_view(pixels[v], bl, rl, spec)
     out = pixels.transpose(0, 3, 1, 2)
     return out[0] if single else out
 
@@ -298,47 +281,34 @@ def _blank(spec: ImageSpec, channels_last: bool = True) -> np.ndarray:
     return img
 
 
-def _paint(pixels: np.ndarray, boxes: np.ndarray, roles: np.ndarray, spec: ImageSpec) -> None:
-    """Paint a batch of views into pixels (N, rows, columns, 2): a box fills the pixels whose centres it covers.
+def _paint_view(out: np.ndarray, boxes: list, roles: list, spec: ImageSpec) -> None:
+    """Paint one view's boxes into out (rows, columns, 2): a box fills the pixels whose centres it covers.
 
-    In each view the boxes are painted lowest top first, each overwriting what is under it, which is
-    the top-most surface (the maximum) at every pixel. The pixel ranges of the whole batch's boxes
-    are found in one pass of array arithmetic; only the painting of the boxes in view is a loop.
+    Boxes are painted lowest top first, each overwriting what is under it, which is the top-most
+    surface (the maximum) at every pixel.
     """
     cols, rows = spec.pixels
-    n = len(boxes)
     px, py = spec.size[0] / cols, spec.size[1] / rows
-    if spec.centre == "target":
-        t = boxes[np.arange(n), (roles == TARGET).argmax(axis=1)]
-        centres = t[:, :2]
-    else:
-        centres = window_centres(boxes, roles, spec)
-    x0 = centres[:, 0:1] - spec.size[0] / 2
-    y0 = centres[:, 1:2] - spec.size[1] / 2
-    ref = np.take_along_axis(boxes[:, :, 2] - boxes[:, :, 5], (roles == TARGET).argmax(axis=1)[:, None], axis=1)
+    cx, cy = _centre(boxes, roles, spec)
+    x0, y0 = cx - spec.size[0] / 2, cy - spec.size[1] / 2
+    t = boxes[roles.index(TARGET)]
+    ref = t[2] - t[5]                                    # heights above the target's bottom
     floor = -spec.floor_clip / spec.height_scale
-    value = np.maximum((boxes[:, :, 2] + boxes[:, :, 5] - ref) / spec.height_scale, floor)
-    x, y, hx, hy = boxes[:, :, 0], boxes[:, :, 1], boxes[:, :, 3], boxes[:, :, 4]
-    # the pixel centres x0 + (j + 0.5) px inside [x - hx, x + hx] are the columns j0 <= j < j1
-    j0 = np.maximum(np.ceil((x - hx - x0) / px - 0.5 - 1e-9), 0)
-    j1 = np.minimum(np.floor((x + hx - x0) / px - 0.5 + 1e-9) + 1, cols)
-    i0 = np.maximum(np.ceil((y - hy - y0) / py - 0.5 - 1e-9), 0)
-    i1 = np.minimum(np.floor((y + hy - y0) / py - 0.5 + 1e-9) + 1, rows)
-    turned = np.abs(np.sin(boxes[:, :, 6])) > 1e-9
-    paint = (roles != EMPTY) & (turned | ((i0 < i1) & (j0 < j1)))
-    # lowest top first within a view, ties in row order (a stable sort)
-    order = np.argsort(np.where(paint, value, np.inf), axis=1, kind="stable")
-    channel = (roles != TARGET).astype(np.intp)
-    keep = np.take_along_axis(paint, order, axis=1)
-    vs, ks = np.nonzero(keep)
-    ks = order[vs, ks]
-    ranges = np.stack([i0[vs, ks], i1[vs, ks], j0[vs, ks], j1[vs, ks]], axis=1).astype(np.intp).tolist()
-    for v, k, (a, b, c, d), h, ch, tu in zip(vs.tolist(), ks.tolist(), ranges, value[vs, ks].tolist(),
-                                             channel[vs, ks].tolist(), turned[vs, ks].tolist()):
-        if tu:
-            _paint_turned(pixels[v, :, :, ch], boxes[v, k], h, float(x0[v, 0]), float(y0[v, 0]), px, py)
-        else:
-            pixels[v, a:b, c:d, ch] = h
+    order = sorted((max((b[2] + b[5] - ref) / spec.height_scale, floor), k)
+                   for k, (b, r) in enumerate(zip(boxes, roles)) if r != EMPTY)
+    for value, k in order:
+        box = boxes[k]
+        channel = 0 if roles[k] == TARGET else 1
+        if abs(math.sin(box[6])) > 1e-9:
+            _paint_turned(out[:, :, channel], box, value, x0, y0, px, py)
+            continue
+        # the pixel centres x0 + (j + 0.5) px inside [x - hx, x + hx] are the columns j0 <= j < j1
+        j0 = max(math.ceil((box[0] - box[3] - x0) / px - 0.5 - 1e-9), 0)
+        j1 = min(math.floor((box[0] + box[3] - x0) / px - 0.5 + 1e-9) + 1, cols)
+        i0 = max(math.ceil((box[1] - box[4] - y0) / py - 0.5 - 1e-9), 0)
+        i1 = min(math.floor((box[1] + box[4] - y0) / py - 0.5 + 1e-9) + 1, rows)
+        if i0 < i1 and j0 < j1:
+            out[i0:i1, j0:j1, channel] = value
 
 
 def _paint_turned(img: np.ndarray, box, h: float, x0: float, y0: float, px: float, py: float) -> None:
