@@ -12,7 +12,9 @@ Configured by conf/experiment/*.yaml (e.g. unpack_sweep.yaml):
         state: [generalisation=state]
       quick: {resolutions: [0.1], seeds: [0]}   # what quick=true keeps
 
-Every run is composed anew from the command line's overrides plus the variant's, so a variant may
+The runs go cell by cell: for each resolution and seed, every variant in turn (in a split run,
+`experiment.parts` jobs, each takes every parts-th of that order). Every run is composed anew from
+the command line's overrides plus the variant's, so a variant may
 change anything (feasibility=nfc, strategy.reuse_prefixes=false, ...). results.csv is rewritten
 atomically after every run; running the same command with hydra.run.dir=DIR resumes, skipping
 the runs DIR/results.csv already holds (rows that are no complete result are dropped and run again;
@@ -97,7 +99,9 @@ def run_sweep(ctx: RunContext) -> int:
     console = Console(stderr=True)
     rows = _resume_rows(results_path, name, console)
     done = {(r["variant"], float(r["resolution"]), int(r["seed"])) for r in rows}
-    runs = my_share([(v, r, s) for v in variants for r in resolutions for s in seeds],
+    # cell by cell, every variant of a (resolution, seed) in turn: the load of a busy machine, which
+    # drifts over minutes, then falls alike on the variants a summary compares
+    runs = my_share([(v, r, s) for r in resolutions for s in seeds for v in variants],
                     *part_of(plain(cfg.experiment)))
     todo = [x for x in runs if (x[0], x[1], x[2]) not in done]
     if rows:
