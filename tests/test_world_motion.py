@@ -398,3 +398,20 @@ def test_use_scene_swaps_bodies_without_reloading_the_robot(scene, initial):
         assert mc.check(pick(scene, initial, "green")).culprits == before.culprits
     finally:
         mc.close()
+
+
+def test_a_segment_is_checked_at_exactly_the_configurations_a_replay_visits():
+    """OMPL's motion check on a-b visits the floats first_invalid visits on the interpolated a-b, no more, no fewer."""
+    from tampkit.motion.planner import _coarse_to_fine, first_invalid, segment_samples
+
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        a = tuple(rng.uniform(-2.0, 2.0, 7).tolist())
+        b = tuple((np.array(a) + rng.normal(0.0, rng.choice([1e-3, 0.05, 0.8]), 7)).tolist())
+        max_step, check = rng.choice([0.05, 0.2]), float(rng.choice([0.01, 0.03]))
+        visited = []
+        first_invalid(interpolate([a, b], max_step), lambda q: visited.append(tuple(q)) or True, check)
+        points = [tuple(p.tolist()) for p in segment_samples(a, b, max_step, check)]
+        assert points == visited[1:]                  # the replay also checks a itself
+        order = _coarse_to_fine(len(points))
+        assert order[0] == len(points) - 1 and sorted(order) == list(range(len(points)))

@@ -308,6 +308,8 @@ class MotionChecker:
                        grasp: Grasp | None, keep: Iterable[str], rng: np.random.Generator) -> set[str]:
         """Movable bodies crossed by a path planned as if they were absent (bodies in keep stay)."""
         absent = [b for b in self.world.movable_names if b not in set(keep) and b != attached]
+        if not absent:
+            return set()        # the same planning problem that just failed: nothing to name, whatever it gave
         res = self._plan(start, goal, _Validity(self.world, attached, grasp, absent), self._budget(), rng)
         if not res.ok:
             return set()

@@ -25,12 +25,15 @@ so callers can say that wall time, not the deterministic budget, decided it.
 """
 from __future__ import annotations
 
+import functools
 import math
 import os
 import threading
 import time
 from dataclasses import dataclass
 from typing import Callable, Sequence
+
+import numpy as np
 
 from ompl import base as ob
 from ompl import geometric as og
@@ -183,7 +186,8 @@ def plan_path(start: Sequence[float], goal: Sequence[float], is_valid: Validity,
 
     def segment_valid(a: Sequence[float], b: Sequence[float]) -> bool:
         try:
-            return all(is_valid(q) for q in _coarse_to_fine(segment_samples(a, b, max_step, check_step)))
+            points = segment_samples(a, b, max_step, check_step)
+            return all(is_valid(tuple(points[i].tolist())) for i in _coarse_to_fine(len(points)))
         except BaseException as exc:   # noqa: BLE001 - re-raised below
             errors.append(exc)
             return False
@@ -258,19 +262,21 @@ class _SegmentValidator(ob.MotionValidator):
 
 
 def segment_samples(a: Sequence[float], b: Sequence[float], max_step: float | None, check_step: float
-                    ) -> list[Configuration]:
-    """The configurations a dense check visits on segment a-b (b included, a not), after interpolation to max_step."""
-    vertices = interpolate([a, b], max_step) if max_step else [tuple(a), tuple(b)]
-    out: list[Configuration] = []
+                    ) -> np.ndarray:
+    """The configurations (m, joints) a dense check visits on segment a-b (b included, a not), after
+    interpolation to max_step: the same floats, operation for operation, as interpolate and first_invalid."""
+    vertices = np.array(interpolate([a, b], max_step) if max_step else [tuple(a), tuple(b)], np.float64)
+    parts = []
     for x, y in zip(vertices, vertices[1:]):
-        k = steps_between(x, y, check_step)
-        out.extend(tuple(float(u + (i / k) * (v - u)) for u, v in zip(x, y)) for i in range(1, k + 1))
-    return out
+        d = y - x
+        k = max(1, int(math.ceil(float(np.abs(d).max()) / check_step - 1e-12)))     # steps_between
+        parts.append(x + (np.arange(1, k + 1) / k)[:, None] * d)
+    return np.concatenate(parts)
 
 
-def _coarse_to_fine(items: list) -> list:
-    """The last item, then the rest halving the stride: a collision anywhere is met early."""
-    m = len(items)
+@functools.lru_cache(maxsize=512)
+def _coarse_to_fine(m: int) -> tuple[int, ...]:
+    """Indices 0..m-1: the last, then the rest halving the stride, so that a collision anywhere is met early."""
     order, seen = [m - 1], {m - 1}
     stride = 1 << max(0, (m - 1).bit_length())
     while stride >= 1:
@@ -279,4 +285,4 @@ def _coarse_to_fine(items: list) -> list:
                 seen.add(i)
                 order.append(i)
         stride //= 2
-    return [items[i] for i in order]
+    return tuple(order)
