@@ -126,6 +126,34 @@ def test_grounding_prunes_unreachable_actions():
         assert all(0 <= i < len(task.atoms) for i, _ in a.pre)
 
 
+def test_staged_quantifier_expansion_gives_the_formulas_of_whole_combinations(monkeypatch):
+    """Quantifiers of every polarity (and Stack's "nothing stands on the box") ground to the same task
+    whether each part waits for its variables or every combination of objects is grounded whole."""
+    import itertools
+
+    from tampkit import api
+    from tampkit.pddl import grounding
+
+    def whole(self, names, domains, parts, binding, venv, positive, inner_and):
+        junction = grounding._conj if inner_and else grounding._disj
+        for combo in itertools.product(*domains):
+            env = {**venv, **dict(zip(names, combo))}
+            yield junction(self.ground(x, binding, env, positive) for x in parts)
+
+    def tasks():
+        quant = load_problem(DATA / "quantifier_domain.pddl", DATA / "quantifier_problem.pddl").ground()
+        stack = api.load_problem("stack", resolution=0.08).task
+        return [(t.atoms, t.init, t.goal, t.constants, [repr(a) for a in t.actions]) for t in (quant, stack)]
+
+    staged = tasks()
+    monkeypatch.setattr(grounding.Grounder, "_staged", whole)
+    assert tasks() == staged
+    quant = load_problem(DATA / "quantifier_domain.pddl", DATA / "quantifier_problem.pddl").ground()
+    assert {a.name for a in quant.actions} == {"move", "paint", "lonely", "finished", "inspect"}
+    plan = SmtPlanner(quant).plan()
+    assert plan is not None and validate_plan(quant, plan)[0]
+
+
 def test_output_and_override_edge_cases(tampkit_cli, tmp_path):
     r = tampkit_cli("solve", "blocksworld", "p01", "--json", str(tmp_path))
     assert r.returncode == 2 and "--json" in r.stderr and "folder" in r.stderr

@@ -136,6 +136,22 @@ def evaluate(f: Formula, state) -> bool:
 # argument spec: ("p", i) parameter i, ("v", name) quantified variable, ("o", name) object.
 
 
+def _variables(c: tuple) -> set:
+    """The variable names a lifted condition mentions (those its own quantifiers bind included)."""
+    tag = c[0]
+    if tag == "atom":
+        return {v for k, v in c[2] if k == "v"}
+    if tag == "eq":
+        return {v for k, v in (c[1], c[2]) if k == "v"}
+    if tag == "not":
+        return _variables(c[1])
+    if tag in ("and", "or"):
+        return set().union(*(_variables(x) for x in c[1]))
+    if tag in ("exists", "forall"):
+        return _variables(c[2])
+    return set()
+
+
 def _conj(parts) -> Formula:
     out: list = []
     for p in parts:
@@ -326,9 +342,48 @@ class Grounder:
         # quantifiers expand over the objects of the variables' types
         names = [v for v, _ in c[1]]
         domains = [self.objects_of.get(t, []) for _, t in c[1]]
-        parts = (self.ground(c[2], binding, {**venv, **dict(zip(names, combo))}, positive)
-                 for combo in itertools.product(*domains))
-        return _disj(parts) if (tag == "exists") == positive else _conj(parts)
+        outer_or = (tag == "exists") == positive
+        body = c[2]
+        if body[0] in ("and", "or") and ((body[0] == "and") == positive) == outer_or:
+            parts = self._staged(names, domains, body[1], binding, venv, positive, inner_and=outer_or)
+        else:
+            parts = (self.ground(body, binding, {**venv, **dict(zip(names, combo))}, positive)
+                     for combo in itertools.product(*domains))
+        return _disj(parts) if outer_or else _conj(parts)
+
+    def _staged(self, names: list, domains: list, parts: tuple, binding, venv, positive: bool,
+                inner_and: bool) -> Iterator[Formula]:
+        """The ground bodies, combination by combination in product order, of a quantifier whose
+        body is a junction of parts (and under exists, or under forall, as the polarity has it).
+
+        A part is grounded as soon as the variables it uses are bound; one that grounds to the
+        junction's annihilator (False in a conjunction) makes every combination below it the
+        outer junction's identity, which the outer junction drops: that branch is skipped
+        unexpanded. A static conjunct such as (surface ?r ?b) so prunes the locations and
+        boxes under every other region at once. The formulas are those of grounding each
+        combination whole.
+        """
+        annihilator = not inner_and
+        junction = _conj if inner_and else _disj
+        level = {n: i for i, n in enumerate(names)}
+        ready: list[list[int]] = [[] for _ in range(len(names) + 1)]
+        for k, part in enumerate(parts):
+            ready[max((level[v] + 1 for v in _variables(part) if v in level), default=0)].append(k)
+        values: list = [None] * len(parts)
+
+        def walk(depth: int, env: dict) -> Iterator[Formula]:
+            for k in ready[depth]:
+                v = self.ground(parts[k], binding, env, positive)
+                if v is annihilator:
+                    return
+                values[k] = v
+            if depth == len(names):
+                yield junction(list(values))
+                return
+            for obj in domains[depth]:
+                yield from walk(depth + 1, {**env, names[depth]: obj})
+
+        return walk(0, dict(venv))
 
     @staticmethod
     def relaxed(f: Formula, reachable: set) -> bool:

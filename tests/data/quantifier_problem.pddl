@@ -1,0 +1,7 @@
+(define (problem three-items)
+  (:domain quantifiers)
+  (:objects a b c - item p1 p2 p3 p4 p5 - place red green blue - colour)
+  (:init (at a p1) (at b p2) (at c p5)
+         (near p1 p2) (near p2 p1) (near p2 p3) (near p3 p2) (near p3 p4) (near p4 p3) (near p4 p5) (near p5 p4)
+         (allowed red) (allowed green))
+  (:goal (and (done a) (done b) (checked p3))))
