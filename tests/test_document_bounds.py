@@ -4,6 +4,7 @@ address view listens on) and of a robot file before pybullet reads it."""
 from __future__ import annotations
 
 import json
+import re
 import os
 import shutil
 import socket
@@ -51,7 +52,7 @@ def test_a_plan_of_100000_waypoints_is_refused_at_once_by_replay_and_view(tmp_pa
         t0 = time.perf_counter()
         r = run_tampkit(*argv, cwd=tmp_path, timeout=120)
         assert r.returncode == 2 and "Traceback" not in r.stderr, (argv, r.stderr)
-        assert "plan.json: plan: 100,2" in r.stderr and "--max-waypoints" in r.stderr, r.stderr
+        assert re.search(r"plan\.json: plan: 100,\d{3} waypoints", r.stderr) and "--max-waypoints" in r.stderr, r.stderr
         assert time.perf_counter() - t0 < 20, argv
 
 

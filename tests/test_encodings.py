@@ -259,3 +259,27 @@ def test_quantified_goals_reach_fast_downward_one_conjunct_at_a_time():
     # a goal of literals only is left as it is
     literal_task = _task(CLASSICAL / "blocksworld" / "domain.pddl", CLASSICAL / "blocksworld" / "p01.pddl")
     assert compile_goal(literal_task.problem, {}) is literal_task.problem
+
+
+def test_auto_takes_the_factored_encoding_from_a_hundred_ground_actions(tmp_path):
+    from tampkit.planning.smt import AUTO_FACTORED_ACTIONS
+
+    small = _task(CLASSICAL / "logistics" / "domain.pddl", CLASSICAL / "logistics" / "p05.pddl")
+    assert len(small.actions) < AUTO_FACTORED_ACTIONS
+    assert SmtPlanner(small).enc.name == "ground"
+    big = _task(*grid(tmp_path, side1=3, side2=3, boxes=3))    # 108 ground actions
+    assert len(big.actions) >= AUTO_FACTORED_ACTIONS
+    assert SmtPlanner(big).enc.name == "factored"
+
+
+def test_asking_for_the_factored_encoding_where_it_cannot_apply_is_bad_input(tmp_path):
+    from tampkit.core.errors import UnsupportedFeature
+
+    (tmp_path / "d.pddl").write_text("""(define (domain either) (:requirements :strips :disjunctive-preconditions)
+      (:predicates (a) (b) (done))
+      (:action finish :parameters () :precondition (or (a) (b)) :effect (done)))""")
+    (tmp_path / "p.pddl").write_text("""(define (problem p) (:domain either) (:init (b)) (:goal (done)))""")
+    task = _task(tmp_path / "d.pddl", tmp_path / "p.pddl")
+    with pytest.raises(UnsupportedFeature, match="strategy.encoding=factored: .*finish"):
+        SmtPlanner(task, encoding="factored")
+    assert len(SmtPlanner(task).plan()) == 1      # auto falls back to the ground encoding

@@ -144,9 +144,11 @@ def test_a_solve_with_the_keep_out_screen_puts_no_kept_body_into_the_region():
         return [s.text for s in result.steps if s.kind == "place" and s.body in ("blue", "red")
                 and disc.locations[s.args[1]].region == "region2"]
 
-    plain = api.solve(problem, registry=reg)
+    # the ground encoding's first plan puts a blocker into region2 (the factored one's does not)
+    ground = {"encoding": "ground"}
+    plain = api.solve(problem, registry=reg, settings=ground)
     assert plain.solved and into_region2(plain)       # without the screen, a blocker goes into region2
-    kept = api.solve(problem, checkers=["keep_out_regions", "motion"], registry=reg,
+    kept = api.solve(problem, checkers=["keep_out_regions", "motion"], registry=reg, settings=ground,
                      checker_settings={"keep_out_regions": {"regions": ["region2"], "bodies": ["blue", "red"]}})
     assert kept.solved, kept.reason
     assert into_region2(kept) == []

@@ -227,14 +227,16 @@ def test_one_wrong_verdict_re_admits_the_uncertain_rejections_and_keeps_the_rest
     # Re-admitting every verdict of the horizon for that left the refiner 69 plans to refine in
     # scene 0 of seed 5 (plain IDTMP: 77). In scene 15 of seed 9 no audit had confirmed green's pick
     # by then, and its verdicts (p 0.24) were re-admitted with the wrong one: 48 plans refined
-    # (plain: 80) until a later confirmation restored them
+    # (plain: 80) until a later confirmation restored them. The ground encoding is the one these
+    # searches were seen under: the factored one proposes the plans in another order
     from tampkit.experiments.random_scenes import generate, write_pack
 
     pack = write_pack(generate(scene_seed, index), tmp_path / "scene")
     problem = api.load_problem(str(pack), resolution=0.04, seed=0)
     events = []
-    nfc = api.solve(problem, checkers=["nfc", "motion"], settings=STATE, seed=0, progress=events.append)
-    plain = api.solve(problem, checkers=["motion"], settings=STATE, seed=0)
+    settings = {**STATE, "encoding": "ground"}
+    nfc = api.solve(problem, checkers=["nfc", "motion"], settings=settings, seed=0, progress=events.append)
+    plain = api.solve(problem, checkers=["motion"], settings=settings, seed=0)
     assert nfc.solved and plain.solved and len(nfc.steps) == len(plain.steps) == 6
     wrong = [e for e in events if e["outcome"] == "audited" and e["verdict"] == "falsified"]
     assert wrong and nfc.stats.screen_falsified == len(wrong)

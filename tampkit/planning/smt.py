@@ -25,6 +25,7 @@ from pysmt.environment import Environment
 from pysmt.logics import QF_BV
 
 from tampkit import interrupts
+from tampkit.core.errors import UnsupportedFeature
 from tampkit.pddl.grounding import GroundAction, GroundTask
 from tampkit.planning.choices import ENCODINGS, OPTIMALITY  # noqa: F401 - their home is light, for the settings
 from tampkit.planning.environment import PlannerEnvironment, z3_converter
@@ -63,7 +64,7 @@ class _Learned:
     blocks: list[tuple[int, ...]] = field(default_factory=list)
 
 
-AUTO_FACTORED_ACTIONS = 500
+AUTO_FACTORED_ACTIONS = 100
 MAX_TIGHTEN = 64
 
 
@@ -74,11 +75,15 @@ def make_encoding(task: GroundTask, env, name: str = "auto", invariants: bool = 
 
     if name not in ENCODINGS:
         raise ValueError(f"unknown encoding {name!r} (choose from {', '.join(ENCODINGS)})")
-    # Small tasks: the ground encoding's one action variable propagates better (gripper with 6
-    # balls: 6 s against 30 s); large ones: its step grows with the ground actions, the factored
-    # one's does not (a 1,400-location grid: 28 s against 0.06 s).
-    if name == "factored" or (name == "auto" and len(task.actions) > AUTO_FACTORED_ACTIONS
-                              and applicable(task) is None):
+    why = applicable(task)
+    if name == "factored" and why is not None:
+        raise UnsupportedFeature(f"strategy.encoding=factored: the factored encoding cannot take this task: "
+                                 f"{why}; use strategy.encoding=auto or ground")
+    # Tiny tasks: the ground encoding's one action variable propagates better (gripper with up
+    # to 10 balls, logistics); from about a hundred ground actions its step, which grows with
+    # them, costs more than it helps (Unpack, the grids, gripper with 12 balls), and on large
+    # ones the factored step, which does not grow, is what keeps the planner fast.
+    if name == "factored" or (name == "auto" and len(task.actions) >= AUTO_FACTORED_ACTIONS and why is None):
         return FactoredEncoding(task, env, invariants=invariants)
     return GroundEncoding(task, env, invariants=invariants)
 

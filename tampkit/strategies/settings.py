@@ -51,7 +51,7 @@ class IdtmpSettings:
     encoding: str = "auto"              # auto | factored | ground: how a plan step becomes a formula.
                                         # factored: lifted action choice and finite-domain state, one step
                                         # independent of the number of locations; ground: one implication per
-                                        # ground action; auto: factored above 500 ground actions where it applies
+                                        # ground action; auto: factored from 100 ground actions where it applies
     optimality: str = "auto"            # prove: deepen one horizon at a time, the first plan is shortest;
                                         # bounded: plans of at most H actions, H from a classical planner;
                                         # auto: prove while each horizon's proof stays within proof_budget
