@@ -136,8 +136,16 @@ def test_an_occupied_target_forbids_every_location_that_meets_the_body():
         # those locations while n is at region1_0_0: the pair's conflict both ways round
         near = {task.atoms[i][1][1] for a, p in learned if a == place.index for i, _ in p
                 if task.atoms[i][1][0] == "target"}
-        back = {task.actions[a].args[1] for a, p in learned if task.actions[a].args[0] == "target"}
+        back = {task.actions[a].args[1] for a, p in learned if task.actions[a].args[0] == "target"
+                and any(task.atoms[i][1] == ("n", "region1_0_0") for i, _ in p)}
         assert len(near) >= 9 and near == back
+        # (d) and the pair at every location both could share: each never placed where the other is
+        shared = {(task.actions[a].args[0], task.atoms[i][1]) for a, p in learned for i, _ in p
+                  if len(p) == 1 and task.actions[a].name == "put-down" and task.atoms[i][1][1] == task.actions[a].args[1]}
+        everywhere = {a.args[1] for a in task.actions if a.name == "put-down" and a.args[0] == "target"
+                      and problem.interface.support_of(a.args[1]) is None}
+        assert len(everywhere) > 10 * len(back)
+        assert {loc for b, (o, loc) in shared if (b, o) == ("target", "n")} == everywhere
         for loc in near:
             other = Box(tb.half_extents, problem.discretisation.placed_pose(problem.scene, "target", loc,
                                                                            st.poses["target"].orientation))

@@ -149,6 +149,15 @@ def test_an_occupied_target_forbids_exactly_the_locations_that_meet_the_body(pro
     # place at such a location while red is at blue_at; each premise one `at` fact
     pair = [(a, p) for a, p in learned if p != blue_premise]
     assert pair and all(len(p) == 1 and task.atoms[p[0][0]][0] == "at" for _, p in pair)
+    # (c) and the pair at every shared location: red's place at L while blue is at L, and blue's
+    # while red is at L, on every location of a static support
+    shared = {(task.actions[a].args[0], task.atoms[p[0][0]][1]) for a, p in learned
+              if len(p) == 1 and task.atoms[p[0][0]][0] == "at" and task.actions[a].args[1] == task.atoms[p[0][0]][1][1]}
+    static = {loc for loc in disc.locations if iface.support_of(loc) is None}
+    assert {(b, (o, loc)) for b, (o, loc) in shared if b == "red"} == {("red", ("blue", loc)) for loc in static}
+    assert {(b, (o, loc)) for b, (o, loc) in shared if b == "blue"} == {("blue", ("red", loc)) for loc in static}
+    pair = [(a, p) for a, p in pair if task.actions[a].args[1] != task.atoms[p[0][0]][1][1] or
+            task.actions[a].args[1] == blue_at]
     placed = Box(scene.body("red").half_extents, query.target_pose)
     for a, p in pair:
         action, (body, loc) = task.actions[a], task.atoms[p[0][0]][1]
@@ -160,6 +169,21 @@ def test_an_occupied_target_forbids_exactly_the_locations_that_meet_the_body(pro
             other = Box(blue_box.half_extents,
                         disc.placed_pose(scene, "blue", action.args[1], blue_box.pose.orientation))
         assert penetration(placed, other) > CONFLICT_DEPTH
+
+
+def test_the_shared_locations_are_learned_only_from_a_failure_at_the_other_bodys_location(problem):
+    """Red put down beside blue (meeting it, not at its location): the conflicts near that spot only."""
+    task, iface = problem.task, problem.interface
+    blue_at = _start_location(problem, "blue")
+    near = conflicting_locations(iface, "red", _pick_then_place(problem, "red", blue_at)[2].target_pose.orientation,
+                                 "blue", iface.initial_state())
+    beside = next(loc for loc in sorted(near) if loc != blue_at)
+    plan, trace, query, _ = _pick_then_place(problem, "red", beside)
+    result = _failed(Failure(Stage.OCCUPIED, "occupied", collisions=("blue",)), culprits=("blue",))
+    learned = lessons(iface, plan, 1, trace, query, result)
+    shared = {task.atoms[p[0][0]][1][1] for a, p in learned if len(p) == 1 and task.atoms[p[0][0]][0] == "at"
+              and task.actions[a].args[1] == task.atoms[p[0][0]][1][1]}
+    assert shared and shared <= set(near) | {beside}      # the pair conflicts around the spot, no more
 
 
 def test_a_held_body_conflicts_with_no_location(problem):

@@ -232,6 +232,26 @@ def test_the_occupancy_rule_agrees_with_pybullets_contacts():
         pb.disconnect(client)
 
 
+def test_a_pair_found_at_one_location_is_never_proposed_together_again():
+    """Unpack at 0.04 m, seed 1: the NFC finds blue's put-down where red stands; the planner must not
+    then put the two together at one location after another (it did so 23 times, one lesson each)."""
+    import re
+    from tampkit import api
+
+    problem = api.load_problem("unpack", resolution=0.04, seed=1)
+    events = []
+    result = api.solve(problem, checkers=["nfc", "motion"], seed=1, progress=events.append)
+    assert result.solved
+    shared = []
+    for e in events:
+        m = re.match(r"\(put-down (\w+) (\S+) ", e.get("failed") or "")
+        if e.get("outcome") == "infeasible" and m and "meets" in (e.get("reason") or ""):
+            together = [a for a in e["plan"] if a.startswith("(put-down ") and a.split()[2] == m.group(2)
+                        and a.split()[1] != m.group(1)]
+            shared.extend((m.group(1), a.split()[1]) for a in together)
+    assert len(shared) == len(set(shared)), shared       # each pair at most once at a shared location
+
+
 def _reject_all(tmp_path):
     meta, tensors = _shipped_tensors()
     last = max(int(k.split(".")[1]) for k in tensors if k.startswith("dense."))

@@ -94,6 +94,8 @@ def lessons(iface: TaskMotionInterface, plan: list[GroundAction], index: int, tr
                 out.extend((a, premise) for a in iface.places_at(query.body, loc))
             if other in query.state.poses:
                 out.extend(pair_conflicts(iface, plan[index], query, other))
+                if _shares_location(iface, plan[index], other, trace[index]):
+                    out.extend(same_location_conflicts(iface, query.body, other))
         if out:
             return out
     extra = iface.location_support(plan[index])
@@ -157,6 +159,46 @@ def pair_conflicts(iface: TaskMotionInterface, action: GroundAction, query: Feas
             out.append((action.index, [(i, True)]))
         for a in iface.places_at(other, name):
             out.extend((a, [(i, True)]) for i in mine)
+    return out
+
+
+def _shares_location(iface: TaskMotionInterface, action: GroundAction, other: str, state: frozenset[int]) -> bool:
+    """Whether the place action's location, on a static support, is the one other is at in the symbolic state."""
+    loc = iface.location_of(action)
+    if loc is None or iface.support_of(loc) is not None:
+        return False            # a location on a movable body: its failures are learned where they happen
+    shared = set(iface.atoms_mentioning(iface.object_of(other))) & set(iface.atoms_mentioning(loc))
+    return any(i in state for i in shared)
+
+
+def same_location_conflicts(iface: TaskMotionInterface, body: str, other: str) -> list[Lesson]:
+    """Placing body at a location where other stands is forbidden, at every location, both ways round.
+
+    Two boxes resting on one surface, centred on one point, meet there whatever their yaw or
+    tilt; the task domains do not say that one location holds one body, and the planner's
+    models like equal values, so a pair's conflict was learned one shared location at a time.
+    Learned when a place fails at the very location the other body is at (all of them at once
+    would cost the SMT search more than the plans they save elsewhere). Checked box against box.
+    """
+    scene, disc = iface.scene, iface.disc
+    me, them = iface.object_of(body), iface.object_of(other)
+    mine_all, theirs_all = set(iface.atoms_mentioning(me)), set(iface.atoms_mentioning(them))
+    he_me, he_them = scene.body(body).half_extents, scene.body(other).half_extents
+    out: list[Lesson] = []
+    for name in disc.locations:
+        if iface.support_of(name) is not None:
+            continue
+        here = set(iface.atoms_mentioning(name))
+        a_me, a_them = iface.places_at(body, name), iface.places_at(other, name)
+        if not (a_me or a_them):
+            continue
+        mine, theirs = mine_all & here, theirs_all & here
+        b1 = Box(he_me, disc.placed_pose(scene, body, name, scene.body(body).pose.orientation))
+        b2 = Box(he_them, disc.placed_pose(scene, other, name, scene.body(other).pose.orientation))
+        if penetration(b1, b2) <= CONFLICT_DEPTH:
+            continue
+        out.extend((a, [(i, True)]) for a in a_me for i in theirs)
+        out.extend((a, [(i, True)]) for a in a_them for i in mine)
     return out
 
 
