@@ -150,7 +150,16 @@ def test_classical_planner_honours_compiled_constraints():
     assert other[0].index != first.index or any(str(x).startswith("(tk-") for x in other)
     # several constraints on one action stay small (a disjunction would be multiplied out)
     many = [Constraint(first.index, ((i, True),)) for i in sorted(task.init)]
-    assert classical_plan(task, many) is not None
+    kept = classical_plan(task, many)
+    assert kept is not None and validate_plan(task, kept)[0]
+    state = task.init          # each one-literal constraint is a literal precondition of the copy
+    for a in kept:
+        assert a.index != first.index or not any(i in state for i in task.init), kept
+        state = task.apply(a, state)
+    # and a one-literal premise that holds only later forbids the action there, not before
+    later = next(i for i in task.apply(first, task.init) if i not in task.init)
+    back = classical_plan(task, [Constraint(first.index, ((later, True),))])
+    assert back is not None and validate_plan(task, back)[0]
 
 
 def test_replan_strategy_solves_unpack_with_a_checked_plan():

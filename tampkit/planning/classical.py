@@ -47,7 +47,8 @@ def compile_constraints(task: GroundTask, constraints: Sequence[Constraint]):
     excludes its arguments through a static predicate; a ground copy of the action requires one
     flag ``tk-ok-i`` per constraint on it; a flag is set by a witness action, one per premise
     literal, that needs that literal false; and every other action resets every flag, so a
-    witness speaks of the state the copy is taken in. Returns (problem, copies) where copies
+    witness speaks of the state the copy is taken in. A one-literal premise needs none of this:
+    the copy simply requires that literal false. Returns (problem, copies) where copies
     maps a copy's name to the ground action it stands for; witnesses map to None.
     """
     from unified_planning.model import Fluent, InstantaneousAction
@@ -85,11 +86,14 @@ def compile_constraints(task: GroundTask, constraints: Sequence[Constraint]):
             up.set_initial_value(excluded(*[objects[o] for o in a.args]), True)
     for n, idx in enumerate(sorted(by_action)):
         a = task.actions[idx]
-        needs = []
+        needs, direct = [], []
         for c in by_action[idx]:
             if not c.premise:
                 needs = None            # forbidden in every state: no copy at all
                 break
+            if len(c.premise) == 1:     # "not this one literal" is a literal: no flag, no witness
+                direct.append(c.premise[0])
+                continue
             ok = Fluent(f"tk-ok-{len(flags)}", BoolType(), [], up.environment)
             up.add_fluent(ok, default_initial_value=False)
             flags.append(ok)
@@ -105,6 +109,8 @@ def compile_constraints(task: GroundTask, constraints: Sequence[Constraint]):
         cp = InstantaneousAction(f"tk-copy-{n}-{a.name}")
         for i, value in a.pre:
             cp.add_precondition(atom(i) if value else Not(atom(i)))
+        for i, value in direct:
+            cp.add_precondition(Not(atom(i)) if value else atom(i))
         for ok in needs:
             cp.add_precondition(ok())
         for i in a.delete:
