@@ -268,9 +268,8 @@ def segment_samples(a: Sequence[float], b: Sequence[float], max_step: float | No
     vertices = np.array(interpolate([a, b], max_step) if max_step else [tuple(a), tuple(b)], np.float64)
     parts = []
     for x, y in zip(vertices, vertices[1:]):
-        d = y - x
-        k = max(1, int(math.ceil(float(np.abs(d).max()) / check_step - 1e-12)))     # steps_between
-        parts.append(x + (np.arange(1, k + 1) / k)[:, None] * d)
+        k = steps_between(x, y, check_step)
+        parts.append(x + (np.arange(1, k + 1) / k)[:, None] * (y - x))
     return np.concatenate(parts)
 
 

@@ -75,7 +75,7 @@ def make_encoding(task: GroundTask, env, name: str = "auto", invariants: bool = 
 
     if name not in ENCODINGS:
         raise ValueError(f"unknown encoding {name!r} (choose from {', '.join(ENCODINGS)})")
-    why = applicable(task)
+    why = None if name == "ground" else applicable(task)
     if name == "factored" and why is not None:
         raise UnsupportedFeature(f"strategy.encoding=factored: the factored encoding cannot take this task: "
                                  f"{why}; use strategy.encoding=auto or ground")
