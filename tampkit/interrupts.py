@@ -1,12 +1,18 @@
 """SIGTERM takes Ctrl-C's path (KeyboardInterrupt, exit status 130), also while C code runs.
 
-A Python signal handler runs only between bytecodes. Inside a long C call (z3's check) a SIGTERM
-from a scheduler would therefore wait until the call returns, seconds later. Python's C-level
-handler writes the signal number to a wakeup file descriptor at once, however, so `install()` starts
-a watcher thread that reads it and cancels the C calls registered with `cancellable(...)` (z3's
-interrupt is made to be called from another thread). The call returns, and the Python handler
-raises KeyboardInterrupt as usual. The time limit's alarm (SIGALRM, see tampkit.core.limits) cancels
-them the same way. Ctrl-C needs none of this: z3 catches SIGINT itself.
+A Python signal handler runs only between bytecodes. Inside a long C call (z3's check) a SIGINT or
+a SIGTERM from a scheduler would therefore wait until the call returns, seconds later. Python's
+C-level handler writes the signal number to a wakeup file descriptor at once, however, so
+`install()` starts a watcher thread that reads it and cancels the C calls registered with
+`cancellable(...)` (z3's interrupt is made to be called from another thread). The call returns, and
+the Python handler raises KeyboardInterrupt as usual. The time limit's alarm (SIGALRM, see
+tampkit.core.limits) cancels them the same way.
+
+z3 can catch SIGINT itself during a check and cancel it, but one that comes after the check last
+looks at its limits is spent there: the check answers as usual, and no handler of ours sees the
+signal. So where a SIGINT already
+ends a C call without z3 (the watcher here, or the default disposition, under which the kernel
+ends the process), or is ignored, the planner asks z3 not to take it (`z3_takes_sigint()`).
 """
 
 from __future__ import annotations
@@ -19,7 +25,7 @@ from typing import Callable, Iterator
 
 _CANCEL: dict[int, Callable[[], None]] = {}      # what the watcher calls on SIGTERM, by registration
 _LOCK = threading.Lock()
-_TERMINATED = threading.Event()                   # a SIGTERM arrived (z3 then says only "canceled")
+_TERMINATED = threading.Event()                   # a SIGINT or SIGTERM arrived (z3 then says only "canceled")
 _REQUESTED = threading.Event()                    # a SIGINT or SIGTERM arrived: the command must stop
 _INSTALLED = False
 
@@ -82,9 +88,9 @@ def _watch(read: int) -> None:
         data = os.read(read, 512)
         if not data:
             return
-        if signal.SIGTERM in data or signal.SIGALRM in data:
+        if signal.SIGTERM in data or signal.SIGINT in data or signal.SIGALRM in data:
             # SIGALRM: the time limit's alarm (tampkit.core.limits), which a C call would also outlast
-            if signal.SIGTERM in data:
+            if signal.SIGTERM in data or signal.SIGINT in data:
                 _TERMINATED.set()
             with _LOCK:
                 cancels = list(_CANCEL.values())
@@ -108,8 +114,21 @@ def _forget() -> None:
 
 
 def terminated() -> bool:
-    """Whether a SIGTERM has arrived: a call that answers "canceled" was cancelled by it (not by a limit)."""
+    """Whether a SIGINT or SIGTERM has reached the watcher: a call that answers "canceled" was
+    cancelled by it (not by a limit)."""
     return _TERMINATED.is_set()
+
+
+def z3_takes_sigint() -> bool:
+    """Whether z3 should catch SIGINT itself during a check: only where a Python handler waits for it
+    that no watcher here serves (Python's default, a library caller's own). Not where SIGINT is
+    ignored, at its default disposition (the kernel ends the process at once: a sweep's forked run)
+    or under install()'s watcher, which cancels the check (the CLI)."""
+    handler = signal.getsignal(signal.SIGINT)
+    if handler in (signal.SIG_IGN, signal.SIG_DFL, None):
+        return False
+    served = _INSTALLED and handler in (_raise_interrupt, _remember)
+    return not (served and threading.current_thread() is threading.main_thread())
 
 
 @contextmanager

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import CLASSICAL, reachable_states
+from conftest import CLASSICAL, as_from_a_terminal, reachable_states
 from tampkit import config
 from tampkit.pddl.problem import load_problem, validate_plan
 from tampkit.planning.classical import Constraint, classical_plan
@@ -217,6 +217,69 @@ def test_ctrl_c_inside_z3_is_an_interrupt_not_a_time_limit(tmp_path):
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=60)
     assert out.strip() == "interrupted"
+
+
+@pytest.mark.parametrize("how", ["default disposition", "the CLI's watcher"])
+def test_a_sigint_inside_z3_is_not_left_to_z3_where_something_else_ends_the_call(tmp_path, how):
+    """z3 spends a SIGINT it catches after the check last looks at its limits (the check answers as
+    usual): where the kernel ends the process (a sweep's forked run, SIGINT at its default) or the
+    CLI's watcher cancels the check, z3 is told not to take SIGINT at all."""
+    import signal
+    import subprocess
+    import time
+
+    d, p = gripper(tmp_path / "g14", 14)
+    setup = ("import signal; signal.signal(signal.SIGINT, signal.SIG_DFL)\n" if how == "default disposition"
+             else "interrupts.install()\n")
+    code = ("from tampkit import interrupts\n"
+            "from tampkit.pddl.problem import load_problem\n"
+            "from tampkit.planning.smt import SmtPlanner\n"
+            f"task = load_problem({str(d)!r}, {str(p)!r}).ground()\n"
+            + setup +
+            "print('ready', interrupts.z3_takes_sigint(), flush=True)\n"
+            "try:\n"
+            "    SmtPlanner(task, optimality='prove').plan(); print('returned')\n"
+            "except KeyboardInterrupt:\n"
+            "    print('interrupted', interrupts.terminated())\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
+                            preexec_fn=as_from_a_terminal)
+    assert proc.stdout.readline().split() == ["ready", "False"]
+    time.sleep(2.0)                  # well inside the proofs of gripper's long horizons
+    t0 = time.time()
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    assert time.time() - t0 < 10
+    if how == "default disposition":    # ended by the signal, not by z3's answer "interrupted"
+        assert proc.returncode == -signal.SIGINT and out == ""
+    else:                               # the watcher saw it and cancelled the check
+        assert out.split() == ["interrupted", "True"]
+
+
+def test_z3_takes_sigint_only_where_a_python_handler_has_no_watcher():
+    import signal
+    import threading
+
+    from tampkit import interrupts
+
+    before = signal.getsignal(signal.SIGINT)
+    try:
+        signal.signal(signal.SIGINT, signal.default_int_handler)     # Python's own, no watcher of ours
+        assert interrupts.z3_takes_sigint()
+        signal.signal(signal.SIGINT, lambda *a: None)       # a library caller's own handler
+        assert interrupts.z3_takes_sigint()
+        for disposition in (signal.SIG_IGN, signal.SIG_DFL):
+            signal.signal(signal.SIGINT, disposition)
+            assert not interrupts.z3_takes_sigint()
+        interrupts.install()
+        signal.signal(signal.SIGINT, interrupts._raise_interrupt)
+        assert interrupts._INSTALLED and not interrupts.z3_takes_sigint()
+        seen = []                    # from another thread than the main one, the watcher serves no call
+        t = threading.Thread(target=lambda: seen.append(interrupts.z3_takes_sigint()))
+        t.start()
+        t.join()
+        assert seen == [True]
+    finally:
+        signal.signal(signal.SIGINT, before)
 
 
 @pytest.mark.parametrize("problem", ["p03.pddl", "p04.pddl"])

@@ -105,7 +105,9 @@ def test_an_interrupted_sweep_run_writes_no_row(tmp_path, how):
         os.killpg(p.pid, signal.SIGKILL)
         p.communicate()
         pytest.fail(f"the sweep did not end within 60 s of the signal ({how}); signalled children: {left}")
-    assert time.time() - t0 < 20       # the busy child is killed, not waited for
+    took = time.time() - t0            # the busy child is killed, not waited for
+    assert took < 20, (f"ended {took:.0f} s after the signal ({how}), exit status {p.returncode}, "
+                       f"rows {[r['variant'] for r in rows(run)]}; stderr: {err[-2000:]}")
     assert p.returncode == 130, err[-3000:]
     assert "interrupted" in err and "Traceback" not in err
     assert [(r["variant"], r["solved"]) for r in rows(run)] == [("fast", "True")]

@@ -321,6 +321,8 @@ class SmtPlanner:
         ms = 0 if deadline is None else max(1, int((deadline - time.perf_counter()) * 1000))
         self.solver.z3.set("timeout", ms)         # 0: no limit
         self.solver.z3.set("rlimit", int(budget or 0))
+        # z3 may lose a SIGINT it catches as a check ends: it takes one only where nothing else would
+        self.solver.z3.set("ctrl_c", interrupts.z3_takes_sigint())
 
         try:
             with interrupts.cancellable(self.solver.z3.ctx.interrupt):   # SIGTERM ends the check at once
@@ -328,8 +330,9 @@ class SmtPlanner:
         except SolverReturnedUnknownResultError:
             reason = self.solver.z3.reason_unknown()
             if "interrupted" in reason or interrupts.terminated():
-                # z3 catches Ctrl-C itself (and SIGTERM cancels it) and answers "unknown": an
-                # interrupt, not a time limit (z3 also says "canceled" at its own limits)
+                # z3 caught Ctrl-C itself, or the watcher cancelled it at a SIGINT or SIGTERM, and
+                # it answers "unknown": an interrupt, not a time limit (z3 also says "canceled" at
+                # its own limits)
                 raise KeyboardInterrupt from None
             if deadline is not None and time.perf_counter() >= deadline - 0.01:
                 self.timed_out = True
