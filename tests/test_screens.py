@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -112,6 +113,36 @@ def test_the_threads_setting_is_bounded():
         learned.checker_settings("nfc", {"threads": 100000})
     with pytest.raises(InputError, match="checkers.nfc.abstain"):
         learned.checker_settings("nfc", {"abstain": "sometimes"})
+
+
+def test_a_forked_sweep_run_does_not_reset_its_blas():
+    """A sweep keeps its BLAS to one thread before forking runs, and a run's checker then sets
+    nothing (in a forked process, any setting rebuilds OpenBLAS's pool, whose new worker spins on
+    the other core); an explicit threads request is still honoured."""
+    code = """if True:
+        import contextlib, os
+        from tampkit.feasibility import learned
+        limit = learned._blas_threads(1)          # a single solve's process (2 threads): a real limit
+        with limit:
+            print(not isinstance(limit, contextlib.nullcontext))
+        learned.keep_blas_single_threaded()
+        pid = os.fork()
+        if pid == 0:
+            one = learned._blas_threads(1)
+            with one:
+                ok = all(lib.num_threads == 1 for lib in learned._BLAS.lib_controllers)
+            two = learned._blas_threads(2)            # checkers.nfc.threads=2: honoured
+            with two:
+                ok = ok and isinstance(one, contextlib.nullcontext) and not isinstance(two, contextlib.nullcontext)
+            print(ok, flush=True)
+            os._exit(0)
+        os.waitpid(pid, 0)
+    """
+    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                       env={**env, "OPENBLAS_NUM_THREADS": "2"})
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.split() == ["True", "True"], r.stdout
 
 
 def test_degenerate_models_are_flagged():

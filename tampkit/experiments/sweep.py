@@ -215,6 +215,11 @@ def solve_isolated(cfg: DictConfig, registry, problem) -> SolveResult:
 
     if not can_fork():
         return solve(cfg, registry, problem=problem)
+    from tampkit.feasibility.learned import keep_blas_single_threaded
+
+    # a run that inherits one BLAS thread never resets its BLAS, which would cost it a spinning
+    # thread on the other core (the learned checkers' _blas_threads)
+    keep_blas_single_threaded()
     gc.collect()
     return run_forked(lambda: solve(cfg, registry, problem=problem), what="a sweep run")
 

@@ -30,6 +30,7 @@ same for `dvh`
 
 from __future__ import annotations
 
+import contextlib
 import time
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -266,6 +267,7 @@ def _sigmoid(x: np.ndarray) -> np.ndarray:
 
 
 _BLAS = None
+_BLAS_KEPT = None      # the limit keep_blas_single_threaded set (held: not restored)
 
 
 def _blas_threads(n: int):
@@ -273,13 +275,31 @@ def _blas_threads(n: int):
 
     More threads than the work needs only contend for the cores on a loaded machine; the
     controller (threadpoolctl) is made once per process, each limit then costs microseconds.
+    Where the BLAS libraries already run n threads, nothing is set: in a forked process (a
+    sweep's run) OpenBLAS rebuilds its thread pool at the first setting, and a worker of the new
+    pool spins on the other core for about a tenth of a second.
     """
     global _BLAS
     if _BLAS is None:
         from threadpoolctl import ThreadpoolController
 
         _BLAS = ThreadpoolController().select(user_api="blas")
+    if all(lib.num_threads == n for lib in _BLAS.lib_controllers):
+        return contextlib.nullcontext()
     return _BLAS.limit(limits=n)
+
+
+def keep_blas_single_threaded() -> None:
+    """Limit this process's BLAS libraries to one thread from now on.
+
+    For a process that forks runs (a sweep): each run is one solve on one core, and a run that
+    inherits one thread does not reset its BLAS (see _blas_threads).
+    """
+    global _BLAS_KEPT
+    if _BLAS_KEPT is None:
+        from threadpoolctl import threadpool_limits
+
+        _BLAS_KEPT = threadpool_limits(limits=1, user_api="blas")
 
 
 def nfc_factory(context: CheckerContext) -> LearnedChecker:
