@@ -219,25 +219,6 @@ def test_a_step_an_audit_found_feasible_is_the_refiners_and_counts_once():
     assert wrong and len(wrong) == len(set(wrong)) == result.stats.screen_falsified, wrong
 
 
-def test_a_confirmed_verdict_gives_way_to_the_refiners_lesson(tmp_path):
-    # Random Unpack scene 5 of seed 0 at 0.04 m, `relevant`: the NFC rejects picking the hemmed-in
-    # green, and the audit confirms it. Kept beside the refiner's lesson by cause (which implies
-    # it), the verdict steered z3 to another plan than plain IDTMP's: picking blue first, rightly
-    # rejected, then a plan whose last put-down fails (3 plans refined, 12 motion calls; plain
-    # IDTMP 2 and 7). Dropped, the search finds a plan at once.
-    from tampkit.experiments.random_scenes import generate, write_pack
-
-    pack = write_pack(generate(0, 5), tmp_path / "scene")
-    problem = api.load_problem(str(pack), resolution=0.04, seed=0)
-    events = []
-    nfc = api.solve(problem, checkers=["nfc", "motion"], seed=0, progress=events.append)
-    plain = api.solve(problem, checkers=["motion"], seed=0)
-    assert nfc.solved and plain.solved and len(nfc.steps) == len(plain.steps) == 6
-    assert [e["verdict"] for e in events if e["outcome"] == "audited"] == ["confirmed"]
-    assert nfc.stats.plans_refined <= plain.stats.plans_refined, (nfc.stats.plans_refined, plain.stats.plans_refined)
-    assert nfc.stats.motion_calls <= plain.stats.motion_calls, (nfc.stats.motion_calls, plain.stats.motion_calls)
-
-
 @pytest.mark.parametrize("scene_seed,index", [(5, 0), (9, 15)])
 def test_one_wrong_verdict_re_admits_the_uncertain_rejections_and_keeps_the_rest(tmp_path, scene_seed, index):
     # Random Unpack scenes at 0.04 m, `state`: the shipped NFC rightly rejects picking green beside

@@ -121,40 +121,6 @@ def test_premise_forbid_can_force_a_longer_plan():
     assert validate_plan(task, longer)[0]
 
 
-@pytest.mark.parametrize("kind", ["smt", "classical"])
-def test_a_soft_verdict_a_hard_lesson_implies_is_dropped_and_only_it(kind):
-    """A screen's verdict forbids an action under a premise; the refiner then learns the same
-    action forbidden under part of that premise: the verdict forbids nothing more and is dropped.
-    Verdicts on other actions, under premises the lesson does not cover, and blocked plans stay."""
-    from tampkit.planning.classical import ClassicalTaskPlanner
-
-    dom = CLASSICAL / "gripper" / "domain.pddl"
-    task = _task(dom, CLASSICAL / "gripper" / "p02.pddl")
-    planner = SmtPlanner(task) if kind == "smt" else ClassicalTaskPlanner(task)
-    first = planner.next_plan()
-    a, b = first[0], first[1]
-    full = [(i, i in task.init) for i in range(len(task.atoms))]      # the start state
-    lesson = sorted(a.pre)                  # holds wherever a is applicable: in the start state too
-    assert len(lesson) >= 2
-    implied = planner.forbid(a, full, soft=True)
-    other_action = planner.forbid(b, full, soft=True)
-    wider = planner.forbid(a, lesson[:-1], soft=True)   # holds in more states than the lesson
-    if kind == "smt":
-        planner.block_plan(first[:2], soft=True)
-    soft = planner.soft_count
-    since = planner.hard_forbids
-    planner.forbid(a, lesson)                # the refiner's lesson
-    assert planner.drop_implied_soft(since) == [implied]
-    assert planner.soft_count == soft - 1
-    assert planner.drop_implied_soft(planner.hard_forbids) == []      # nothing new learned
-    plan = planner.next_plan()
-    assert plan is not None and validate_plan(task, plan)[0]
-    assert plan[0].index != a.index           # the wider verdict and the lesson still forbid it
-    if kind == "smt":
-        assert [x.index for x in plan[:2]] != [x.index for x in first[:2]]    # the soft block stayed
-        assert wider in planner._soft.forbids and other_action in planner._soft.forbids
-
-
 def test_clear_at_last_horizon_restores_completeness():
     dom = CLASSICAL / "hanoi" / "domain.pddl"
     task = _task(dom, CLASSICAL / "hanoi" / "p01.pddl")

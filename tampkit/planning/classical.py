@@ -304,20 +304,6 @@ class ClassicalTaskPlanner:
         """Soft (screen-learned) constraints now in force."""
         return len(self._soft)
 
-    @property
-    def hard_forbids(self) -> int:
-        """How many hard (refiner-learned) constraints are in force."""
-        return len(self._hard)
-
-    def drop_implied_soft(self, since: int) -> list[Constraint]:
-        """Drop the soft constraints that a hard one added since position `since` implies (the same
-        action under a premise that holds wherever theirs does), as SmtPlanner.drop_implied_soft."""
-        new = self._hard[since:]
-        gone = [c for c in self._soft if any(h.action == c.action and set(h.premise) <= set(c.premise) for h in new)]
-        if gone:
-            self._soft = [c for c in self._soft if c not in gone]
-        return gone
-
     def next_plan(self, deadline: float | None = None) -> list[GroundAction] | None:
         """A plan under the constraints in force; lifting, then clearing them when there is none."""
         self.timed_out = False

@@ -62,11 +62,6 @@ class _Learned:
     guard: object
     forbids: list[Forbid] = field(default_factory=list)
     blocks: list[tuple[int, ...]] = field(default_factory=list)
-    by_action: dict[int, list[Forbid]] = field(default_factory=dict)
-
-    def add(self, fb: Forbid) -> None:
-        self.forbids.append(fb)
-        self.by_action.setdefault(fb.action, []).append(fb)
 
 
 AUTO_FACTORED_ACTIONS = 100
@@ -230,7 +225,7 @@ class SmtPlanner:
             premise = self.enc.simplify_premise(premise)
         fb = Forbid(idx, premise)
         group = self._soft if soft else self._learned
-        group.add(fb)
+        group.forbids.append(fb)
         t0 = time.perf_counter()
         for t in range(self.steps):
             self._assert_forbid(fb, t, group)
@@ -267,47 +262,20 @@ class SmtPlanner:
         self.stats.lifts += 1
         return n
 
-    def drop_implied_soft(self, since: int) -> list[Forbid]:
-        """Drop the soft forbids that a hard one learned since position `since` implies: the same
-        action under a premise that holds wherever theirs does. They forbid nothing more, and under
-        their guard they would only steer the search away from where it goes without them. The
-        other soft constraints stay, under a fresh guard. Returns the dropped ones."""
-        new = self._learned.forbids[since:]
-        if not new or not self._soft.forbids:
-            return []
-        gone = list({fb: None for h in new for fb in self._soft.by_action.get(h.action, ())
-                     if set(h.premise) <= set(fb.premise)})
-        if gone:
-            dropped = set(gone)
-            self._retire_soft(lambda fb: fb not in dropped, keep_blocks=True, lifted=False)
-        return gone
-
-    @property
-    def hard_forbids(self) -> int:
-        """How many hard (refiner-learned) forbids have been learned since the last clear_learned."""
-        return len(self._learned.forbids)
-
-    def _retire_soft(self, keep: Callable[[Forbid], bool] | None, *, keep_blocks: bool = False,
-                     lifted: bool = True) -> int:
-        """Retire the soft constraints' guard; the forbids keep keeps (and the soft blocked plans,
-        with keep_blocks) are asserted again under a fresh one. Returns how many were dropped
-        (counted as lifted unless lifted is False)."""
+    def _retire_soft(self, keep: Callable[[Forbid], bool] | None) -> int:
+        """Retire the soft constraints' guard; those keep keeps are asserted again under a fresh one.
+        Returns how many were dropped."""
         kept = [fb for fb in self._soft.forbids if keep is not None and keep(fb)]
-        blocks = list(self._soft.blocks) if keep_blocks else []
-        n = self.soft_count - len(kept) - len(blocks)
+        n = self.soft_count - len(kept)
         self.solver.add_assertion(self.mgr.Not(self._soft.guard))
         self._soft = _Learned(self._new_guard())
         t0 = time.perf_counter()
         for fb in kept:
-            self._soft.add(fb)
+            self._soft.forbids.append(fb)
             for t in range(self.steps):
                 self._assert_forbid(fb, t, self._soft)
-        for seq in blocks:
-            self.block_plan(seq, soft=True)
-            self.stats.learned -= 1          # asserted again, not learned again
         self.stats.encode_time += time.perf_counter() - t0
-        if lifted:
-            self.stats.lifted += n
+        self.stats.lifted += n
         return n
 
     @property

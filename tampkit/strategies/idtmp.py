@@ -696,26 +696,11 @@ class Idtmp:
     def _learn(self, planner: SmtPlanner, plan: list[GroundAction], failure: _Failure, iface) -> None:
         t0 = time.perf_counter()
         encode0 = planner.stats.encode_time
-        hard0 = planner.hard_forbids
         try:
             self._learn_constraints(planner, plan, failure, iface)
-            if not failure.screened and self._soft:
-                self._drop_implied(planner, hard0)
         finally:
             self._learn_time += time.perf_counter() - t0
             self._encode_in_learn += planner.stats.encode_time - encode0
-
-    def _drop_implied(self, planner: SmtPlanner, since: int) -> None:
-        """The screens' verdicts that the refiner's lessons learned since `since` imply are dropped.
-
-        An audit that confirms a rejection learns the refiner's lesson for the same step, by cause:
-        it forbids the step wherever the screen's premise (the target and every body in its window)
-        holds, and more. The verdict then forbids nothing more, but as a constraint of its own it
-        steers the solver to other models than plain IDTMP's lessons alone would give.
-        """
-        gone = set(planner.drop_implied_soft(since))
-        if gone:
-            self._soft = {k: v for k, v in self._soft.items() if v[0] not in gone}
 
     def _learn_constraints(self, planner: SmtPlanner, plan: list[GroundAction], failure: _Failure, iface) -> None:
         key = self._key(plan, failure, iface)
