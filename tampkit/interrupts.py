@@ -10,9 +10,9 @@ tampkit.core.limits) cancels them the same way.
 
 z3 can catch SIGINT itself during a check and cancel it, but one that comes after the check last
 looks at its limits is spent there: the check answers as usual, and no handler of ours sees the
-signal. So where a SIGINT already
-ends a C call without z3 (the watcher here, or the default disposition, under which the kernel
-ends the process), or is ignored, the planner asks z3 not to take it (`z3_takes_sigint()`).
+signal. So where a SIGINT already ends a C call without z3 (the watcher here, or the default
+disposition, under which the kernel ends the process), or is ignored, the planner asks z3 not to
+take it (`z3_takes_sigint()`).
 """
 
 from __future__ import annotations
@@ -120,12 +120,12 @@ def terminated() -> bool:
 
 
 def z3_takes_sigint() -> bool:
-    """Whether z3 should catch SIGINT itself during a check: only where a Python handler waits for it
-    that no watcher here serves (Python's default, a library caller's own). Not where SIGINT is
-    ignored, at its default disposition (the kernel ends the process at once: a sweep's forked run)
-    or under install()'s watcher, which cancels the check (the CLI)."""
+    """Whether z3 should catch SIGINT itself during a check: only where a handler waits for it that no
+    watcher here serves (Python's default, a library caller's own, one not installed from Python).
+    Not where SIGINT is ignored, at its default disposition (the kernel ends the process at once: a
+    sweep's forked run) or under install()'s watcher, which cancels the check (the CLI)."""
     handler = signal.getsignal(signal.SIGINT)
-    if handler in (signal.SIG_IGN, signal.SIG_DFL, None):
+    if handler in (signal.SIG_IGN, signal.SIG_DFL):
         return False
     served = _INSTALLED and handler in (_raise_interrupt, _remember)
     return not (served and threading.current_thread() is threading.main_thread())
