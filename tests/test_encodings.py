@@ -211,7 +211,10 @@ def test_ctrl_c_inside_z3_is_an_interrupt_not_a_time_limit(tmp_path):
             "    SmtPlanner(task, optimality='prove').plan(); print('returned')\n"
             "except KeyboardInterrupt:\n"
             "    print('interrupted')\n")
-    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    # started as from a shell: a SIGINT this worker ignores (a suite run in the background) would
+    # be inherited, and an ignored SIGINT is not an interrupt (interrupts.z3_takes_sigint)
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
+                            preexec_fn=as_from_a_terminal)
     assert proc.stdout.readline().strip() == "ready"
     time.sleep(2.0)                  # well inside the proofs of gripper's long horizons
     proc.send_signal(signal.SIGINT)
