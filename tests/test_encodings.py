@@ -215,10 +215,14 @@ def test_ctrl_c_inside_z3_is_an_interrupt_not_a_time_limit(tmp_path):
     # be inherited, and an ignored SIGINT is not an interrupt (interrupts.z3_takes_sigint)
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
                             preexec_fn=as_from_a_terminal)
-    assert proc.stdout.readline().strip() == "ready"
-    time.sleep(2.0)                  # well inside the proofs of gripper's long horizons
-    proc.send_signal(signal.SIGINT)
-    out, _ = proc.communicate(timeout=60)
+    try:
+        assert proc.stdout.readline().strip() == "ready"
+        time.sleep(2.0)                  # well inside the proofs of gripper's long horizons
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        proc.kill()                      # a child that did not stop must not load the suite's cores
+        proc.wait()
     assert out.strip() == "interrupted"
 
 
@@ -246,11 +250,16 @@ def test_a_sigint_inside_z3_is_not_left_to_z3_where_something_else_ends_the_call
             "    print('interrupted', interrupts.terminated())\n")
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
                             preexec_fn=as_from_a_terminal)
-    assert proc.stdout.readline().split() == ["ready", "False"]
-    time.sleep(2.0)                  # well inside the proofs of gripper's long horizons
-    t0 = time.time()
-    proc.send_signal(signal.SIGINT)
-    out, _ = proc.communicate(timeout=60)
+    try:
+        assert proc.stdout.readline().split() == ["ready", "False"]
+        time.sleep(2.0)                  # well inside the proofs of gripper's long horizons
+        t0 = time.time()
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.returncode is None:      # a child that did not stop must not load the suite's cores
+            proc.kill()
+            proc.wait()
     assert time.time() - t0 < 10
     if how == "default disposition":    # ended by the signal, not by z3's answer "interrupted"
         assert proc.returncode == -signal.SIGINT and out == ""
