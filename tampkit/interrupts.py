@@ -25,7 +25,7 @@ from typing import Callable, Iterator
 
 _CANCEL: dict[int, Callable[[], None]] = {}      # what the watcher calls on SIGTERM, by registration
 _LOCK = threading.Lock()
-_TERMINATED = threading.Event()                   # a SIGINT or SIGTERM arrived (z3 then says only "canceled")
+_TERMINATED = threading.Event()                   # the watcher saw a SIGINT or SIGTERM (z3 then says only "canceled")
 _REQUESTED = threading.Event()                    # a SIGINT or SIGTERM arrived: the command must stop
 _INSTALLED = False
 
@@ -88,9 +88,10 @@ def _watch(read: int) -> None:
         data = os.read(read, 512)
         if not data:
             return
-        if signal.SIGTERM in data or signal.SIGINT in data or signal.SIGALRM in data:
+        stop = signal.SIGTERM in data or signal.SIGINT in data
+        if stop or signal.SIGALRM in data:
             # SIGALRM: the time limit's alarm (tampkit.core.limits), which a C call would also outlast
-            if signal.SIGTERM in data or signal.SIGINT in data:
+            if stop:
                 _TERMINATED.set()
             with _LOCK:
                 cancels = list(_CANCEL.values())

@@ -197,32 +197,46 @@ def test_screen_rejections_are_rechecked_before_a_longer_plan(recheck):
     assert planner.stats.solver_calls == (len(first) + 3 if recheck else len(first) + 1 + 8 - len(first) + 2)
 
 
-def test_ctrl_c_inside_z3_is_an_interrupt_not_a_time_limit(tmp_path):
+def _sigint_inside_z3(tmp_path, setup: str = "", ready: str = "", interrupted: str = ""):
+    """A child that proves gripper's long horizons (14 balls) with the SMT planner, started as from a
+    shell, and a SIGINT 2 s into the proofs: (its first line, the rest of its output, its exit
+    status, seconds from the signal to its end). setup runs before the first line; ready and
+    interrupted are expressions it prints after "ready" and after "interrupted"."""
     import signal
     import subprocess
     import time
 
     d, p = gripper(tmp_path / "g14", 14)
-    code = ("from tampkit.pddl.problem import load_problem\n"
+    code = ("from tampkit import interrupts\n"
+            "from tampkit.pddl.problem import load_problem\n"
             "from tampkit.planning.smt import SmtPlanner\n"
             f"task = load_problem({str(d)!r}, {str(p)!r}).ground()\n"
-            "print('ready', flush=True)\n"
+            + setup +
+            f"print('ready'{', ' + ready if ready else ''}, flush=True)\n"
             "try:\n"
             "    SmtPlanner(task, optimality='prove').plan(); print('returned')\n"
             "except KeyboardInterrupt:\n"
-            "    print('interrupted')\n")
-    # started as from a shell: a SIGINT this worker ignores (a suite run in the background) would
-    # be inherited, and an ignored SIGINT is not an interrupt (interrupts.z3_takes_sigint)
+            f"    print('interrupted'{', ' + interrupted if interrupted else ''})\n")
+    # as from a shell: a SIGINT this worker ignores (a suite run in the background) would be
+    # inherited, and an ignored SIGINT is not an interrupt (interrupts.z3_takes_sigint)
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
                             preexec_fn=as_from_a_terminal)
     try:
-        assert proc.stdout.readline().strip() == "ready"
+        first = proc.stdout.readline()
         time.sleep(2.0)                  # well inside the proofs of gripper's long horizons
+        t0 = time.time()
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=60)
+        return first, out, proc.returncode, time.time() - t0
     finally:
-        proc.kill()                      # a child that did not stop must not load the suite's cores
-        proc.wait()
+        if proc.returncode is None:      # a child that did not stop must not load the suite's cores
+            proc.kill()
+            proc.wait()
+
+
+def test_ctrl_c_inside_z3_is_an_interrupt_not_a_time_limit(tmp_path):
+    first, out, _, _ = _sigint_inside_z3(tmp_path)
+    assert first.strip() == "ready"
     assert out.strip() == "interrupted"
 
 
@@ -232,37 +246,15 @@ def test_a_sigint_inside_z3_is_not_left_to_z3_where_something_else_ends_the_call
     usual): where the kernel ends the process (a sweep's forked run, SIGINT at its default) or the
     CLI's watcher cancels the check, z3 is told not to take SIGINT at all."""
     import signal
-    import subprocess
-    import time
 
-    d, p = gripper(tmp_path / "g14", 14)
     setup = ("import signal; signal.signal(signal.SIGINT, signal.SIG_DFL)\n" if how == "default disposition"
              else "interrupts.install()\n")
-    code = ("from tampkit import interrupts\n"
-            "from tampkit.pddl.problem import load_problem\n"
-            "from tampkit.planning.smt import SmtPlanner\n"
-            f"task = load_problem({str(d)!r}, {str(p)!r}).ground()\n"
-            + setup +
-            "print('ready', interrupts.z3_takes_sigint(), flush=True)\n"
-            "try:\n"
-            "    SmtPlanner(task, optimality='prove').plan(); print('returned')\n"
-            "except KeyboardInterrupt:\n"
-            "    print('interrupted', interrupts.terminated())\n")
-    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
-                            preexec_fn=as_from_a_terminal)
-    try:
-        assert proc.stdout.readline().split() == ["ready", "False"]
-        time.sleep(2.0)                  # well inside the proofs of gripper's long horizons
-        t0 = time.time()
-        proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=60)
-    finally:
-        if proc.returncode is None:      # a child that did not stop must not load the suite's cores
-            proc.kill()
-            proc.wait()
-    assert time.time() - t0 < 10
+    first, out, rc, took = _sigint_inside_z3(tmp_path, setup, "interrupts.z3_takes_sigint()",
+                                             "interrupts.terminated()")
+    assert first.split() == ["ready", "False"]
+    assert took < 10
     if how == "default disposition":    # ended by the signal, not by z3's answer "interrupted"
-        assert proc.returncode == -signal.SIGINT and out == ""
+        assert rc == -signal.SIGINT and out == ""
     else:                               # the watcher saw it and cancelled the check
         assert out.split() == ["interrupted", "True"]
 

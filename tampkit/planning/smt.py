@@ -75,15 +75,16 @@ def make_encoding(task: GroundTask, env, name: str = "auto", invariants: bool = 
 
     if name not in ENCODINGS:
         raise ValueError(f"unknown encoding {name!r} (choose from {', '.join(ENCODINGS)})")
-    why = None if name == "ground" else applicable(task)
-    if name == "factored" and why is not None:
-        raise UnsupportedFeature(f"strategy.encoding=factored: the factored encoding cannot take this task: "
-                                 f"{why}; use strategy.encoding=auto or ground")
     # Tiny tasks: the ground encoding's one action variable propagates better (gripper with up
     # to 10 balls, logistics); from about a hundred ground actions its step, which grows with
     # them, costs more than it helps (Unpack, the grids, gripper with 12 balls), and on large
     # ones the factored step, which does not grow, is what keeps the planner fast.
-    if name == "factored" or (name == "auto" and len(task.actions) >= AUTO_FACTORED_ACTIONS and why is None):
+    wanted = name == "factored" or (name == "auto" and len(task.actions) >= AUTO_FACTORED_ACTIONS)
+    why = applicable(task) if wanted else None
+    if name == "factored" and why is not None:
+        raise UnsupportedFeature(f"strategy.encoding=factored: the factored encoding cannot take this task: "
+                                 f"{why}; use strategy.encoding=auto or ground")
+    if wanted and why is None:
         return FactoredEncoding(task, env, invariants=invariants)
     return GroundEncoding(task, env, invariants=invariants)
 
