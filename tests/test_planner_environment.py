@@ -66,3 +66,64 @@ def test_an_ill_typed_connective_is_refused_with_pysmts_error():
     with pytest.raises(PysmtTypeError):
         m.Not(v)
     assert env.stc.get_type(m.And(x, m.Not(x))) is BOOL
+
+
+def _clauses(env, seed: int, n: int = 60):
+    """Random clauses as the planner makes them: a guard's negation, an action's negation, premise literals."""
+    rng = random.Random(seed)
+    m = env.formula_manager
+    ops = [m.Symbol(f"op{t}", BVType(4)) for t in range(3)]
+    atoms = [m.Symbol(f"a{i}") for i in range(10)]
+    guard = m.Symbol("guard")
+    out = []
+    for _ in range(n):
+        t = rng.randrange(3)
+        lits = [m.Not(guard), m.Not(m.And(m.Equals(ops[t], m.BV(rng.randrange(16), 4)), atoms[rng.randrange(10)]))]
+        lits += [m.Not(a) if rng.random() < 0.5 else a for a in rng.sample(atoms, rng.randint(0, 4))]
+        out.append(lits)
+    return out
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_clause_asserted_in_z3_is_the_term_pysmt_would_assert(seed):
+    # assert_disjunction skips the pysmt node of a learned clause: z3 must see the same terms, made in
+    # the same order (its ids decide its search), and answer the same
+    from pysmt.logics import QF_BV
+
+    from tampkit.planning.environment import assert_disjunction, z3_solver
+
+    solvers = []
+    for fast in (False, True):
+        env = PlannerEnvironment()
+        s = z3_solver(env, QF_BV, random_seed=0, generate_models=True)
+        s.z3 = z3.SolverFor("QF_BV", ctx=z3.Context())
+        s.converter = z3_converter(env, s.z3.ctx)
+        for lits in _clauses(env, seed):
+            if fast:
+                assert_disjunction(s, lits)
+            else:
+                s.add_assertion(env.formula_manager.Or(lits))
+        solvers.append(s)
+    slow, fast = (list(s.z3.assertions()) for s in solvers)
+    assert [a.sexpr() for a in slow] == [a.sexpr() for a in fast]
+    assert [_ids(a) for a in slow] == [_ids(a) for a in fast]
+    assert solvers[0].z3.check() == solvers[1].z3.check()
+
+
+def test_the_planners_solver_types_assertions_in_its_own_environment():
+    # pysmt's solver asks the global environment for an assertion's type, which walks it again and
+    # keeps it for the life of the process; the planner's solver reads its own memo
+    from pysmt.environment import get_env
+    from pysmt.logics import QF_BV
+
+    from tampkit.planning.environment import z3_solver
+
+    env = PlannerEnvironment()
+    s = z3_solver(env, QF_BV, random_seed=0, generate_models=True)
+    m = env.formula_manager
+    f = m.Or(m.Symbol("p"), m.Equals(m.Symbol("w", BVType(3)), m.BV(2, 3)))
+    s.add_assertion(f)
+    assert f not in get_env().stc.memoization
+    assert s.solve()
+    with pytest.raises(PysmtTypeError):
+        s.add_assertion(m.Symbol("w", BVType(3)))

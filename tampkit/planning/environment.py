@@ -2,7 +2,7 @@
 
 pysmt type-checks every node as it is made and converts formulas to z3 terms through its generic
 DAG walker, at several Python calls per node; the encodings make tens of thousands of nodes per
-step, so these walks were most of the time spent encoding. Two changes, neither of which changes
+step, so these walks were most of the time spent encoding. Three changes, none of which changes
 a type, an error or a z3 term:
 
 - `ConnectiveTypeChecker` types a Boolean connective (and, or, not, implies, iff) of Boolean
@@ -10,12 +10,20 @@ a type, an error or a z3 term:
   made first); anything else goes through pysmt's checker.
 - `QuickWalk.iter_walk` is the DAG walker's own algorithm (the same stack, the same order, so z3
   makes the same terms in the same order and the same seed gives the same plan) in one loop.
+- `z3_solver` type-checks what it is asked to assert in the planner's environment, where every
+  node was typed as it was made. pysmt's solver asks the node itself (`FNode.get_type`), which
+  asks pysmt's global environment: that walks each new assertion again, and keeps its types for
+  the life of the process.
+- `assert_disjunction` asserts a clause (a learned constraint at one step: tens of thousands in a
+  solve) without making it a pysmt node: its literals go through the converter, the disjunction
+  is made in z3, with the term and the order of new terms that converting the pysmt node gives.
 """
 
 from __future__ import annotations
 
 import pysmt.operators as op
 from pysmt.environment import Environment
+from pysmt.exceptions import PysmtTypeError
 from pysmt.type_checker import SimpleTypeChecker
 from pysmt.typing import BOOL
 
@@ -85,3 +93,40 @@ def z3_converter(env: Environment, ctx):
 
         _CONVERTER = PlannerZ3Converter
     return _CONVERTER(env, z3_ctx=ctx)
+
+
+_SOLVER = None
+
+
+def z3_solver(env: Environment, logic, **options):
+    """pysmt's z3 solver for env, checking that an assertion is Boolean with env's type checker."""
+    global _SOLVER
+    if _SOLVER is None:
+        from pysmt.solvers.z3 import Z3Solver
+
+        class PlannerZ3Solver(Z3Solver):
+            """pysmt's Z3Solver; an assertion's type is read from its own environment's memo."""
+
+            def _assert_is_boolean(self, formula):
+                if self.environment.stc.get_type(formula) is not BOOL:
+                    raise PysmtTypeError(f"argument must be a Boolean formula, not {formula!r}")
+
+        _SOLVER = PlannerZ3Solver
+    return _SOLVER(environment=env, logic=logic, **options)
+
+
+def assert_disjunction(solver, lits: list) -> None:
+    """Assert Or(lits) (two literals or more, Boolean) on a pysmt z3 solver, as add_assertion(m.Or(lits)) would.
+
+    Each literal is converted with the solver's (memoised) converter, the last first: the order in
+    which a walk of the disjunction meets them, so z3 makes the same new terms in the same order.
+    pysmt does not record the clause among its assertions; the planner never reads them back.
+    """
+    import z3
+
+    conv, ctx = solver.converter, solver.z3.ctx.ref()
+    terms = [conv.walk(x) for x in reversed(lits)][::-1]
+    clause = z3.Z3_mk_or(ctx, len(terms), (z3.Ast * len(terms))(*terms))
+    z3.Z3_inc_ref(ctx, clause)
+    z3.Z3_solver_assert(ctx, solver.z3.solver, clause)
+    z3.Z3_dec_ref(ctx, clause)

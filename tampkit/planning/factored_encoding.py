@@ -69,6 +69,9 @@ class FactoredEncoding:
         self.env = env
         m = self.mgr = env.formula_manager
         self.types = env.type_manager
+        # the planner asks for the same literals and action terms once per learned clause
+        self._lits: dict[tuple[int, int, bool], object] = {}
+        self._ops: dict[tuple[int, int], object] = {}
         lifted = task.lifted
         self.schemas = lifted.schemas
         # object codes: depth-first over the type tree, so every type's objects are consecutive
@@ -234,6 +237,13 @@ class FactoredEncoding:
     # -- the interface the planner uses --------------------------------------------------------
     def lit(self, t: int, atom: int, value: bool):
         """Atom `atom` has truth `value` in state t."""
+        key = (t, atom, value)
+        x = self._lits.get(key)
+        if x is None:
+            x = self._lits[key] = self._make_lit(t, atom, value)
+        return x
+
+    def _make_lit(self, t: int, atom: int, value: bool):
         m = self.mgr
         if atom in self.atom_group:
             g, code = self.atom_group[atom]
@@ -258,12 +268,16 @@ class FactoredEncoding:
 
     def op_is(self, t: int, action: int):
         """The action at step t is ground action `action`."""
-        a = self.task.actions[action]
-        m = self.mgr
-        s = self._schema_index[a.name]
-        parts = [m.Equals(self.sch[t], self.bv(s, self.sw))]
-        parts += [m.Equals(self.args[t][j], self.bv(self.code[o], self.w)) for j, o in enumerate(a.args)]
-        return m.And(parts)
+        key = (t, action)
+        x = self._ops.get(key)
+        if x is None:
+            a = self.task.actions[action]
+            m = self.mgr
+            s = self._schema_index[a.name]
+            parts = [m.Equals(self.sch[t], self.bv(s, self.sw))]
+            parts += [m.Equals(self.args[t][j], self.bv(self.code[o], self.w)) for j, o in enumerate(a.args)]
+            x = self._ops[key] = m.And(parts)
+        return x
 
     def noop(self, t: int):
         """No action at step t."""

@@ -28,7 +28,7 @@ from tampkit import interrupts
 from tampkit.core.errors import UnsupportedFeature
 from tampkit.pddl.grounding import GroundAction, GroundTask
 from tampkit.planning.choices import ENCODINGS, OPTIMALITY  # noqa: F401 - their home is light, for the settings
-from tampkit.planning.environment import PlannerEnvironment, z3_converter
+from tampkit.planning.environment import PlannerEnvironment, assert_disjunction, z3_converter, z3_solver
 from tampkit.planning.stats import PlannerStats
 
 
@@ -41,7 +41,7 @@ def _solver_in_own_context(env: Environment, seed: int):
     """
     import z3
 
-    solver = env.factory.Solver(name="z3", logic=QF_BV, random_seed=seed, generate_models=True)
+    solver = z3_solver(env, QF_BV, random_seed=seed, generate_models=True)
     ctx = z3.Context()
     solver.z3 = z3.SolverFor("QF_BV", ctx=ctx)
     solver.options(solver)
@@ -139,6 +139,7 @@ class SmtPlanner:
         self._goal_guards: dict[int, object] = {}
         self._at_most_guards: dict[int, object] = {}
         self._hints: dict[tuple[int, int], object] = {}
+        self._not_op: dict[tuple[int, int], object] = {}      # (step, action) -> "not that action there"
         self._bound_plan: list[GroundAction] | None = None
         self.optimality = optimality
         self.mode = "bounded" if optimality == "bounded" else "prove"
@@ -208,10 +209,12 @@ class SmtPlanner:
 
     # -- learned constraints -----------------------------------------------------------------
     def _assert_forbid(self, fb: Forbid, t: int, group: _Learned) -> None:
-        m = self.mgr
-        lits = [m.Not(group.guard), m.Not(self.enc.op_is(t, fb.action))]
+        not_op = self._not_op.get((t, fb.action))
+        if not_op is None:
+            not_op = self._not_op[t, fb.action] = self.mgr.Not(self.enc.op_is(t, fb.action))
+        lits = [self.mgr.Not(group.guard), not_op]
         lits.extend(self.enc.lit(t, i, not v) for i, v in fb.premise)
-        self.solver.add_assertion(m.Or(lits))
+        assert_disjunction(self.solver, lits)
 
     def forbid(self, action: GroundAction | int, premise: Iterable[tuple[int, bool]], *,
                soft: bool = False) -> Forbid:
