@@ -100,6 +100,7 @@ class _Failure:
                                    # screens rejected in the plan (None where a screen gives no probability)
     sibling: bool = False          # a sibling's rejection: its plan is the prefix that ends at that step
     audited: bool = False          # a screen's verdict the refiner has audited
+    lessons: list | None = None    # the refiner's lessons by cause, once learned (scene_facts reads them too)
 
 
 @dataclass
@@ -706,8 +707,8 @@ class Idtmp:
         key = self._key(plan, failure, iface)
         if key[0] == "forbid" and not failure.screened and self.settings.generalisation == "relevant":
             # the refiner said which part of the step failed: learn by cause (idtmp_learning.lessons)
-            for action, premise in lessons(iface, plan, failure.index, failure.trace, failure.query,
-                                           failure.result):
+            failure.lessons = lessons(iface, plan, failure.index, failure.trace, failure.query, failure.result)
+            for action, premise in failure.lessons:
                 planner.forbid(action, premise)
             return
         fb = None

@@ -77,7 +77,7 @@ def stop_if_scene_forbids(planner, problem, plan: list[GroundAction], failure, n
     and return the reason to stop when the goal needs such a step (None: search on).
 
     planner keys the facts of one solve; problem is the TampProblem, failure IDTMP's failure record
-    (query, result, screened, trace).
+    (query, result, screened, trace, and the lessons it taught where learned by cause).
     """
     iface = problem.interface
     if iface is None or failure.screened:
@@ -88,7 +88,9 @@ def stop_if_scene_forbids(planner, problem, plan: list[GroundAction], failure, n
     # the lessons say what would unblock the step: one whose premise is the action's own
     # precondition names no movable body (every alternative is blocked by static bodies alone,
     # or by nothing: out of reach)
-    lessons = lessons_of(iface, plan, failure.index, failure.trace, failure.query, result)
+    lessons = failure.lessons
+    if lessons is None:     # not learned by cause (generalisation state or plan): what it would teach
+        lessons = lessons_of(iface, plan, failure.index, failure.trace, failure.query, result)
     facts = _FACTS.setdefault(planner, SceneFacts(problem.task))
     static = {b.name for b in problem.scene.bodies if not b.movable}
     named = sorted(set(result.failure.collisions) & static)
