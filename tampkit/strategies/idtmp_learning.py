@@ -14,6 +14,8 @@ failed action under "the target and the culprits where they are".
 
 from __future__ import annotations
 
+import math
+
 from itertools import combinations
 
 from tampkit.core.failure import Stage
@@ -148,9 +150,10 @@ def pair_conflicts(iface: TaskMotionInterface, action: GroundAction, query: Feas
     orientation = query.state.poses[other].orientation
     he = scene.body(other).half_extents
     mine = set(iface.atoms_mentioning(me)) & set(iface.atoms_mentioning(loc))
+    reach = _radius(placed.half_extents) + _radius(he)
     out: list[Lesson] = []
     for name in disc.locations:
-        if iface.support_of(name) is not None:
+        if iface.support_of(name) is not None or not _within(disc, name, placed.pose.position, reach):
             continue
         box = Box(he, disc.placed_pose(scene, other, name, orientation))
         if not (footprints_meet(placed, box) and penetration(placed, box) > CONFLICT_DEPTH):
@@ -212,14 +215,32 @@ def conflicting_locations(iface: TaskMotionInterface, body: str, orientation, ot
         return []
     obstacle = Box(spec.half_extents, pose)
     he = scene.body(body).half_extents
+    reach = _radius(he) + _radius(spec.half_extents)
     out = []
     for name in disc.locations:
         if iface.support_of(name) is not None:
             continue        # it moves with its support: only the failed location itself is learned
+        if not _within(disc, name, pose.position, reach):
+            continue
         placed = Box(he, disc.placed_pose(scene, body, name, orientation))
         if footprints_meet(placed, obstacle) and penetration(placed, obstacle) > CONFLICT_DEPTH:
             out.append(name)
     return out
+
+
+def _radius(half_extents) -> float:
+    """How far from its centre any point of a box reaches, however it is turned."""
+    return math.sqrt(sum(float(h) * float(h) for h in half_extents))
+
+
+def _within(disc, location: str, xy, reach: float) -> bool:
+    """Whether a static location's point lies closer than reach to xy, horizontally.
+
+    A box placed there (centred over the point) can intersect a box centred at xy only if so: the
+    two tests above skip the exact tests for the grid's far locations, which never pass them.
+    """
+    p = disc.locations[location].position
+    return (p[0] - xy[0]) ** 2 + (p[1] - xy[1]) ** 2 < reach * reach
 
 
 def minimal_hitting_sets(families, limit: int = 64, max_bodies: int = 12) -> list[tuple[str, ...]] | None:
