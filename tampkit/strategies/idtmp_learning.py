@@ -15,7 +15,6 @@ failed action under "the target and the culprits where they are".
 from __future__ import annotations
 
 import math
-
 from itertools import combinations
 
 from tampkit.core.failure import Stage
@@ -236,8 +235,8 @@ def _radius(half_extents) -> float:
 def _within(disc, location: str, xy, reach: float) -> bool:
     """Whether a static location's point lies closer than reach to xy, horizontally.
 
-    A box placed there (centred over the point) can intersect a box centred at xy only if so: the
-    two tests above skip the exact tests for the grid's far locations, which never pass them.
+    A box placed there (centred over the point) can intersect a box centred at xy only if so:
+    pair_conflicts and conflicting_locations skip the exact tests where not, as none would pass.
     """
     p = disc.locations[location].position
     return (p[0] - xy[0]) ** 2 + (p[1] - xy[1]) ** 2 < reach * reach
