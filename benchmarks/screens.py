@@ -5,6 +5,11 @@
     python benchmarks/screens.py --checkpoint reject.safetensors  # a screen that is wrong (see --reject-all)
     python benchmarks/screens.py --reject-all                     # the shipped NFC doctored to reject every query
     python benchmarks/screens.py --inverted                       # ... or to answer 1 - p (wrong where surest)
+    python benchmarks/screens.py --packs my/pack --resolution 0.04   # a pack folder of one's own
+
+--packs takes shipped packs' names or pack folders (domain.pddl, problem.pddl, scene.yaml, as
+`tampkit solve` takes them), so a pack of one's own is tried the same way; a row is named by the
+folder's name.
 
 Each run is a whole `tampkit solve` process (a fresh interpreter, as a user runs it) writing its plan
 document; the table reports medians over the seeds of the document's `total_time` (parse, ground,
@@ -95,10 +100,10 @@ def main() -> None:
             for seed in range(args.seeds):
                 base = [f"resolution={args.resolution}", f"seed={seed}", f"generalisation={args.generalisation}"]
                 for name, extra in (("plain", []), ("nfc", nfc)):
-                    res = _run(pack, base + extra, tmp / f"{pack}-{name}-{seed}.json", args.timeout)
+                    res = _run(pack, base + extra, tmp / f"{Path(pack).name}-{name}-{seed}.json", args.timeout)
                     runs[name].append(res)
                     print(f"{pack} seed {seed} {name}: {res}", file=sys.stderr, flush=True)
-            rows.append((pack, runs))
+            rows.append((Path(pack).name, runs))
     print(f"\n{len(args.packs)} packs at {args.resolution} m, `{args.generalisation}`, {args.seeds} seeds, "
           f"medians; NFC: {_DOCTORED.get(doctored) or ckpt or 'shipped'}"
           f"{' with ' + ' '.join(args.nfc_overrides) if args.nfc_overrides else ''}; "
