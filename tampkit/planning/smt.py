@@ -139,7 +139,6 @@ class SmtPlanner:
         self._goal_guards: dict[int, object] = {}
         self._at_most_guards: dict[int, object] = {}
         self._hints: dict[tuple[int, int], object] = {}
-        self._not_op: dict[tuple[int, int], object] = {}      # (step, action) -> "not that action there"
         self._bound_plan: list[GroundAction] | None = None
         self.optimality = optimality
         self.mode = "bounded" if optimality == "bounded" else "prove"
@@ -209,10 +208,8 @@ class SmtPlanner:
 
     # -- learned constraints -----------------------------------------------------------------
     def _assert_forbid(self, fb: Forbid, t: int, group: _Learned) -> None:
-        not_op = self._not_op.get((t, fb.action))
-        if not_op is None:
-            not_op = self._not_op[t, fb.action] = self.mgr.Not(self.enc.op_is(t, fb.action))
-        lits = [self.mgr.Not(group.guard), not_op]
+        m = self.mgr
+        lits = [m.Not(group.guard), m.Not(self.enc.op_is(t, fb.action))]
         lits.extend(self.enc.lit(t, i, not v) for i, v in fb.premise)
         assert_disjunction(self.solver, lits)
 
